@@ -1,0 +1,191 @@
+//! Magic Formula tire and wheel — spec §3.8, paper eq. (23).
+
+use crate::error::Check;
+use serde::{Deserialize, Serialize};
+
+/// Reference speed of the rolling-resistance sign regularisation, m/s (spec §3.8).
+pub const ROLLING_RESISTANCE_REFERENCE_SPEED_M_S: f64 = 0.001;
+
+/// Longitudinal Magic Formula coefficients (dimensionless).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MagicFormula {
+    /// Stiffness factor B.
+    pub b: f64,
+    /// Shape factor C.
+    pub c: f64,
+    /// Peak value D.
+    pub d: f64,
+    /// Curvature factor E.
+    pub e: f64,
+}
+
+impl MagicFormula {
+    /// Friction coefficient `μ(κ) = D·sin(C·atan(B·κ − E·(B·κ − atan(B·κ))))` — eq. (23)
+    /// in its full form with E (the paper prints it without E).
+    #[inline]
+    pub fn friction_coefficient(&self, kappa: f64) -> f64 {
+        let bk = self.b * kappa;
+        self.d * (self.c * (bk - self.e * (bk - bk.atan())).atan()).sin()
+    }
+
+    /// Slip ratio `κ* ∈ (0, 1]` of the peak of `μ(κ)` for driving, and the peak `μ(κ*)`.
+    ///
+    /// Found from the law itself (golden-section search on a bracketing grid), so custom
+    /// surfaces get their own peak.
+    pub fn peak(&self) -> (f64, f64) {
+        // coarse scan to bracket the first maximum, then golden section
+        let n = 400;
+        let mut best = (0.0, f64::NEG_INFINITY);
+        for i in 1..=n {
+            let k = i as f64 / n as f64;
+            let mu = self.friction_coefficient(k);
+            if mu > best.1 {
+                best = (k, mu);
+            }
+        }
+        let step = 1.0 / n as f64;
+        let (mut lo, mut hi) = ((best.0 - step).max(0.0), (best.0 + step).min(1.0));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let x1 = hi - g * (hi - lo);
+            let x2 = lo + g * (hi - lo);
+            if self.friction_coefficient(x1) < self.friction_coefficient(x2) {
+                lo = x1;
+            } else {
+                hi = x2;
+            }
+        }
+        let k = 0.5 * (lo + hi);
+        (k, self.friction_coefficient(k))
+    }
+}
+
+/// Longitudinal tire force `Fx = Fz·μ(κ)`; zero for a wheel off the ground (`Fz ≤ 0`) — eq. (23).
+#[inline]
+pub fn longitudinal_force(mf: &MagicFormula, normal_load_n: f64, kappa: f64) -> f64 {
+    if normal_load_n <= 0.0 {
+        0.0
+    } else {
+        normal_load_n * mf.friction_coefficient(kappa)
+    }
+}
+
+/// Tire and wheel parameters as written in scenario files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TireParams {
+    /// Rolling radius r, m.
+    pub rolling_radius_m: f64,
+    /// Wheel spin inertia Jw (each wheel), kg·m².
+    pub wheel_inertia_kg_m2: f64,
+    /// Low-speed slip threshold vth, m/s.
+    pub low_speed_threshold_m_s: f64,
+    /// Longitudinal relaxation length σ, m (0 = off).
+    pub relaxation_length_m: f64,
+    /// Rolling-resistance coefficient Crr (0 = off).
+    pub rolling_resistance_coefficient: f64,
+}
+
+impl Default for TireParams {
+    /// The paper preset values (spec §3.8).
+    fn default() -> Self {
+        Self {
+            rolling_radius_m: 0.3,
+            wheel_inertia_kg_m2: 0.5,
+            low_speed_threshold_m_s: 0.1,
+            relaxation_length_m: 0.0,
+            rolling_resistance_coefficient: 0.0,
+        }
+    }
+}
+
+impl TireParams {
+    /// Check ranges (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        c.positive("rolling_radius_m", self.rolling_radius_m);
+        c.positive("wheel_inertia_kg_m2", self.wheel_inertia_kg_m2);
+        c.positive("low_speed_threshold_m_s", self.low_speed_threshold_m_s);
+        c.within("relaxation_length_m", self.relaxation_length_m, 0.0, 10.0);
+        c.within(
+            "rolling_resistance_coefficient",
+            self.rolling_resistance_coefficient,
+            0.0,
+            0.5,
+        );
+        c
+    }
+}
+
+/// A validated wheel/tire (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tire {
+    /// Rolling radius, m.
+    pub radius_m: f64,
+    /// Wheel inertia, kg·m².
+    pub inertia_kg_m2: f64,
+    /// Low-speed threshold vth, m/s.
+    pub vth_m_s: f64,
+    /// Relaxation length σ, m; `None` when off.
+    pub relaxation_m: Option<f64>,
+    /// Rolling-resistance coefficient.
+    pub crr: f64,
+}
+
+impl Tire {
+    /// Build from checked parameters.
+    pub fn new(p: &TireParams) -> Self {
+        Self {
+            radius_m: p.rolling_radius_m,
+            inertia_kg_m2: p.wheel_inertia_kg_m2,
+            vth_m_s: p.low_speed_threshold_m_s,
+            relaxation_m: (p.relaxation_length_m > 0.0).then_some(p.relaxation_length_m),
+            crr: p.rolling_resistance_coefficient,
+        }
+    }
+
+    /// Speed that divides the slip velocity: `|vx|` above vth, `(vth + vx²/vth)/2` below
+    /// (spec §3.8 low-speed slip, continuous at vth and never zero).
+    #[inline]
+    pub fn slip_reference_speed(&self, vx: f64) -> f64 {
+        let v = vx.abs();
+        if v >= self.vth_m_s {
+            v
+        } else {
+            0.5 * (self.vth_m_s + v * v / self.vth_m_s)
+        }
+    }
+
+    /// Slip ratio `κ = (r·ω − vx)/|vx|`, with the low-speed law
+    /// `κ = 2·(r·ω − vx)/(vth + vx²/vth)` for `|vx| < vth` (spec §1, §3.8).
+    #[inline]
+    pub fn slip_ratio(&self, omega: f64, vx: f64) -> f64 {
+        (self.radius_m * omega - vx) / self.slip_reference_speed(vx)
+    }
+
+    /// Rate of the lagged slip κ' of the relaxation-length model,
+    /// `σ·dκ'/dt = (r·ω − vx) − v_ref·κ'` (spec §3.8; `v_ref` = [`Self::slip_reference_speed`]
+    /// so that the steady state equals the low-speed slip law). Zero when relaxation is off.
+    #[inline]
+    pub fn lagged_slip_rate(&self, kappa_lag: f64, omega: f64, vx: f64) -> f64 {
+        match self.relaxation_m {
+            Some(sigma) => {
+                ((self.radius_m * omega - vx) - self.slip_reference_speed(vx) * kappa_lag) / sigma
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Rolling-resistance torque on the wheel `Tr = r·Crr·Fz·tanh(4·vx/vr)` (spec §3.8).
+    #[inline]
+    pub fn rolling_resistance_torque(&self, normal_load_n: f64, vx: f64) -> f64 {
+        if self.crr == 0.0 || normal_load_n <= 0.0 {
+            return 0.0;
+        }
+        self.radius_m
+            * self.crr
+            * normal_load_n
+            * (4.0 * vx / ROLLING_RESISTANCE_REFERENCE_SPEED_M_S).tanh()
+    }
+}

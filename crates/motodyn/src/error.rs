@@ -1,0 +1,139 @@
+//! Error types of the library. Every parameter error names the dotted key of the
+//! scenario file it comes from, the offending value and what is accepted.
+
+use thiserror::Error;
+
+/// One invalid parameter.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{key} = {value}: expected {expected}")]
+pub struct ParamError {
+    /// Dotted key path as used in scenario files, e.g. `body.mass_kg`.
+    pub key: String,
+    /// The offending value, as text.
+    pub value: String,
+    /// What is accepted.
+    pub expected: String,
+}
+
+impl ParamError {
+    /// Build an error for `key` holding `value`.
+    pub fn new(
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        Self {
+            key: key.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// All problems of a parameter set, collected at once.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
+pub struct ParamErrors(pub Vec<ParamError>);
+
+/// Failure of a simulation after its parameters were accepted.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// The step size fell below the smallest admissible value.
+    #[error("step size {step_s:e} s too small at t = {time_s} s (solver gave up)")]
+    StepSizeTooSmall { time_s: f64, step_s: f64 },
+    /// The right-hand side produced a non-finite value that step reduction could not cure.
+    #[error("non-finite state or derivative at t = {time_s} s")]
+    NonFinite { time_s: f64 },
+    /// The step budget was exhausted.
+    #[error("more than {max_steps} steps needed; stopped at t = {time_s} s")]
+    TooManySteps { time_s: f64, max_steps: usize },
+    /// The Newton matrix was singular.
+    #[error("singular iteration matrix at t = {time_s} s")]
+    Singular { time_s: f64 },
+}
+
+impl SimError {
+    /// Simulated time reached when the solver gave up.
+    pub fn time_s(&self) -> f64 {
+        match *self {
+            SimError::StepSizeTooSmall { time_s, .. }
+            | SimError::NonFinite { time_s }
+            | SimError::TooManySteps { time_s, .. }
+            | SimError::Singular { time_s } => time_s,
+        }
+    }
+}
+
+/// Collects parameter problems under a key prefix.
+#[derive(Debug, Default)]
+pub struct Check {
+    prefix: String,
+    /// Problems found so far.
+    pub errors: Vec<ParamError>,
+}
+
+impl Check {
+    /// A checker whose keys start with `prefix` (e.g. `engine`).
+    pub fn new(prefix: &str) -> Self {
+        Self {
+            prefix: prefix.to_string(),
+            errors: Vec::new(),
+        }
+    }
+
+    fn key(&self, name: &str) -> String {
+        if self.prefix.is_empty() {
+            name.to_string()
+        } else {
+            format!("{}.{}", self.prefix, name)
+        }
+    }
+
+    /// Record an arbitrary problem.
+    pub fn fail(&mut self, name: &str, value: impl std::fmt::Display, expected: &str) {
+        let key = self.key(name);
+        self.errors.push(ParamError::new(key, value, expected));
+    }
+
+    /// Finite and > 0.
+    pub fn positive(&mut self, name: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.fail(name, v, "a finite number > 0");
+        }
+    }
+
+    /// Finite and ≥ 0.
+    pub fn non_negative(&mut self, name: &str, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            self.fail(name, v, "a finite number >= 0");
+        }
+    }
+
+    /// Finite.
+    pub fn finite(&mut self, name: &str, v: f64) {
+        if !v.is_finite() {
+            self.fail(name, v, "a finite number");
+        }
+    }
+
+    /// Finite and within `[lo, hi]`.
+    pub fn within(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            self.fail(name, v, &format!("a number in [{lo}, {hi}]"));
+        }
+    }
+
+    /// Absorb the problems of a nested checker.
+    pub fn absorb(&mut self, other: Check) {
+        self.errors.extend(other.errors);
+    }
+
+    /// `Ok` if nothing was found.
+    pub fn finish(self) -> Result<(), ParamErrors> {
+        if self.errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ParamErrors(self.errors))
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! Open differential — spec §3.6, paper eq. (16).
+
+use crate::error::Check;
+use serde::{Deserialize, Serialize};
+
+/// Differential parameters as written in scenario files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DifferentialParams {
+    /// Carrier-to-driveshaft ratio gD (also the final-drive ratio of the `rear`/`front` layouts).
+    pub ratio: f64,
+}
+
+impl Default for DifferentialParams {
+    /// gD = 4, the Simscape default (spec §3.6).
+    fn default() -> Self {
+        Self { ratio: 4.0 }
+    }
+}
+
+impl DifferentialParams {
+    /// Check ranges (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        c.within("ratio", self.ratio, 1e-3, 1e3);
+        c
+    }
+}
+
+/// A validated open differential.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Differential {
+    /// gD.
+    pub ratio: f64,
+}
+
+impl Differential {
+    /// Build from checked parameters.
+    pub fn new(p: &DifferentialParams) -> Self {
+        Self { ratio: p.ratio }
+    }
+
+    /// Driveshaft speed `ωD = gD·(ωS1 + ωS2)/2` — eq. (16).
+    #[inline]
+    pub fn input_speed(&self, omega_s1: f64, omega_s2: f64) -> f64 {
+        0.5 * self.ratio * (omega_s1 + omega_s2)
+    }
+
+    /// Torque on each side shaft for driveshaft torque `t_d`: `gD·TD/2` (ideal) — spec §3.6.
+    #[inline]
+    pub fn side_torque(&self, t_d: f64) -> f64 {
+        0.5 * self.ratio * t_d
+    }
+}

@@ -1,0 +1,187 @@
+//! Generic engine — spec §3.1, paper eqs. (1)–(7).
+
+use crate::error::Check;
+use crate::units::rpm_to_rad_s;
+use serde::{Deserialize, Serialize};
+
+/// Engine type, choosing the power coefficients p = (p1, p2, p3) of eq. (3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EngineKind {
+    /// Spark ignition, p = (1, 1, 1).
+    SparkIgnition,
+    /// Diesel, p = (0.6526, 1.6948, 1.3474).
+    Diesel,
+    /// User coefficients from `power_coefficients`.
+    Custom,
+}
+
+/// Engine parameters as written in scenario files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EngineParams {
+    /// Engine type.
+    pub kind: EngineKind,
+    /// Power coefficients (p1, p2, p3), used when `kind = "custom"`.
+    pub power_coefficients: [f64; 3],
+    /// Maximum power Pmax, W.
+    pub max_power_w: f64,
+    /// Speed at maximum power Ω0, rpm.
+    pub speed_at_max_power_rpm: f64,
+    /// Maximum speed, rpm.
+    pub max_speed_rpm: f64,
+    /// Stall speed, rpm.
+    pub stall_speed_rpm: f64,
+    /// Width ωthr of the linear torque fades at stall and maximum speed, rpm.
+    pub speed_threshold_rpm: f64,
+    /// Engine inertia, kg·m².
+    pub inertia_kg_m2: f64,
+    /// Throttle time constant τe, s (0 = no lag).
+    pub throttle_time_constant_s: f64,
+    /// Initial throttle u(0) ∈ [0, 1].
+    pub initial_throttle: f64,
+    /// Initial engine speed, rpm (the paper's Ω = 800 rpm).
+    pub initial_speed_rpm: f64,
+}
+
+impl Default for EngineParams {
+    /// The paper preset values (spec §3.1).
+    fn default() -> Self {
+        Self {
+            kind: EngineKind::SparkIgnition,
+            power_coefficients: [1.0, 1.0, 1.0],
+            max_power_w: 100e3,
+            speed_at_max_power_rpm: 5500.0,
+            max_speed_rpm: 7000.0,
+            stall_speed_rpm: 200.0,
+            speed_threshold_rpm: 20.0,
+            inertia_kg_m2: 0.2,
+            throttle_time_constant_s: 0.2,
+            initial_throttle: 0.0,
+            initial_speed_rpm: 800.0,
+        }
+    }
+}
+
+impl EngineParams {
+    /// Coefficients p actually used.
+    pub fn coefficients(&self) -> [f64; 3] {
+        match self.kind {
+            EngineKind::SparkIgnition => [1.0, 1.0, 1.0],
+            EngineKind::Diesel => [0.6526, 1.6948, 1.3474],
+            EngineKind::Custom => self.power_coefficients,
+        }
+    }
+
+    /// Check ranges and eqs. (4)–(5) (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        c.positive("max_power_w", self.max_power_w);
+        c.positive("speed_at_max_power_rpm", self.speed_at_max_power_rpm);
+        c.positive("max_speed_rpm", self.max_speed_rpm);
+        c.non_negative("stall_speed_rpm", self.stall_speed_rpm);
+        c.positive("speed_threshold_rpm", self.speed_threshold_rpm);
+        c.positive("inertia_kg_m2", self.inertia_kg_m2);
+        c.non_negative("throttle_time_constant_s", self.throttle_time_constant_s);
+        c.within("initial_throttle", self.initial_throttle, 0.0, 1.0);
+        c.non_negative("initial_speed_rpm", self.initial_speed_rpm);
+        if self.max_speed_rpm.is_finite()
+            && self.stall_speed_rpm.is_finite()
+            && self.max_speed_rpm <= self.stall_speed_rpm
+        {
+            c.fail(
+                "max_speed_rpm",
+                self.max_speed_rpm,
+                "a speed above stall_speed_rpm",
+            );
+        }
+        let [p1, p2, p3] = self.coefficients();
+        if ![p1, p2, p3].iter().all(|p| p.is_finite()) {
+            c.fail(
+                "power_coefficients",
+                format!("{:?}", [p1, p2, p3]),
+                "three finite numbers",
+            );
+        } else {
+            // eq. (4): p1 + p2 − p3 = 1 (torque at Ω0 equals Pmax/Ω0); eq. (5): p1 + 2p2 − 3p3 = 0
+            // (power has its maximum at Ω0). Tolerance covers the 4-digit diesel values.
+            let e4 = p1 + p2 - p3 - 1.0;
+            let e5 = p1 + 2.0 * p2 - 3.0 * p3;
+            if e4.abs() > 1e-3 || e5.abs() > 1e-3 {
+                c.fail(
+                    "power_coefficients",
+                    format!("[{p1}, {p2}, {p3}]"),
+                    "p1 + p2 - p3 = 1 and p1 + 2*p2 - 3*p3 = 0 (paper eqs. 4-5)",
+                );
+            }
+        }
+        c
+    }
+}
+
+/// A validated engine (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Engine {
+    /// Tpp = Pmax/Ω0, N·m.
+    pub torque_at_max_power_n_m: f64,
+    /// Ω0, rad/s.
+    pub omega0: f64,
+    /// Maximum speed, rad/s.
+    pub omega_max: f64,
+    /// Stall speed, rad/s.
+    pub omega_stall: f64,
+    /// Fade width, rad/s.
+    pub omega_thr: f64,
+    /// p1, p2, p3.
+    pub p: [f64; 3],
+    /// Inertia, kg·m².
+    pub inertia_kg_m2: f64,
+    /// τe, s.
+    pub tau_s: f64,
+}
+
+impl Engine {
+    /// Build from checked parameters.
+    pub fn new(p: &EngineParams) -> Self {
+        let omega0 = rpm_to_rad_s(p.speed_at_max_power_rpm);
+        Self {
+            torque_at_max_power_n_m: p.max_power_w / omega0,
+            omega0,
+            omega_max: rpm_to_rad_s(p.max_speed_rpm),
+            omega_stall: rpm_to_rad_s(p.stall_speed_rpm),
+            omega_thr: rpm_to_rad_s(p.speed_threshold_rpm),
+            p: p.coefficients(),
+            inertia_kg_m2: p.inertia_kg_m2,
+            tau_s: p.throttle_time_constant_s,
+        }
+    }
+
+    /// Full-throttle torque `Tmax(ω) = Tpp·(p1 + p2·w − p3·w²)`, `w = ω/Ω0` — eqs. (2), (3), (7)
+    /// (eq. (3) corrected: "=" where the paper prints "+").
+    #[inline]
+    pub fn full_throttle_torque(&self, omega: f64) -> f64 {
+        let w = omega / self.omega0;
+        self.torque_at_max_power_n_m * (self.p[0] + self.p[1] * w - self.p[2] * w * w)
+    }
+
+    /// Operating-range factor: fades linearly to zero over ωthr below stall and above
+    /// the maximum speed (spec §3.1).
+    #[inline]
+    pub fn speed_window(&self, omega: f64) -> f64 {
+        let low = ((omega - (self.omega_stall - self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
+        let high = (((self.omega_max + self.omega_thr) - omega) / self.omega_thr).clamp(0.0, 1.0);
+        low * high
+    }
+
+    /// Shaft torque `T = u·Tmax(ω)·window(ω)` at throttle u, N·m.
+    #[inline]
+    pub fn torque(&self, omega: f64, throttle: f64) -> f64 {
+        throttle * self.full_throttle_torque(omega) * self.speed_window(omega)
+    }
+
+    /// Throttle lag `du/dt = (u_cmd − u)/τe` (spec §3.1); only used when τe > 0.
+    #[inline]
+    pub fn throttle_rate(&self, throttle: f64, command: f64) -> f64 {
+        (command - throttle) / self.tau_s
+    }
+}

@@ -1,0 +1,11 @@
+//! Powertrain components, one constitutive law per module (spec §3.1–§3.6, §3.9–§3.13).
+
+pub mod battery;
+pub mod damper;
+pub mod dc_motor;
+pub mod differential;
+pub mod engine;
+pub mod gear;
+pub mod h_bridge;
+pub mod pwm;
+pub mod torque_converter;

@@ -1,0 +1,237 @@
+//! Torque converter — spec §3.2, paper eqs. (8)–(12).
+
+use crate::error::Check;
+use serde::{Deserialize, Serialize};
+
+/// Torque-converter parameters as written in scenario files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TorqueConverterParams {
+    /// Speed-ratio grid Rw = ωT/ωI, strictly increasing, in [0, 1].
+    pub speed_ratio: Vec<f64>,
+    /// Torque ratio RT = TT/TI at each grid point, > 0.
+    pub torque_ratio: Vec<f64>,
+    /// Capacity factor K = ωI/√TI at each grid point, (rad/s)/√(N·m); `inf` allowed (coupling).
+    pub capacity_factor: Vec<f64>,
+    /// Impeller inertia, kg·m².
+    pub impeller_inertia_kg_m2: f64,
+    /// Turbine inertia, kg·m².
+    pub turbine_inertia_kg_m2: f64,
+}
+
+impl Default for TorqueConverterParams {
+    /// The table of spec §3.2.
+    fn default() -> Self {
+        Self {
+            speed_ratio: vec![0.0, 0.5, 0.6, 0.7, 0.8, 0.87, 0.92, 0.94, 0.96, 0.97, 1.0],
+            torque_ratio: vec![
+                2.232, 1.5462, 1.4058, 1.2746, 1.1528, 1.0732, 1.0192, 0.9983, 0.9983, 0.9983,
+                0.9983,
+            ],
+            capacity_factor: vec![
+                12.2938,
+                12.8588,
+                13.1452,
+                13.6285,
+                14.6163,
+                16.2675,
+                19.3503,
+                22.1046,
+                29.9986,
+                50.0,
+                f64::INFINITY,
+            ],
+            impeller_inertia_kg_m2: 0.01,
+            turbine_inertia_kg_m2: 0.01,
+        }
+    }
+}
+
+impl TorqueConverterParams {
+    /// Check the tables (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        let n = self.speed_ratio.len();
+        if !(2..=MAX_TABLE).contains(&n) {
+            c.fail(
+                "speed_ratio",
+                format!("{n} points"),
+                &format!("between 2 and {MAX_TABLE} grid points"),
+            );
+        }
+        if self.torque_ratio.len() != n {
+            c.fail(
+                "torque_ratio",
+                format!("{} values", self.torque_ratio.len()),
+                &format!("as many values as speed_ratio ({n})"),
+            );
+        }
+        if self.capacity_factor.len() != n {
+            c.fail(
+                "capacity_factor",
+                format!("{} values", self.capacity_factor.len()),
+                &format!("as many values as speed_ratio ({n})"),
+            );
+        }
+        for (i, &r) in self.speed_ratio.iter().enumerate() {
+            if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+                c.fail(&format!("speed_ratio[{i}]"), r, "a number in [0, 1]");
+            }
+        }
+        for i in 1..n {
+            if self.speed_ratio[i] <= self.speed_ratio[i - 1] || self.speed_ratio[i].is_nan() {
+                c.fail(
+                    &format!("speed_ratio[{i}]"),
+                    self.speed_ratio[i],
+                    "a strictly increasing grid",
+                );
+            }
+        }
+        for (i, &r) in self.torque_ratio.iter().enumerate() {
+            if !(r.is_finite() && r > 0.0) {
+                c.fail(&format!("torque_ratio[{i}]"), r, "a finite number > 0");
+            }
+        }
+        for (i, &k) in self.capacity_factor.iter().enumerate() {
+            if k.is_nan() || k <= 0.0 {
+                c.fail(
+                    &format!("capacity_factor[{i}]"),
+                    k,
+                    "a number > 0 (inf allowed)",
+                );
+            }
+        }
+        c.positive("impeller_inertia_kg_m2", self.impeller_inertia_kg_m2);
+        c.positive("turbine_inertia_kg_m2", self.turbine_inertia_kg_m2);
+        c
+    }
+}
+
+/// Maximum grid size of the converter tables (keeps the component `Copy` and allocation-free).
+pub const MAX_TABLE: usize = 32;
+
+/// A validated torque converter. Tables hold `RT` and `1/K²` on the `Rw` grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueConverter {
+    n: usize,
+    rw: [f64; MAX_TABLE],
+    rt: [f64; MAX_TABLE],
+    inv_k2: [f64; MAX_TABLE],
+    /// Impeller inertia, kg·m².
+    pub impeller_inertia_kg_m2: f64,
+    /// Turbine inertia, kg·m².
+    pub turbine_inertia_kg_m2: f64,
+}
+
+/// Impeller and turbine torques of the converter, N·m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConverterTorques {
+    /// Torque absorbed by the impeller (a load on the engine shaft).
+    pub impeller_n_m: f64,
+    /// Torque delivered to the turbine.
+    pub turbine_n_m: f64,
+    /// Speed ratio ωT/ωI (0 when ωI = 0).
+    pub speed_ratio: f64,
+}
+
+/// Linear interpolation on a grid, held constant outside it.
+#[inline]
+fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
+    let n = x.len();
+    if v <= x[0] {
+        return y[0];
+    }
+    if v >= x[n - 1] {
+        return y[n - 1];
+    }
+    // grids are short (≤ 32): a linear scan beats a binary search
+    let mut i = 1;
+    while x[i] < v {
+        i += 1;
+    }
+    let t = (v - x[i - 1]) / (x[i] - x[i - 1]);
+    y[i - 1] + t * (y[i] - y[i - 1])
+}
+
+impl TorqueConverter {
+    /// Build from checked parameters (tables of at most [`MAX_TABLE`] points).
+    pub fn new(p: &TorqueConverterParams) -> Self {
+        let n = p.speed_ratio.len().min(MAX_TABLE);
+        let mut rw = [0.0; MAX_TABLE];
+        let mut rt = [0.0; MAX_TABLE];
+        let mut inv_k2 = [0.0; MAX_TABLE];
+        for i in 0..n {
+            rw[i] = p.speed_ratio[i];
+            rt[i] = p.torque_ratio[i];
+            let k = p.capacity_factor[i];
+            inv_k2[i] = if k.is_infinite() { 0.0 } else { 1.0 / (k * k) };
+        }
+        Self {
+            n,
+            rw,
+            rt,
+            inv_k2,
+            impeller_inertia_kg_m2: p.impeller_inertia_kg_m2,
+            turbine_inertia_kg_m2: p.turbine_inertia_kg_m2,
+        }
+    }
+
+    /// Torque ratio RT(Rw) — eqs. (9), (11).
+    #[inline]
+    pub fn torque_ratio(&self, rw: f64) -> f64 {
+        interp(&self.rw[..self.n], &self.rt[..self.n], rw)
+    }
+
+    /// `1/K(Rw)²`, interpolated linearly (spec §3.2) — eqs. (10), (12).
+    #[inline]
+    pub fn inverse_capacity_squared(&self, rw: f64) -> f64 {
+        interp(&self.rw[..self.n], &self.inv_k2[..self.n], rw)
+    }
+
+    /// Impeller and turbine torques at impeller speed ωI and turbine speed ωT (spec §3.2).
+    ///
+    /// Drive (`ωT ≤ ωI`): `TI = ωI²/K(Rw)²`, `TT = RT(Rw)·TI`. Coast (`ωT > ωI`): fluid
+    /// coupling, `TI = TT = −ωT²/K(ωI/ωT)²`. When both shafts turn backwards the law is
+    /// mirrored (`T(ωI, ωT) = −T(−ωI, −ωT)`) so that it always opposes the slip.
+    #[inline]
+    pub fn torques(&self, omega_i: f64, omega_t: f64) -> ConverterTorques {
+        if omega_i <= 0.0 && omega_t <= 0.0 {
+            if omega_i == 0.0 && omega_t == 0.0 {
+                return ConverterTorques {
+                    impeller_n_m: 0.0,
+                    turbine_n_m: 0.0,
+                    speed_ratio: 0.0,
+                };
+            }
+            let m = self.torques(-omega_i, -omega_t);
+            return ConverterTorques {
+                impeller_n_m: -m.impeller_n_m,
+                turbine_n_m: -m.turbine_n_m,
+                speed_ratio: m.speed_ratio,
+            };
+        }
+        if omega_t <= omega_i {
+            // here ωI > 0
+            let rw = omega_t / omega_i;
+            let ti = omega_i * omega_i * self.inverse_capacity_squared(rw);
+            ConverterTorques {
+                impeller_n_m: ti,
+                turbine_n_m: self.torque_ratio(rw) * ti,
+                speed_ratio: rw,
+            }
+        } else {
+            // here ωT > 0
+            let r = omega_i / omega_t;
+            let t = -omega_t * omega_t * self.inverse_capacity_squared(r);
+            ConverterTorques {
+                impeller_n_m: t,
+                turbine_n_m: t,
+                speed_ratio: if omega_i != 0.0 {
+                    omega_t / omega_i
+                } else {
+                    0.0
+                },
+            }
+        }
+    }
+}

@@ -1,0 +1,49 @@
+//! Road surfaces: the Magic Formula coefficients of spec §2.
+
+use crate::chassis::tire::MagicFormula;
+use crate::error::Check;
+use serde::{Deserialize, Serialize};
+
+/// Names of the built-in surfaces, in the order of spec §2.
+pub const SURFACE_NAMES: [&str; 4] = ["dry", "wet", "snow", "ice"];
+
+/// A road surface: a name and its longitudinal Magic Formula coefficients.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Surface {
+    /// Display name (`dry`, `wet`, `snow`, `ice` or the user's own).
+    pub name: String,
+    /// Coefficients B, C, D, E of `μ(κ)`.
+    #[serde(flatten)]
+    pub coefficients: MagicFormula,
+}
+
+impl Surface {
+    /// Built-in surface by name (spec §2 table), or `None` if unknown.
+    pub fn named(name: &str) -> Option<Surface> {
+        let (b, c, d, e) = match name {
+            "dry" => (10.0, 1.9, 1.0, 0.97),
+            "wet" => (12.0, 2.3, 0.82, 1.0),
+            "snow" => (5.0, 2.0, 0.3, 1.0),
+            "ice" => (4.0, 2.0, 0.1, 1.0),
+            _ => return None,
+        };
+        Some(Surface {
+            name: name.to_string(),
+            coefficients: MagicFormula { b, c, d, e },
+        })
+    }
+
+    /// Check the coefficients (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        c.positive("b", self.coefficients.b);
+        c.within("c", self.coefficients.c, 0.1, 3.0);
+        c.positive("d", self.coefficients.d);
+        c.within("e", self.coefficients.e, -10.0, 1.0);
+        if self.name.trim().is_empty() {
+            c.fail("name", "\"\"", "a non-empty surface name");
+        }
+        c
+    }
+}

@@ -1,0 +1,388 @@
+//! Running a vehicle: integrate, sample the dense output on the fixed output grid, and
+//! build the time series and the summary of spec §5.
+
+use crate::chassis::body::LiftOff;
+use crate::error::{Check, ParamErrors, SimError};
+use crate::solver::{OdeSystem, Rodas4, SolverOptions, SolverStats, MAX_STATES};
+use crate::units::m_s_to_km_h;
+use crate::vehicle::{Observables, Vehicle, ENERGY_NAMES};
+use serde::Serialize;
+
+/// Smallest and largest admissible relative tolerance.
+pub const RTOL_RANGE: (f64, f64) = (1e-12, 1e-2);
+
+/// How to run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunOptions {
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Output interval, s.
+    pub output_interval_s: f64,
+    /// Relative tolerance of the integrator.
+    pub rtol: f64,
+}
+
+impl Default for RunOptions {
+    /// 20 s, 0.01 s output, rtol 1e-6.
+    fn default() -> Self {
+        Self {
+            duration_s: 20.0,
+            output_interval_s: 0.01,
+            rtol: 1e-6,
+        }
+    }
+}
+
+impl RunOptions {
+    /// Check ranges (keys under `prefix`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        c.within("duration_s", self.duration_s, 1e-6, 1e6);
+        c.within("output_interval_s", self.output_interval_s, 1e-6, 1e6);
+        if self.duration_s.is_finite()
+            && self.output_interval_s.is_finite()
+            && self.output_interval_s > 0.0
+            && self.duration_s / self.output_interval_s > 1e8
+        {
+            c.fail(
+                "output_interval_s",
+                self.output_interval_s,
+                "an interval giving at most 1e8 output rows (duration_s / output_interval_s)",
+            );
+        }
+        c.within("rtol", self.rtol, RTOL_RANGE.0, RTOL_RANGE.1);
+        c
+    }
+}
+
+/// One output row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Everything observable.
+    pub obs: Observables,
+    /// Energy accumulators, J, in the order of [`ENERGY_NAMES`].
+    pub energy: [f64; ENERGY_NAMES.len()],
+}
+
+/// A lift-off episode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LiftOffEvent {
+    /// `front` (wheelie) or `rear` (stoppie).
+    pub wheel: LiftOff,
+    /// First output time with the wheel off the ground, s.
+    pub start_s: f64,
+    /// First output time with the wheel back on the ground, s (`None`: still up at the end).
+    pub end_s: Option<f64>,
+}
+
+/// Energy accounting over the run (spec §5; the balance the tests check).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct EnergyBalance {
+    /// Energy delivered by the source (engine work or battery chemical energy), J.
+    pub source_j: f64,
+    /// Change of kinetic (and magnetic) energy of the body and every inertia, J.
+    pub stored_change_j: f64,
+    /// Aerodynamic drag work, J.
+    pub drag_j: f64,
+    /// Work against the grade (potential energy), J.
+    pub grade_j: f64,
+    /// Tire slip losses `∫Fx·(r·ω − vx)`, J.
+    pub tire_slip_j: f64,
+    /// Torque-converter losses, J.
+    pub converter_j: f64,
+    /// Damper losses, J.
+    pub damper_j: f64,
+    /// Gear-efficiency losses, J.
+    pub gear_j: f64,
+    /// Rolling-resistance losses, J.
+    pub rolling_resistance_j: f64,
+    /// Resistive (battery, bridge, armature) and motor friction losses, J.
+    pub electrical_and_friction_j: f64,
+    /// source − (stored change + all losses), J.
+    pub residual_j: f64,
+    /// |residual| / source.
+    pub relative_residual: f64,
+}
+
+/// The summary of a run (spec §5). Names are stable: scripts read them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Speed at the end of the run, km/h.
+    pub final_speed_km_per_h: f64,
+    /// Largest speed, km/h.
+    pub max_speed_km_per_h: f64,
+    /// First time the speed reaches 50 km/h, s.
+    pub time_to_50_km_per_h_s: Option<f64>,
+    /// First time the speed reaches 100 km/h, s.
+    pub time_to_100_km_per_h_s: Option<f64>,
+    /// Distance travelled, m.
+    pub distance_m: f64,
+    /// Front slip at the end.
+    pub final_slip_front: f64,
+    /// Rear slip at the end.
+    pub final_slip_rear: f64,
+    /// Front slip of largest magnitude.
+    pub peak_slip_front: f64,
+    /// Rear slip of largest magnitude.
+    pub peak_slip_rear: f64,
+    /// When the front peak occurs, s.
+    pub peak_slip_front_time_s: f64,
+    /// When the rear peak occurs, s.
+    pub peak_slip_rear_time_s: f64,
+    /// Time after which the front slip stays within 2 % of its final value, s.
+    pub slip_settle_time_front_s: f64,
+    /// Same for the rear, s.
+    pub slip_settle_time_rear_s: f64,
+    /// Energy drawn from the source, J.
+    pub energy_drawn_j: f64,
+    /// Energy balance.
+    pub energy: EnergyBalance,
+    /// Lift-off episodes.
+    pub lift_off: Vec<LiftOffEvent>,
+    /// Requested duration, s.
+    pub duration_s: f64,
+    /// Time actually simulated, s.
+    pub simulated_s: f64,
+    /// `false` if the solver gave up before the end.
+    pub complete: bool,
+    /// Solver work.
+    pub solver: SolverStats,
+}
+
+/// Builds a [`Summary`] from the stream of samples.
+#[derive(Debug, Default)]
+struct SummaryBuilder {
+    first: Option<Sample>,
+    last: Option<Sample>,
+    max_speed: f64,
+    t50: Option<f64>,
+    t100: Option<f64>,
+    peak_f: (f64, f64),
+    peak_r: (f64, f64),
+    slips: Vec<(f64, f64, f64)>,
+    lift: Vec<LiftOffEvent>,
+    lift_state: Option<LiftOff>,
+}
+
+fn crossing(prev: &Sample, cur: &Sample, level_m_s: f64) -> Option<f64> {
+    let (v0, v1) = (prev.obs.vx_m_s, cur.obs.vx_m_s);
+    (v0 < level_m_s && v1 >= level_m_s)
+        .then(|| prev.t + (cur.t - prev.t) * (level_m_s - v0) / (v1 - v0))
+}
+
+impl SummaryBuilder {
+    fn push(&mut self, s: &Sample) {
+        let v = s.obs.vx_m_s;
+        if self.first.is_none() {
+            self.first = Some(*s);
+            self.max_speed = v;
+            self.peak_f = (s.obs.slip_front, s.t);
+            self.peak_r = (s.obs.slip_rear, s.t);
+        }
+        if let Some(prev) = &self.last {
+            if self.t50.is_none() {
+                self.t50 = crossing(prev, s, 50.0 / 3.6);
+            }
+            if self.t100.is_none() {
+                self.t100 = crossing(prev, s, 100.0 / 3.6);
+            }
+        }
+        self.max_speed = self.max_speed.max(v);
+        if s.obs.slip_front.abs() > self.peak_f.0.abs() {
+            self.peak_f = (s.obs.slip_front, s.t);
+        }
+        if s.obs.slip_rear.abs() > self.peak_r.0.abs() {
+            self.peak_r = (s.obs.slip_rear, s.t);
+        }
+        self.slips.push((s.t, s.obs.slip_front, s.obs.slip_rear));
+        let lift = s.obs.lift_off;
+        if self.lift_state != Some(lift) {
+            if let Some(ev) = self.lift.last_mut() {
+                if ev.end_s.is_none() {
+                    ev.end_s = Some(s.t);
+                }
+            }
+            if lift != LiftOff::None {
+                self.lift.push(LiftOffEvent {
+                    wheel: lift,
+                    start_s: s.t,
+                    end_s: None,
+                });
+            }
+            self.lift_state = Some(lift);
+        }
+        self.last = Some(*s);
+    }
+
+    fn settle_time(&self, pick: impl Fn(&(f64, f64, f64)) -> f64) -> f64 {
+        let Some(last) = self.slips.last() else {
+            return 0.0;
+        };
+        let fin = pick(last);
+        let band = (0.02 * fin.abs()).max(1e-9);
+        let mut settle = self.slips[0].0;
+        for w in self.slips.windows(2) {
+            if (pick(&w[0]) - fin).abs() > band {
+                settle = w[1].0;
+            }
+        }
+        settle
+    }
+
+    fn finish(self, duration_s: f64, complete: bool, solver: SolverStats) -> Summary {
+        let first = self.first.unwrap_or(Sample {
+            t: 0.0,
+            obs: Observables::default(),
+            energy: [0.0; ENERGY_NAMES.len()],
+        });
+        let last = self.last.unwrap_or(first);
+        let e = &last.energy;
+        let stored = last.obs.stored_energy_j - first.obs.stored_energy_j;
+        let losses: f64 = e[1..].iter().sum();
+        let residual = e[0] - stored - losses;
+        let energy = EnergyBalance {
+            source_j: e[0],
+            stored_change_j: stored,
+            drag_j: e[1],
+            grade_j: e[2],
+            tire_slip_j: e[3],
+            converter_j: e[4],
+            damper_j: e[5],
+            gear_j: e[6],
+            rolling_resistance_j: e[7],
+            electrical_and_friction_j: e[8],
+            residual_j: residual,
+            relative_residual: if e[0] != 0.0 {
+                (residual / e[0]).abs()
+            } else {
+                residual.abs()
+            },
+        };
+        Summary {
+            final_speed_km_per_h: m_s_to_km_h(last.obs.vx_m_s),
+            max_speed_km_per_h: m_s_to_km_h(self.max_speed),
+            time_to_50_km_per_h_s: self.t50,
+            time_to_100_km_per_h_s: self.t100,
+            distance_m: last.obs.x_m - first.obs.x_m,
+            final_slip_front: last.obs.slip_front,
+            final_slip_rear: last.obs.slip_rear,
+            peak_slip_front: self.peak_f.0,
+            peak_slip_rear: self.peak_r.0,
+            peak_slip_front_time_s: self.peak_f.1,
+            peak_slip_rear_time_s: self.peak_r.1,
+            slip_settle_time_front_s: self.settle_time(|s| s.1),
+            slip_settle_time_rear_s: self.settle_time(|s| s.2),
+            energy_drawn_j: e[0],
+            energy,
+            lift_off: self.lift,
+            duration_s,
+            simulated_s: last.t,
+            complete,
+            solver,
+        }
+    }
+}
+
+/// A finished run held in memory.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// One row per output step.
+    pub samples: Vec<Sample>,
+    /// Summary.
+    pub summary: Summary,
+}
+
+/// A run the solver could not finish: the error, and what was computed until then.
+#[derive(Debug, Clone)]
+pub struct RunFailure {
+    /// Why it stopped.
+    pub error: SimError,
+    /// Rows computed so far.
+    pub samples: Vec<Sample>,
+    /// Summary of the rows so far (`complete = false`).
+    pub summary: Summary,
+}
+
+fn sample(vehicle: &Vehicle, t: f64, y: &[f64]) -> Sample {
+    let obs = vehicle.evaluate(y, None);
+    let mut energy = [0.0; ENERGY_NAMES.len()];
+    energy.copy_from_slice(&y[vehicle.idx.energy..vehicle.idx.energy + ENERGY_NAMES.len()]);
+    Sample { t, obs, energy }
+}
+
+/// Run `vehicle` and stream every output row to `sink`; returns the summary.
+/// On failure the rows already streamed stay valid and the summary says `complete = false`.
+pub fn simulate_streaming<F: FnMut(&Sample)>(
+    vehicle: &Vehicle,
+    opts: &RunOptions,
+    mut sink: F,
+) -> Result<Summary, Box<(SimError, Summary)>> {
+    let y0 = vehicle.initial_state();
+    let n_out = (opts.duration_s / opts.output_interval_s).round().max(1.0) as u64;
+    let dt = opts.duration_s / n_out as f64;
+    let mut builder = SummaryBuilder::default();
+    let first = sample(vehicle, 0.0, &y0);
+    builder.push(&first);
+    sink(&first);
+    let mut k: u64 = 1;
+    let mut buf = [0.0; MAX_STATES];
+    let n = vehicle.dim();
+    let solver = Rodas4::new(SolverOptions {
+        rtol: opts.rtol,
+        ..SolverOptions::default()
+    });
+    let res = solver.integrate(vehicle, 0.0, &y0, opts.duration_s, |step| {
+        let t1 = step.t1();
+        while k <= n_out {
+            let tk = if k == n_out {
+                opts.duration_s
+            } else {
+                k as f64 * dt
+            };
+            if tk > t1 + 1e-12 * t1.max(1.0) {
+                break;
+            }
+            if k == n_out || (tk - t1).abs() <= 1e-12 * t1.max(1.0) {
+                buf[..n].copy_from_slice(step.end_state());
+            } else {
+                step.interpolate(tk, &mut buf[..n]);
+            }
+            let s = sample(vehicle, tk, &buf[..n]);
+            builder.push(&s);
+            sink(&s);
+            k += 1;
+        }
+        true
+    });
+    match res {
+        Ok(stats) => Ok(builder.finish(opts.duration_s, true, stats)),
+        Err(f) => Err(Box::new((
+            f.error,
+            builder.finish(opts.duration_s, false, f.stats),
+        ))),
+    }
+}
+
+/// Run `vehicle` and keep every row in memory.
+pub fn simulate(vehicle: &Vehicle, opts: &RunOptions) -> Result<RunResult, Box<RunFailure>> {
+    let mut samples = Vec::with_capacity((opts.duration_s / opts.output_interval_s) as usize + 2);
+    match simulate_streaming(vehicle, opts, |s| samples.push(*s)) {
+        Ok(summary) => Ok(RunResult { samples, summary }),
+        Err(b) => {
+            let (error, summary) = *b;
+            Err(Box::new(RunFailure {
+                error,
+                samples,
+                summary,
+            }))
+        }
+    }
+}
+
+/// Check run options; convenience for callers that hold them separately.
+pub fn check_options(opts: &RunOptions) -> Result<(), ParamErrors> {
+    opts.check("run").finish()
+}

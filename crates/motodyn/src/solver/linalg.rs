@@ -1,0 +1,66 @@
+//! Dense LU with partial pivoting on fixed-size stack storage.
+
+use super::MAX_DYN;
+
+/// LU factors of an n×n matrix, n ≤ [`MAX_DYN`], row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct Lu {
+    n: usize,
+    a: [[f64; MAX_DYN]; MAX_DYN],
+    piv: [usize; MAX_DYN],
+}
+
+impl Lu {
+    /// Factorise `a` (first n rows/columns used). `None` if singular.
+    pub fn factor(mut a: [[f64; MAX_DYN]; MAX_DYN], n: usize) -> Option<Self> {
+        let mut piv = [0usize; MAX_DYN];
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().take(n).skip(k + 1) {
+                if row[k].abs() > best {
+                    best = row[k].abs();
+                    p = i;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return None;
+            }
+            piv[k] = p;
+            a.swap(k, p);
+            let inv = 1.0 / a[k][k];
+            for i in k + 1..n {
+                let f = a[i][k] * inv;
+                a[i][k] = f;
+                if f != 0.0 {
+                    for j in k + 1..n {
+                        a[i][j] -= f * a[k][j];
+                    }
+                }
+            }
+        }
+        Some(Self { n, a, piv })
+    }
+
+    /// Solve in place `A·x = b` (first n entries of `b`).
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+        }
+        for i in 0..n {
+            let mut s = b[i];
+            for j in 0..i {
+                s -= self.a[i][j] * b[j];
+            }
+            b[i] = s;
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for j in i + 1..n {
+                s -= self.a[i][j] * b[j];
+            }
+            b[i] = s / self.a[i][i];
+        }
+    }
+}

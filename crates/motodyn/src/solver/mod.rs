@@ -1,0 +1,49 @@
+//! Time integration: an L-stable Rosenbrock method (RODAS4 of Hairer & Wanner) with
+//! embedded error control and a continuous (dense) output, written for small stiff systems
+//! without heap allocation in the step loop. See `docs/decisions.md` for why it is written
+//! here rather than taken from a crate.
+
+pub mod linalg;
+pub mod rodas4;
+
+pub use rodas4::{Rodas4, SolverOptions};
+
+/// Largest number of states a system may have (dynamic + quadrature).
+pub const MAX_STATES: usize = 24;
+/// Largest number of dynamic states (those in the Jacobian / linear solves).
+pub const MAX_DYN: usize = 12;
+
+/// A system `dy/dt = f(t, y)` whose first [`OdeSystem::dyn_dim`] components are dynamic
+/// states and whose remaining components are quadratures: states that no derivative depends
+/// on (positions, energy accumulators). Quadratures are integrated with the same stages but
+/// stay out of the LU factorisation.
+pub trait OdeSystem {
+    /// Number of dynamic states.
+    fn dyn_dim(&self) -> usize;
+    /// Total number of states (dynamic + quadrature), ≤ [`MAX_STATES`].
+    fn dim(&self) -> usize;
+    /// Evaluate `dy = f(t, y)`; both slices have length [`OdeSystem::dim`].
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
+    /// Whether `f` is independent of `t` (skips the ∂f/∂t evaluation).
+    fn autonomous(&self) -> bool {
+        true
+    }
+    /// Typical magnitude of each state: absolute tolerance is `rtol·scale`, and the
+    /// finite-difference Jacobian perturbs by at least `√ε·scale`.
+    fn scale(&self, i: usize) -> f64;
+}
+
+/// Work statistics of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SolverStats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Right-hand-side evaluations (Jacobian columns included).
+    pub rhs_evaluations: usize,
+    /// Jacobian evaluations.
+    pub jacobians: usize,
+    /// LU factorisations.
+    pub factorisations: usize,
+}

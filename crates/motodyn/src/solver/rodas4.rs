@@ -1,0 +1,396 @@
+//! RODAS4 (Hairer & Wanner, *Solving ODEs II*, §VI.4; coefficients of `rodas.f`): a
+//! 6-stage, order-4(3), stiffly accurate, L-stable Rosenbrock method with an order-3
+//! continuous extension.
+
+use super::linalg::Lu;
+use super::{OdeSystem, SolverStats, MAX_DYN, MAX_STATES};
+use crate::error::SimError;
+
+const GAMMA: f64 = 0.25;
+const A21: f64 = 1.544;
+const A31: f64 = 0.9466785280815826;
+const A32: f64 = 0.2557011698983284;
+const A41: f64 = 3.314825187068521;
+const A42: f64 = 2.896124015972201;
+const A43: f64 = 0.9986419139977817;
+const A51: f64 = 1.221224509226641;
+const A52: f64 = 6.019134481288629;
+const A53: f64 = 12.53708332932087;
+const A54: f64 = -0.6878860361058950;
+const C21: f64 = -5.6688;
+const C31: f64 = -2.430093356833875;
+const C32: f64 = -0.2063599157091915;
+const C41: f64 = -0.1073529058151375;
+const C42: f64 = -9.594562251023355;
+const C43: f64 = -20.47028614809616;
+const C51: f64 = 7.496443313967647;
+const C52: f64 = -10.24680431464352;
+const C53: f64 = -33.99990352819905;
+const C54: f64 = 11.70890893206160;
+const C61: f64 = 8.083246795921522;
+const C62: f64 = -7.981132988064893;
+const C63: f64 = -31.52159432874371;
+const C64: f64 = 16.31930543123136;
+const C65: f64 = -6.058818238834054;
+const CC2: f64 = 0.386;
+const CC3: f64 = 0.21;
+const CC4: f64 = 0.63;
+const D1: f64 = 0.25;
+const D2: f64 = -0.1043;
+const D3: f64 = 0.1035;
+const D4: f64 = -0.03620000000000023;
+const H21: f64 = 10.12623508344586;
+const H22: f64 = -7.487995877610167;
+const H23: f64 = -34.80091861555747;
+const H24: f64 = -7.992771707568823;
+const H25: f64 = 1.025137723295662;
+const H31: f64 = -0.6762803392801253;
+const H32: f64 = 6.087714651680015;
+const H33: f64 = 16.43084320892478;
+const H34: f64 = 24.76722511418386;
+const H35: f64 = -6.594389125716872;
+
+/// Options of the integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    /// Relative tolerance (absolute tolerance per state is `rtol·scale_i`).
+    pub rtol: f64,
+    /// First trial step, s.
+    pub initial_step_s: f64,
+    /// Largest step, s.
+    pub max_step_s: f64,
+    /// Step budget (accepted + rejected).
+    pub max_steps: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            initial_step_s: 1e-6,
+            max_step_s: f64::INFINITY,
+            max_steps: 5_000_000,
+        }
+    }
+}
+
+/// One accepted step with its continuous extension.
+#[derive(Debug, Clone, Copy)]
+pub struct Step {
+    /// Start of the step, s.
+    pub t0: f64,
+    /// Step size, s.
+    pub h: f64,
+    n: usize,
+    y0: [f64; MAX_STATES],
+    y1: [f64; MAX_STATES],
+    d1: [f64; MAX_STATES],
+    d2: [f64; MAX_STATES],
+}
+
+impl Step {
+    /// End of the step, s.
+    pub fn t1(&self) -> f64 {
+        self.t0 + self.h
+    }
+
+    /// State at the end of the step.
+    pub fn end_state(&self) -> &[f64] {
+        &self.y1[..self.n]
+    }
+
+    /// State at the start of the step.
+    pub fn start_state(&self) -> &[f64] {
+        &self.y0[..self.n]
+    }
+
+    /// Dense output `y(t0 + θh) = (1−θ)·y0 + θ·(y1 + (1−θ)·(d1 + θ·d2))`, t in [t0, t0 + h].
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let th = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+        let th1 = 1.0 - th;
+        for i in 0..self.n {
+            out[i] = th1 * self.y0[i] + th * (self.y1[i] + th1 * (self.d1[i] + th * self.d2[i]));
+        }
+    }
+}
+
+/// The RODAS4 integrator.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Rodas4 {
+    /// Options.
+    pub options: SolverOptions,
+}
+
+/// Failure of an integration: the error and the work done until then.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// What went wrong.
+    pub error: SimError,
+    /// Work done.
+    pub stats: SolverStats,
+}
+
+#[inline]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Rodas4 {
+    /// Integrator with the given options.
+    pub fn new(options: SolverOptions) -> Self {
+        Self { options }
+    }
+
+    /// Integrate `sys` from `(t0, y0)` to `t_end`, calling `on_step` after every accepted
+    /// step (return `false` from it to stop early).
+    pub fn integrate<S: OdeSystem, F: FnMut(&Step) -> bool>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y0: &[f64],
+        t_end: f64,
+        mut on_step: F,
+    ) -> Result<SolverStats, Failure> {
+        let n = sys.dim();
+        let nd = sys.dyn_dim();
+        assert!(n <= MAX_STATES && nd <= MAX_DYN && nd <= n && y0.len() == n);
+        let rtol = self.options.rtol;
+        let mut scale = [0.0; MAX_STATES];
+        for (i, s) in scale.iter_mut().enumerate().take(n) {
+            *s = sys.scale(i);
+        }
+        let mut stats = SolverStats::default();
+        let mut t = t0;
+        let mut y = [0.0; MAX_STATES];
+        y[..n].copy_from_slice(y0);
+        let mut h = self
+            .options
+            .initial_step_s
+            .min(t_end - t0)
+            .min(self.options.max_step_s);
+        let autonomous = sys.autonomous();
+        let mut f0 = [0.0; MAX_STATES];
+        let mut jac = [[0.0; MAX_STATES]; MAX_DYN]; // jac[j][i] = ∂f_i/∂y_j (column j)
+        let mut dfdt = [0.0; MAX_STATES];
+        let mut k = [[0.0; MAX_STATES]; 6];
+        let mut ynew = [0.0; MAX_STATES];
+        let mut dy = [0.0; MAX_STATES];
+        let mut tmp = [0.0; MAX_STATES];
+        let mut need_jac = true;
+        let mut last_rejected = false;
+        let eps_sqrt = f64::EPSILON.sqrt();
+        if t_end <= t0 {
+            return Ok(stats);
+        }
+        loop {
+            if stats.steps + stats.rejected_steps >= self.options.max_steps {
+                return Err(Failure {
+                    error: SimError::TooManySteps {
+                        time_s: t,
+                        max_steps: self.options.max_steps,
+                    },
+                    stats,
+                });
+            }
+            let hmin = 1e-14 * t.abs().max(1.0);
+            if h < hmin {
+                return Err(Failure {
+                    error: SimError::StepSizeTooSmall {
+                        time_s: t,
+                        step_s: h,
+                    },
+                    stats,
+                });
+            }
+            if need_jac {
+                sys.rhs(t, &y[..n], &mut f0[..n]);
+                stats.rhs_evaluations += 1;
+                if !all_finite(&f0[..n]) {
+                    return Err(Failure {
+                        error: SimError::NonFinite { time_s: t },
+                        stats,
+                    });
+                }
+                let mut yp = y;
+                for j in 0..nd {
+                    let delta = eps_sqrt * y[j].abs().max(scale[j]);
+                    yp[j] = y[j] + delta;
+                    let dj = yp[j] - y[j];
+                    sys.rhs(t, &yp[..n], &mut dy[..n]);
+                    yp[j] = y[j];
+                    for i in 0..n {
+                        jac[j][i] = (dy[i] - f0[i]) / dj;
+                    }
+                }
+                stats.rhs_evaluations += nd;
+                if !autonomous {
+                    let dt = eps_sqrt * t.abs().max(1e-3);
+                    sys.rhs(t + dt, &y[..n], &mut dy[..n]);
+                    stats.rhs_evaluations += 1;
+                    for i in 0..n {
+                        dfdt[i] = (dy[i] - f0[i]) / dt;
+                    }
+                }
+                stats.jacobians += 1;
+                need_jac = false;
+            }
+            if t + h > t_end || (t_end - (t + h)) < 1e-12 * t_end.abs().max(1.0) {
+                h = t_end - t;
+            }
+            // E = I/(γh) − J on the dynamic block
+            let fac = 1.0 / (GAMMA * h);
+            let mut e = [[0.0; MAX_DYN]; MAX_DYN];
+            for (i, row) in e.iter_mut().enumerate().take(nd) {
+                for (j, v) in row.iter_mut().enumerate().take(nd) {
+                    *v = -jac[j][i];
+                }
+                row[i] += fac;
+            }
+            stats.factorisations += 1;
+            let lu = match Lu::factor(e, nd) {
+                Some(lu) => lu,
+                None => {
+                    h *= 0.25;
+                    stats.rejected_steps += 1;
+                    if stats.rejected_steps > 50 && h < hmin {
+                        return Err(Failure {
+                            error: SimError::Singular { time_s: t },
+                            stats,
+                        });
+                    }
+                    continue;
+                }
+            };
+            // solve (I/(γh) − J)·k = rhs; quadrature rows: k_z = (rhs_z + J_zy·k_y)/fac
+            let solve = |rhs: &mut [f64; MAX_STATES]| {
+                lu.solve(&mut rhs[..nd]);
+                for i in nd..n {
+                    let mut s = rhs[i];
+                    for j in 0..nd {
+                        s += jac[j][i] * rhs[j];
+                    }
+                    rhs[i] = s / fac;
+                }
+            };
+            let inv_h = 1.0 / h;
+            let mut ok = true;
+            // stage 1
+            for i in 0..n {
+                tmp[i] = f0[i] + if autonomous { 0.0 } else { h * D1 * dfdt[i] };
+            }
+            solve(&mut tmp);
+            k[0] = tmp;
+            // stages 2–6
+            let stage_a: [&[f64]; 5] = [
+                &[A21],
+                &[A31, A32],
+                &[A41, A42, A43],
+                &[A51, A52, A53, A54],
+                &[A51, A52, A53, A54, 1.0],
+            ];
+            let stage_c: [&[f64]; 5] = [
+                &[C21],
+                &[C31, C32],
+                &[C41, C42, C43],
+                &[C51, C52, C53, C54],
+                &[C61, C62, C63, C64, C65],
+            ];
+            let stage_t = [CC2, CC3, CC4, 1.0, 1.0];
+            let stage_d = [D2, D3, D4, 0.0, 0.0];
+            for s in 0..5 {
+                let a = stage_a[s];
+                let c = stage_c[s];
+                for i in 0..n {
+                    let mut v = y[i];
+                    for (j, aj) in a.iter().enumerate() {
+                        v += aj * k[j][i];
+                    }
+                    ynew[i] = v;
+                }
+                if !all_finite(&ynew[..n]) {
+                    ok = false;
+                    break;
+                }
+                sys.rhs(t + stage_t[s] * h, &ynew[..n], &mut dy[..n]);
+                stats.rhs_evaluations += 1;
+                if !all_finite(&dy[..n]) {
+                    ok = false;
+                    break;
+                }
+                for i in 0..n {
+                    let mut v = dy[i];
+                    for (j, cj) in c.iter().enumerate() {
+                        v += cj * inv_h * k[j][i];
+                    }
+                    if !autonomous && stage_d[s] != 0.0 {
+                        v += h * stage_d[s] * dfdt[i];
+                    }
+                    tmp[i] = v;
+                }
+                solve(&mut tmp);
+                k[s + 1] = tmp;
+            }
+            // y1 = y + a5·k + k5 + k6 (stiffly accurate); error estimate k6
+            let mut err = 0.0;
+            if ok {
+                for i in 0..n {
+                    ynew[i] += k[5][i];
+                    let sc = rtol * scale[i] + rtol * y[i].abs().max(ynew[i].abs());
+                    let r = k[5][i] / sc;
+                    err += r * r;
+                }
+                err = (err / n as f64).sqrt();
+                ok = err.is_finite() && all_finite(&ynew[..n]);
+            }
+            if !ok {
+                h *= 0.25;
+                stats.rejected_steps += 1;
+                last_rejected = true;
+                continue;
+            }
+            let factor = (0.9 * err.max(1e-10).powf(-0.25)).clamp(0.2, 6.0);
+            if err <= 1.0 {
+                let mut step = Step {
+                    t0: t,
+                    h,
+                    n,
+                    y0: y,
+                    y1: ynew,
+                    d1: [0.0; MAX_STATES],
+                    d2: [0.0; MAX_STATES],
+                };
+                for i in 0..n {
+                    step.d1[i] = H21 * k[0][i]
+                        + H22 * k[1][i]
+                        + H23 * k[2][i]
+                        + H24 * k[3][i]
+                        + H25 * k[4][i];
+                    step.d2[i] = H31 * k[0][i]
+                        + H32 * k[1][i]
+                        + H33 * k[2][i]
+                        + H34 * k[3][i]
+                        + H35 * k[4][i];
+                }
+                stats.steps += 1;
+                t += h;
+                y = ynew;
+                need_jac = true;
+                let go_on = on_step(&step);
+                if !go_on || t >= t_end {
+                    return Ok(stats);
+                }
+                let factor = if last_rejected {
+                    factor.min(1.0)
+                } else {
+                    factor
+                };
+                last_rejected = false;
+                h = (h * factor).min(self.options.max_step_s);
+            } else {
+                stats.rejected_steps += 1;
+                last_rejected = true;
+                h *= factor.min(1.0);
+            }
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! The mechanical driveline downstream of the prime mover, shared by both assemblies
+//! (spec §4): prime-mover shaft (turbine or motor rotor) → gear stage → damper → final drive
+//! (open differential or single-wheel final drive) → wheels.
+//!
+//! The final drive is written as `ωD = cf·ωf + cr·ωr` with axle torques `cf·TD`, `cr·TD`:
+//! `differential`: cf = cr = gD/2 (eq. 16); `rear`: cr = gD, cf = 0; `front`: cf = gD, cr = 0.
+
+use crate::powertrain::damper::{Damper, DamperPlacement};
+use crate::powertrain::gear::Gear;
+use serde::{Deserialize, Serialize};
+
+/// Which wheels are driven (spec §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveLayout {
+    /// Both wheels through the open differential (paper).
+    Differential,
+    /// Final drive to the rear wheel only; front wheel free-rolling.
+    Rear,
+    /// Final drive to the front wheel only; rear wheel free-rolling.
+    Front,
+}
+
+impl DriveLayout {
+    /// All layouts.
+    pub const ALL: [DriveLayout; 3] = [
+        DriveLayout::Differential,
+        DriveLayout::Rear,
+        DriveLayout::Front,
+    ];
+
+    /// Name as in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            DriveLayout::Differential => "differential",
+            DriveLayout::Rear => "rear",
+            DriveLayout::Front => "front",
+        }
+    }
+}
+
+/// Validated driveline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Driveline {
+    /// Gear stage between prime mover and damper (simple gear or gearbox).
+    pub gear: Gear,
+    /// Damper.
+    pub damper: Damper,
+    /// Final-drive coefficient of the front axle.
+    pub cf: f64,
+    /// Final-drive coefficient of the rear axle.
+    pub cr: f64,
+    /// Inertia of the prime-mover shaft, kg·m².
+    pub prime_inertia_kg_m2: f64,
+    /// Wheel inertia per wheel, kg·m².
+    pub wheel_inertia_kg_m2: f64,
+    /// Wheels per axle.
+    pub n: f64,
+}
+
+/// Driveline accelerations and the torques and power losses behind them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DrivelineResponse {
+    /// dωp/dt of the prime-mover shaft, rad/s².
+    pub prime_accel: f64,
+    /// dωf/dt, rad/s².
+    pub front_accel: f64,
+    /// dωr/dt, rad/s².
+    pub rear_accel: f64,
+    /// Torque the prime mover delivers into the gear input, N·m.
+    pub gear_input_torque_n_m: f64,
+    /// Torque entering the final drive, N·m.
+    pub final_drive_torque_n_m: f64,
+    /// Damper torque TD, N·m.
+    pub damper_torque_n_m: f64,
+    /// Power dissipated by the damper, W.
+    pub damper_loss_w: f64,
+    /// Power dissipated by the gear efficiency, W.
+    pub gear_loss_w: f64,
+    /// Final-drive input speed ωD, rad/s.
+    pub final_drive_speed: f64,
+}
+
+impl Driveline {
+    /// Final-drive input speed `ωD = cf·ωf + cr·ωr`.
+    #[inline]
+    pub fn final_drive_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
+        self.cf * omega_f + self.cr * omega_r
+    }
+
+    /// Prime-mover speed when it is rigidly tied to the wheels (damper to ground).
+    #[inline]
+    pub fn rigid_prime_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
+        self.gear.ratio * self.final_drive_speed(omega_f, omega_r)
+    }
+
+    /// Solve the driveline.
+    ///
+    /// * `prime_torque` — torque acting on the prime-mover shaft from upstream (turbine torque
+    ///   or motor shaft torque), N·m;
+    /// * `omega_p` — prime-mover speed (ignored for the ground placement, where it is
+    ///   [`Self::rigid_prime_speed`]);
+    /// * `load_f`, `load_r` — ground reaction torque per wheel `r·Fx + Tr`, N·m.
+    #[inline]
+    pub fn respond(
+        &self,
+        prime_torque: f64,
+        omega_p: f64,
+        omega_f: f64,
+        omega_r: f64,
+        load_f: f64,
+        load_r: f64,
+    ) -> DrivelineResponse {
+        let g = self.gear.ratio;
+        let n_jw = self.n * self.wheel_inertia_kg_m2;
+        let wd = self.final_drive_speed(omega_f, omega_r);
+        match self.damper.placement {
+            DamperPlacement::Series => {
+                // eq. (15) across the coupling; eq. (14)/(33) reflect it to the prime mover
+                let wg = self.gear.output_speed(omega_p);
+                let dw = wg - wd;
+                let td = self.damper.torque(dw);
+                let t_in = self.gear.input_torque(td, wg);
+                DrivelineResponse {
+                    prime_accel: (prime_torque - t_in) / self.prime_inertia_kg_m2,
+                    front_accel: (self.cf * td - self.n * load_f) / n_jw,
+                    rear_accel: (self.cr * td - self.n * load_r) / n_jw,
+                    gear_input_torque_n_m: t_in,
+                    final_drive_torque_n_m: td,
+                    damper_torque_n_m: td,
+                    damper_loss_w: td * dw,
+                    gear_loss_w: t_in * omega_p - td * wg,
+                    final_drive_speed: wd,
+                }
+            }
+            DamperPlacement::Ground => {
+                let td = self.damper.torque(wd);
+                let jp = self.prime_inertia_kg_m2;
+                let c2 = self.cf * self.cf + self.cr * self.cr;
+                let q = self.cf * load_f + self.cr * load_r;
+                let eta = self.gear.efficiency;
+                // T_fd·(1 + ηe·G²·Jp·c²/(n·Jw)) = ηe·G·Tp − TD + ηe·G²·Jp·q/Jw, with ηe = η
+                // for power flowing to the wheels and 1/η for power flowing back
+                let solve = |eta_e: f64| {
+                    let den = 1.0 + eta_e * g * g * jp * c2 / n_jw;
+                    (eta_e * g * prime_torque - td
+                        + eta_e * g * g * jp * q / self.wheel_inertia_kg_m2)
+                        / den
+                };
+                let mut t_fd = solve(eta);
+                let wg = wd;
+                if eta != 1.0 && (t_fd + td) * wg < 0.0 {
+                    let back = solve(1.0 / eta);
+                    if (back + td) * wg <= 0.0 {
+                        t_fd = back;
+                    }
+                }
+                let t_g = t_fd + td;
+                let t_in = self.gear.input_torque(t_g, wg);
+                let front_accel = (self.cf * t_fd - self.n * load_f) / n_jw;
+                let rear_accel = (self.cr * t_fd - self.n * load_r) / n_jw;
+                let omega_p = g * wd;
+                DrivelineResponse {
+                    prime_accel: g * (self.cf * front_accel + self.cr * rear_accel),
+                    front_accel,
+                    rear_accel,
+                    gear_input_torque_n_m: t_in,
+                    final_drive_torque_n_m: t_fd,
+                    damper_torque_n_m: td,
+                    damper_loss_w: td * wd,
+                    gear_loss_w: t_in * omega_p - t_g * wg,
+                    final_drive_speed: wd,
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,152 @@
+//! The full parameter set of a motorcycle, as written in scenario files (units in the keys).
+
+use super::driveline::DriveLayout;
+use crate::chassis::body::BodyParams;
+use crate::chassis::tire::TireParams;
+use crate::error::Check;
+use crate::powertrain::battery::BatteryParams;
+use crate::powertrain::damper::DamperParams;
+use crate::powertrain::dc_motor::DcMotorParams;
+use crate::powertrain::differential::DifferentialParams;
+use crate::powertrain::engine::EngineParams;
+use crate::powertrain::gear::GearParams;
+use crate::powertrain::h_bridge::HBridgeParams;
+use crate::powertrain::pwm::PwmParams;
+use crate::powertrain::torque_converter::TorqueConverterParams;
+use crate::road::Surface;
+use serde::{Deserialize, Serialize};
+
+/// Which assembly (spec §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PowertrainKind {
+    /// Internal-combustion engine motorcycle.
+    Icem,
+    /// Electric motorcycle.
+    Em,
+}
+
+/// Initial condition (spec §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InitialCondition {
+    /// Engine and turbine at the initial engine speed, driven wheels at the speed the ratios
+    /// give, vehicle at rest (produces the paper's slip spike).
+    Paper,
+    /// Everything at rest except the engine at its initial speed.
+    Rest,
+}
+
+impl InitialCondition {
+    /// Both.
+    pub const ALL: [InitialCondition; 2] = [InitialCondition::Paper, InitialCondition::Rest];
+
+    /// Name as in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            InitialCondition::Paper => "paper",
+            InitialCondition::Rest => "rest",
+        }
+    }
+}
+
+/// Every parameter of the model. Sections of the other powertrain are kept but unused.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelParams {
+    /// `icem` or `em`.
+    pub powertrain: PowertrainKind,
+    /// Driven wheels.
+    pub layout: DriveLayout,
+    /// Initial condition.
+    pub initial_condition: InitialCondition,
+    /// Rider's throttle command ∈ [0, 1], held from t = 0.
+    pub throttle: f64,
+    /// Road surface.
+    pub surface: Surface,
+    /// Generic engine (ICEM).
+    pub engine: EngineParams,
+    /// Torque converter (ICEM).
+    pub torque_converter: TorqueConverterParams,
+    /// Simple gear gFB (ICEM).
+    pub gear: GearParams,
+    /// Battery (EM).
+    pub battery: BatteryParams,
+    /// PWM (EM).
+    pub pwm: PwmParams,
+    /// H-bridge (EM).
+    pub h_bridge: HBridgeParams,
+    /// DC motor (EM).
+    pub motor: DcMotorParams,
+    /// Gearbox N (EM).
+    pub gearbox: GearParams,
+    /// Nonlinear damper.
+    pub damper: DamperParams,
+    /// Differential / final drive.
+    pub differential: DifferentialParams,
+    /// Vehicle body.
+    pub body: BodyParams,
+    /// Tires and wheels.
+    pub tire: TireParams,
+}
+
+impl ModelParams {
+    /// The paper's ICE motorcycle on the dry road (spec §6).
+    pub fn paper_icem() -> Self {
+        Self {
+            powertrain: PowertrainKind::Icem,
+            layout: DriveLayout::Differential,
+            initial_condition: InitialCondition::Paper,
+            throttle: 1.0,
+            surface: Surface::named("dry").expect("built-in surface"),
+            engine: EngineParams::default(),
+            torque_converter: TorqueConverterParams::default(),
+            gear: GearParams::ideal(2.0),
+            battery: BatteryParams::default(),
+            pwm: PwmParams::default(),
+            h_bridge: HBridgeParams::default(),
+            motor: DcMotorParams::default(),
+            gearbox: GearParams::ideal(10.0),
+            damper: DamperParams::default(),
+            differential: DifferentialParams::default(),
+            body: BodyParams::default(),
+            tire: TireParams::default(),
+        }
+    }
+
+    /// The paper's electric motorcycle on the dry road (spec §6).
+    pub fn paper_em() -> Self {
+        let mut p = Self::paper_icem();
+        p.powertrain = PowertrainKind::Em;
+        p.body.mass_kg = 80.0;
+        p
+    }
+
+    /// Check every parameter that the chosen powertrain uses.
+    pub fn check(&self) -> Check {
+        let mut c = Check::new("");
+        if !(self.throttle.is_finite() && (0.0..=1.0).contains(&self.throttle)) {
+            c.fail("throttle", self.throttle, "a number in [0, 1]");
+        }
+        c.absorb(self.surface.check("surface"));
+        match self.powertrain {
+            PowertrainKind::Icem => {
+                c.absorb(self.engine.check("engine"));
+                c.absorb(self.torque_converter.check("torque_converter"));
+                c.absorb(self.gear.check("gear"));
+            }
+            PowertrainKind::Em => {
+                c.absorb(self.battery.check("battery"));
+                c.absorb(self.pwm.check("pwm"));
+                c.absorb(self.h_bridge.check("h_bridge"));
+                c.absorb(self.motor.check("motor"));
+                c.absorb(self.gearbox.check("gearbox"));
+            }
+        }
+        c.absorb(self.damper.check("damper"));
+        c.absorb(self.differential.check("differential"));
+        c.absorb(self.body.check("body"));
+        c.absorb(self.tire.check("tire"));
+        c
+    }
+}
