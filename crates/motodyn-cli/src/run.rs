@@ -22,10 +22,10 @@ pub struct RunArgs {
     #[arg(long)]
     out: PathBuf,
     /// Simulated time, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Relative tolerance of the integrator.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     rtol: Option<f64>,
     /// Drive layout: differential, rear or front.
     #[arg(long, value_parser = ["differential", "rear", "front"])]

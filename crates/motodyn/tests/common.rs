@@ -1,0 +1,29 @@
+//! Helpers shared by the test modules.
+
+use motodyn::presets::preset;
+use motodyn::simulate::{simulate, RunOptions, RunResult};
+use motodyn::vehicle::{ModelParams, Vehicle};
+
+/// Assert `|a − b| ≤ tol·max(|b|, floor)`.
+#[track_caller]
+pub fn close(a: f64, b: f64, tol: f64) {
+    let err = (a - b).abs();
+    assert!(err <= tol * b.abs().max(1e-300), "{a} vs {b}: error {err:e} > {tol:e} relative");
+}
+
+/// Assert `|a − b| ≤ tol`.
+#[track_caller]
+pub fn near(a: f64, b: f64, tol: f64) {
+    assert!((a - b).abs() <= tol, "{a} vs {b}: |diff| = {:e} > {tol:e}", (a - b).abs());
+}
+
+/// Run a parameter set.
+pub fn run_params(p: &ModelParams, opts: &RunOptions) -> RunResult {
+    let v = Vehicle::new(p).expect("valid parameters");
+    simulate(&v, opts).expect("run finishes")
+}
+
+/// Run a preset on a surface.
+pub fn run(name: &str, surface: &str, opts: &RunOptions) -> RunResult {
+    run_params(&preset(name, surface).unwrap(), opts)
+}

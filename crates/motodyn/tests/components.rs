@@ -1,0 +1,322 @@
+//! Each component law against hand-computed values (spec §3), edge cases included.
+
+use crate::common::{close, near};
+use motodyn::chassis::body::{Body, BodyParams, LiftOff};
+use motodyn::chassis::tire::{longitudinal_force, Tire, TireParams};
+use motodyn::powertrain::battery::{Battery, BatteryParams};
+use motodyn::powertrain::damper::{Damper, DamperParams, DamperPlacement};
+use motodyn::powertrain::dc_motor::{DcMotor, DcMotorParams};
+use motodyn::powertrain::differential::{Differential, DifferentialParams};
+use motodyn::powertrain::engine::{Engine, EngineKind, EngineParams};
+use motodyn::powertrain::gear::{Gear, GearParams};
+use motodyn::powertrain::h_bridge::{HBridge, HBridgeParams};
+use motodyn::powertrain::pwm::{Pwm, PwmParams};
+use motodyn::powertrain::torque_converter::{TorqueConverter, TorqueConverterParams};
+use motodyn::road::Surface;
+use motodyn::units::rpm_to_rad_s;
+
+fn engine() -> Engine {
+    Engine::new(&EngineParams::default())
+}
+
+#[test]
+fn engine_full_throttle_torque_matches_eqs_2_3() {
+    let e = engine();
+    // Tpp = 100 kW / (5500 rpm) = 1e5 / 575.9587 rad/s
+    let tpp = 173.623_574_282_067_66;
+    close(e.full_throttle_torque(rpm_to_rad_s(5500.0)), tpp, 1e-12);
+    // w = 0.5: p1 + p2/2 − p3/4 = 1.25
+    close(e.full_throttle_torque(rpm_to_rad_s(2750.0)), 1.25 * tpp, 1e-12);
+    // power at Ω0 is Pmax (eq. 4) and is stationary there (eq. 5)
+    let w0 = rpm_to_rad_s(5500.0);
+    close(e.full_throttle_torque(w0) * w0, 1e5, 1e-12);
+    let dp = |w: f64| e.full_throttle_torque(w) * w;
+    let h = 1e-3;
+    near((dp(w0 + h) - dp(w0 - h)) / (2.0 * h), 0.0, 1e-6);
+}
+
+#[test]
+fn engine_fades_at_stall_and_above_max_speed() {
+    let e = engine();
+    // stall 200 rpm, threshold 20 rpm: full torque at 200, half at 190, none at/below 180
+    let t = |rpm: f64| e.torque(rpm_to_rad_s(rpm), 1.0);
+    close(t(200.0), e.full_throttle_torque(rpm_to_rad_s(200.0)), 1e-12);
+    close(t(190.0), 0.5 * e.full_throttle_torque(rpm_to_rad_s(190.0)), 1e-9);
+    near(t(180.0), 0.0, 1e-9);
+    assert_eq!(t(0.0), 0.0);
+    assert_eq!(t(-100.0), 0.0);
+    // max 7000 rpm: full at 7000, half at 7010, none from 7020 on
+    close(t(7000.0), e.full_throttle_torque(rpm_to_rad_s(7000.0)), 1e-12);
+    close(t(7010.0), 0.5 * e.full_throttle_torque(rpm_to_rad_s(7010.0)), 1e-9);
+    near(t(7020.0), 0.0, 1e-9);
+    assert_eq!(t(9000.0), 0.0);
+    // throttle scales linearly; lag rate (1 − 0)/0.2 s
+    close(e.torque(300.0, 0.3), 0.3 * e.torque(300.0, 1.0), 1e-12);
+    close(e.throttle_rate(0.0, 1.0), 5.0, 1e-12);
+}
+
+#[test]
+fn engine_coefficients_must_satisfy_eqs_4_5() {
+    let mut p = EngineParams {
+        kind: EngineKind::Diesel,
+        ..Default::default()
+    };
+    assert!(p.check("engine").errors.is_empty(), "diesel p satisfies eqs 4-5");
+    p.kind = EngineKind::Custom;
+    p.power_coefficients = [1.0, 1.0, 0.5];
+    let errs = p.check("engine").errors;
+    assert_eq!(errs.len(), 1);
+    assert_eq!(errs[0].key, "engine.power_coefficients");
+}
+
+fn converter() -> TorqueConverter {
+    TorqueConverter::new(&TorqueConverterParams::default())
+}
+
+#[test]
+fn converter_drive_mode_at_table_points() {
+    let c = converter();
+    // Rw = 0: TI = ωI²/K² = 1e4/12.2938², TT = 2.232·TI
+    let t = c.torques(100.0, 0.0);
+    close(t.impeller_n_m, 66.164_907_980_607_71, 1e-12);
+    close(t.turbine_n_m, 147.680_074_612_712_7, 1e-12);
+    // Rw = 0.97: K = 50 → TI = 1e4/2500 = 4, TT = 0.9983·4
+    let t = c.torques(100.0, 97.0);
+    close(t.impeller_n_m, 4.0, 1e-9);
+    close(t.turbine_n_m, 3.9932, 1e-9);
+    // Rw = 1: K = ∞ → no torque when the shafts turn together
+    let t = c.torques(100.0, 100.0);
+    assert_eq!(t.impeller_n_m, 0.0);
+    assert_eq!(t.turbine_n_m, 0.0);
+    // between 0.97 and 1, 1/K² is interpolated: half of 1/2500 at Rw = 0.985
+    close(c.torques(100.0, 98.5).impeller_n_m, 2.0, 1e-9);
+    // at rest
+    assert_eq!(c.torques(0.0, 0.0).impeller_n_m, 0.0);
+}
+
+#[test]
+fn converter_coast_mode_is_a_fluid_coupling() {
+    let c = converter();
+    // ωT = 100 > ωI = 90: ratio 0.9, 60 % between 0.87 (K 16.2675) and 0.92 (K 19.3503)
+    let t = c.torques(90.0, 100.0);
+    close(t.impeller_n_m, -31.139_536_440_382_567, 1e-9);
+    assert_eq!(t.impeller_n_m, t.turbine_n_m);
+    // it opposes the slip: turbine is braked, impeller is driven
+    assert!(t.turbine_n_m < 0.0);
+    // mirror symmetry for both shafts reversed
+    let m = c.torques(-90.0, -100.0);
+    close(m.turbine_n_m, -t.turbine_n_m, 1e-12);
+}
+
+#[test]
+fn gear_ratio_and_efficiency() {
+    let g = Gear::new(&GearParams::ideal(2.0));
+    close(g.output_speed(100.0), 50.0, 1e-15);
+    close(g.input_torque(10.0, 50.0), 5.0, 1e-15);
+    let g = Gear::new(&GearParams {
+        ratio: 2.0,
+        efficiency: 0.9,
+    });
+    // driving: input supplies T_out/(η·N); driven back: η·T_out/N
+    close(g.input_torque(10.0, 50.0), 10.0 / 1.8, 1e-12);
+    close(g.input_torque(10.0, -50.0), 4.5, 1e-12);
+}
+
+#[test]
+fn damper_eq_15_including_negative_slip() {
+    let d = Damper::new(&DamperParams::default());
+    // paper b = (1e-4, 0, 1e-5, 0, 1e-6), Δω = 2: 2e-4 + 8e-5 + 3.2e-5
+    close(d.torque(2.0), 3.12e-4, 1e-12);
+    close(d.torque(-2.0), -3.12e-4, 1e-12);
+    assert_eq!(d.torque(0.0), 0.0);
+    let d = Damper::new(&DamperParams {
+        placement: DamperPlacement::Series,
+        coefficients: [1.0, 2.0, 3.0, 4.0, 5.0],
+    });
+    // Δω = −2: −2 − 2·4 − 3·8 − 4·16 − 5·32 = −258 (sign() terms keep the sign)
+    close(d.torque(-2.0), -258.0, 1e-12);
+    close(d.torque(2.0), 258.0, 1e-12);
+}
+
+#[test]
+fn differential_eq_16() {
+    let d = Differential::new(&DifferentialParams::default());
+    close(d.input_speed(10.0, 20.0), 60.0, 1e-15);
+    close(d.side_torque(10.0), 20.0, 1e-15);
+}
+
+fn body() -> Body {
+    Body::new(&BodyParams::default())
+}
+
+#[test]
+fn body_drag_with_half_and_headwind_sign() {
+    let b = body();
+    // ½·0.4·1.18·3·20² = 283.2 N
+    close(b.drag_force(20.0), 283.2, 1e-12);
+    let b = Body::new(&BodyParams {
+        headwind_km_per_h: 36.0,
+        ..Default::default()
+    });
+    // 10 m/s headwind: (20 + 10)² → 637.2 N; at standstill the wind pushes back
+    close(b.drag_force(20.0), 637.2, 1e-12);
+    close(b.drag_force(0.0), 70.8, 1e-12);
+    close(body().drag_force(-5.0), -17.7, 1e-12);
+}
+
+#[test]
+fn body_static_loads_and_load_transfer_identity() {
+    let b = body();
+    // at rest: Fzf = b·m·g/(a+b) = 1.6·1618.65/3, Fzr = 1.4·1618.65/3
+    let (f, r) = b.normal_loads(0.0);
+    close(f, 863.28, 1e-12);
+    close(r, 755.37, 1e-12);
+    for &(muf, mur, fd) in &[(0.5, 0.8, 100.0), (-0.3, 0.9, 0.0), (0.9, -0.2, 300.0), (0.0, 0.0, 10.0)] {
+        let lt = b.solve_load_transfer(muf, mur, fd);
+        assert_eq!(lt.lift_off, LiftOff::None);
+        // the loop closes: S from the forces reproduces the loads, and m·dv/dt balances
+        let s = fd + b.grade_force() + b.mass_kg * lt.accel_m_s2;
+        close(b.n * (lt.fx_front_n + lt.fx_rear_n), s, 1e-12);
+        let (f, r) = b.normal_loads(s);
+        close(lt.fz_front_n, f, 1e-12);
+        close(lt.fz_rear_n, r, 1e-12);
+        close(lt.fx_front_n, muf * f + 0.0, 1e-12_f64.max(1e-12));
+        close(lt.fz_front_n + lt.fz_rear_n, b.normal_weight() / b.n, 1e-12);
+    }
+}
+
+#[test]
+fn body_wheelie_and_stoppie() {
+    let b = Body::new(&BodyParams {
+        cg_height_m: 2.0,
+        ..Default::default()
+    });
+    // μr = 1, μf = 0: S = 1.4·W → Fzf = (−2·1.4 + 1.6)·W/3 < 0: wheelie, rear carries W
+    let lt = b.solve_load_transfer(0.0, 1.0, 0.0);
+    assert_eq!(lt.lift_off, LiftOff::Front);
+    assert_eq!(lt.fz_front_n, 0.0);
+    close(lt.fz_rear_n, b.normal_weight(), 1e-12);
+    close(lt.accel_m_s2, 9.81, 1e-12);
+    // hard front braking μf = −1: stoppie, front carries W and decelerates at g
+    let lt = b.solve_load_transfer(-1.0, 0.0, 0.0);
+    assert_eq!(lt.lift_off, LiftOff::Rear);
+    close(lt.accel_m_s2, -9.81, 1e-12);
+}
+
+fn dry() -> motodyn::chassis::tire::MagicFormula {
+    Surface::named("dry").unwrap().coefficients
+}
+
+#[test]
+fn tire_magic_formula_values() {
+    let mf = dry();
+    assert_eq!(mf.friction_coefficient(0.0), 0.0);
+    // κ = −1: z = −10, 0.03·z + 0.97·atan z = −1.7270, 1.9·atan(−1.7270) = −1.9872 → −0.91452
+    near(mf.friction_coefficient(-1.0), -0.914_522, 1e-6);
+    let wet = Surface::named("wet").unwrap().coefficients;
+    near(wet.friction_coefficient(-1.0), -0.637_175, 1e-6);
+    // slope at κ = 0 is B·C·D: the wet curve of spec §2 is stiffer than the dry one
+    let slope = |m: &motodyn::chassis::tire::MagicFormula| m.friction_coefficient(1e-7) / 1e-7;
+    near(slope(&mf), 19.0, 1e-4);
+    near(slope(&wet), 12.0 * 2.3 * 0.82, 1e-4);
+    // the peak is D where C·atan(x) = π/2, i.e. 0.03·z + 0.97·atan z = tan(π/3.8), z = 10κ
+    let (k, mu) = mf.peak();
+    near(mu, 1.0, 1e-12);
+    let z = 10.0 * k;
+    near(0.03 * z + 0.97 * z.atan(), (std::f64::consts::PI / 3.8).tan(), 1e-6);
+    assert!((0.17..0.19).contains(&k), "dry peak near κ = 0.181, got {k}");
+    // zero load: no force
+    assert_eq!(longitudinal_force(&mf, 0.0, 0.2), 0.0);
+    assert_eq!(longitudinal_force(&mf, -5.0, 0.2), 0.0);
+    close(longitudinal_force(&mf, 1000.0, k), 1000.0, 1e-12);
+}
+
+#[test]
+fn tire_slip_laws() {
+    let t = Tire::new(&TireParams::default());
+    // above vth: (r·ω − vx)/|vx|
+    close(t.slip_ratio(110.0 / 3.0, 10.0), 0.1, 1e-12);
+    // braking: locked wheel is −1
+    close(t.slip_ratio(0.0, 10.0), -1.0, 1e-12);
+    // below vth: 2·(r·ω − vx)/(vth + vx²/vth); vx = 0.05, r·ω = 0.1 → 2·0.05/0.125 = 0.8
+    close(t.slip_ratio(0.1 / 0.3, 0.05), 0.8, 1e-12);
+    // continuous at vth
+    close(t.slip_ratio(1.0, 0.1), (0.3 - 0.1) / 0.1, 1e-12);
+    // the paper's spike: wheels at 800/(2·4) rpm, vehicle at rest → 2·r·ω/vth = 62.83
+    near(t.slip_ratio(rpm_to_rad_s(100.0), 0.0), 62.831_853, 1e-6);
+}
+
+#[test]
+fn tire_rolling_resistance_and_relaxation() {
+    let t = Tire::new(&TireParams {
+        rolling_resistance_coefficient: 0.015,
+        relaxation_length_m: 0.5,
+        ..Default::default()
+    });
+    // r·Crr·Fz = 0.3·0.015·1000 = 4.5 N·m, sign of vx
+    close(t.rolling_resistance_torque(1000.0, 1.0), 4.5, 1e-12);
+    close(t.rolling_resistance_torque(1000.0, -1.0), -4.5, 1e-12);
+    assert_eq!(t.rolling_resistance_torque(1000.0, 0.0), 0.0);
+    // σ·dκ'/dt = (r·ω − vx) − |vx|·κ': r·ω − vx = 1, κ' = 0 → 1/0.5
+    close(t.lagged_slip_rate(0.0, 11.0 / 0.3, 10.0), 2.0, 1e-12);
+    // steady state equals the slip ratio
+    let k = t.slip_ratio(11.0 / 0.3, 10.0);
+    near(t.lagged_slip_rate(k, 11.0 / 0.3, 10.0), 0.0, 1e-12);
+}
+
+#[test]
+fn battery_curve_passes_both_points() {
+    let b = Battery::new(&BatteryParams::default());
+    // β = (V1 − V0·x1)/(V1·(1 − x1)) with V1 = 0.9583·72, x1 = 0.5
+    near(b.beta, 0.9565, 1e-4);
+    close(b.open_circuit_voltage(1.0), 72.0, 1e-12);
+    close(b.open_circuit_voltage(0.5), 0.9583 * 72.0, 1e-12);
+    assert_eq!(b.open_circuit_voltage(0.0), 0.0);
+    close(b.terminal_voltage(1.0, 100.0), 67.0, 1e-12);
+    close(b.soc(60.0 * 3600.0), 1.0, 1e-12);
+    close(b.soc(30.0 * 3600.0), 0.5, 1e-12);
+    assert_eq!(b.soc(-1.0), 0.0);
+}
+
+#[test]
+fn pwm_bridge_and_motor() {
+    let p = Pwm::new(&PwmParams::default());
+    close(p.duty(36.0), 0.5, 1e-15);
+    assert_eq!(p.duty(80.0), 1.0);
+    assert_eq!(p.duty(-5.0), 0.0);
+    close(p.reference_voltage(0.25), 18.0, 1e-15);
+    let h = HBridge::new(&HBridgeParams::default());
+    close(h.output_voltage(0.5, 72.0, 100.0), 35.0, 1e-12);
+    close(h.input_current(0.5, 100.0), 50.0, 1e-15);
+    let m = DcMotor::new(&DcMotorParams::default());
+    close(m.back_emf(1000.0), 20.0, 1e-12);
+    close(m.torque(100.0), 2.0, 1e-12);
+    close(m.current_rate(72.0, 0.0, 0.0), 7.2e5, 1e-12);
+    // steady stall current V/Ra
+    near(m.current_rate(72.0, 72.0 / 0.05, 0.0), 0.0, 1e-6);
+}
+
+#[test]
+fn parameter_checks_name_the_key() {
+    let mut b = BodyParams {
+        mass_kg: -1.0,
+        ..Default::default()
+    };
+    b.cg_to_front_axle_m = -2.0;
+    b.cg_to_rear_axle_m = 1.0;
+    let errs = b.check("body").errors;
+    let keys: Vec<&str> = errs.iter().map(|e| e.key.as_str()).collect();
+    assert!(keys.contains(&"body.mass_kg"), "{keys:?}");
+    assert!(keys.contains(&"body.cg_to_rear_axle_m"), "{keys:?}");
+    let p = PwmParams {
+        min_reference_voltage_v: 72.0,
+        max_reference_voltage_v: 10.0,
+    };
+    assert_eq!(p.check("pwm").errors[0].key, "pwm.max_reference_voltage_v");
+    let mut c = TorqueConverterParams::default();
+    c.speed_ratio[3] = 0.55;
+    assert_eq!(c.check("torque_converter").errors[0].key, "torque_converter.speed_ratio[3]");
+    c = TorqueConverterParams::default();
+    c.torque_ratio.pop();
+    assert_eq!(c.check("torque_converter").errors[0].key, "torque_converter.torque_ratio");
+}

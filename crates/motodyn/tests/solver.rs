@@ -1,0 +1,118 @@
+//! The RODAS4 integrator against closed-form solutions.
+
+use motodyn::chassis::body::{Body, BodyParams};
+use motodyn::solver::{OdeSystem, Rodas4, SolverOptions};
+
+/// Prothero–Robinson: y' = λ·(y − cos t) − sin t, exact y = cos t for y(0) = 1.
+struct ProtheroRobinson {
+    lambda: f64,
+}
+
+impl OdeSystem for ProtheroRobinson {
+    fn dyn_dim(&self) -> usize {
+        1
+    }
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = self.lambda * (y[0] - t.cos()) - t.sin();
+        // quadrature: z' = y, exact z = sin t
+        dy[1] = y[0];
+    }
+    fn autonomous(&self) -> bool {
+        false
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+}
+
+fn max_dense_error(lambda: f64, rtol: f64) -> (f64, f64, usize) {
+    let sys = ProtheroRobinson { lambda };
+    let solver = Rodas4::new(SolverOptions {
+        rtol,
+        ..Default::default()
+    });
+    let mut err_y: f64 = 0.0;
+    let mut err_z: f64 = 0.0;
+    let mut buf = [0.0; 2];
+    let stats = solver
+        .integrate(&sys, 0.0, &[1.0, 0.0], 10.0, |s| {
+            for j in 0..=8 {
+                let t = s.t0 + s.h * j as f64 / 8.0;
+                s.interpolate(t, &mut buf);
+                err_y = err_y.max((buf[0] - t.cos()).abs());
+                err_z = err_z.max((buf[1] - t.sin()).abs());
+            }
+            true
+        })
+        .unwrap();
+    (err_y, err_z, stats.steps)
+}
+
+#[test]
+fn stiff_prothero_robinson_is_accurate_with_few_steps() {
+    // λ = −1e6: an explicit method would need ~1e6 steps over 10 s
+    let (ey, ez, steps) = max_dense_error(-1e6, 1e-6);
+    assert!(ey < 3e-5, "dense-output error {ey:e}");
+    assert!(ez < 1e-5, "quadrature error {ez:e}");
+    assert!(steps < 300, "{steps} steps");
+}
+
+#[test]
+fn error_falls_with_tolerance() {
+    let (e6, _, n6) = max_dense_error(-10.0, 1e-6);
+    let (e9, _, n9) = max_dense_error(-10.0, 1e-9);
+    assert!(e6 < 5e-5, "{e6:e}");
+    assert!(e9 < e6 / 50.0, "rtol 1e-9 error {e9:e} vs 1e-6 error {e6:e}");
+    // order 4: 1000× tighter tolerance needs about 1000^(1/4) ≈ 5.6× more steps
+    let ratio = n9 as f64 / n6 as f64;
+    assert!((3.0..10.0).contains(&ratio), "step ratio {ratio}");
+}
+
+/// A body coasting against drag only: m·dv/dt = −½·Cd·ρ·A·v².
+struct Coast(Body);
+
+impl OdeSystem for Coast {
+    fn dyn_dim(&self) -> usize {
+        1
+    }
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -self.0.drag_force(y[0]) / self.0.mass_kg;
+        dy[1] = y[0];
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+}
+
+#[test]
+fn coasting_body_follows_closed_form() {
+    let body = Body::new(&BodyParams::default());
+    let k = body.drag_factor_kg_m / body.mass_kg;
+    let v0 = 30.0;
+    let solver = Rodas4::new(SolverOptions {
+        rtol: 1e-8,
+        ..Default::default()
+    });
+    let mut worst: f64 = 0.0;
+    let mut buf = [0.0; 2];
+    solver
+        .integrate(&Coast(body), 0.0, &[v0, 0.0], 60.0, |s| {
+            for j in 0..=4 {
+                let t = s.t0 + s.h * j as f64 / 4.0;
+                s.interpolate(t, &mut buf);
+                // v = v0/(1 + k·v0·t), x = ln(1 + k·v0·t)/k
+                let v = v0 / (1.0 + k * v0 * t);
+                let x = (1.0 + k * v0 * t).ln() / k;
+                worst = worst.max(((buf[0] - v) / v).abs()).max(((buf[1] - x) / x.max(1.0)).abs());
+            }
+            true
+        })
+        .unwrap();
+    assert!(worst < 1e-7, "relative error {worst:e}");
+}

@@ -1,0 +1,6 @@
+//! Integration tests of the motodyn library: one binary, one module per theme.
+
+mod assembly;
+mod common;
+mod components;
+mod solver;
