@@ -23,7 +23,17 @@ fn text(o: &Output) -> String {
 fn run_writes_timeseries_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let o = motodyn(
-        &["run", "--preset", "paper-icem", "--surface", "wet", "--out", "out", "--duration", "3"],
+        &[
+            "run",
+            "--preset",
+            "paper-icem",
+            "--surface",
+            "wet",
+            "--out",
+            "out",
+            "--duration",
+            "3",
+        ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -47,8 +57,10 @@ fn run_writes_timeseries_and_summary() {
     assert_eq!(rows.len(), 301, "0 to 3 s every 0.01 s");
     let last: Vec<&str> = rows[300].split(',').collect();
     assert_eq!(last[0], "3");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap()).unwrap();
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
     for key in [
         "final_speed_km_per_h",
         "max_speed_km_per_h",
@@ -67,7 +79,10 @@ fn run_writes_timeseries_and_summary() {
     let speed_col = header.iter().position(|c| *c == "speed_km_per_h").unwrap();
     let v_last: f64 = last[speed_col].parse().unwrap();
     assert!((json["final_speed_km_per_h"].as_f64().unwrap() - v_last).abs() < 1e-9);
-    assert!(json["time_to_100_km_per_h_s"].is_null(), "never reached in 3 s");
+    assert!(
+        json["time_to_100_km_per_h_s"].is_null(),
+        "never reached in 3 s"
+    );
     assert!(json["solver"]["steps"].as_u64().unwrap() > 10);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("speed at end"), "{out}");
@@ -76,7 +91,18 @@ fn run_writes_timeseries_and_summary() {
 #[test]
 fn em_preset_reports_motor_columns() {
     let dir = tempfile::tempdir().unwrap();
-    let o = motodyn(&["run", "--preset", "paper-em", "--out", "o", "--duration", "1"], dir.path());
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-em",
+            "--out",
+            "o",
+            "--duration",
+            "1",
+        ],
+        dir.path(),
+    );
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(dir.path().join("o/timeseries.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -90,7 +116,10 @@ fn bad_input_exits_2_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     for (args, needle) in [
         (vec!["run", "--preset", "nope", "--out", "o"], "paper-icem"),
-        (vec!["run", "--surface", "mud", "--out", "o"], "dry, wet, snow, ice"),
+        (
+            vec!["run", "--surface", "mud", "--out", "o"],
+            "dry, wet, snow, ice",
+        ),
         (vec!["run", "--duration", "-1", "--out", "o"], "--duration"),
         (vec!["run", "--rtol", "NaN", "--out", "o"], "--rtol"),
     ] {
@@ -110,7 +139,10 @@ fn existing_output_is_not_clobbered_without_force() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--force"));
     assert!(!dir.path().join("o/timeseries.csv").exists());
-    let o = motodyn(&["run", "--out", "o", "--duration", "0.5", "--force"], dir.path());
+    let o = motodyn(
+        &["run", "--out", "o", "--duration", "0.5", "--force"],
+        dir.path(),
+    );
     assert!(o.status.success(), "{}", text(&o));
     assert!(dir.path().join("o/timeseries.csv").exists());
 }

@@ -61,7 +61,11 @@ fn energy_balance_closes_with_every_option_on() {
             p.layout = DriveLayout::Rear;
             let r = run_params(&p, &opts(1e-6));
             let e = &r.summary.energy;
-            assert!(e.relative_residual < 1e-5, "{name} {placement}: residual {:e}", e.relative_residual);
+            assert!(
+                e.relative_residual < 1e-5,
+                "{name} {placement}: residual {:e}",
+                e.relative_residual
+            );
             assert!(e.gear_j > 0.0 && e.rolling_resistance_j > 0.0 && e.grade_j > 0.0);
         }
     }
@@ -80,7 +84,11 @@ fn load_transfer_identity_at_every_output_step() {
             },
         );
         let m = p.body.mass_kg;
-        let (a, b, h) = (p.body.cg_to_front_axle_m, p.body.cg_to_rear_axle_m, p.body.cg_height_m);
+        let (a, b, h) = (
+            p.body.cg_to_front_axle_m,
+            p.body.cg_to_rear_axle_m,
+            p.body.cg_height_m,
+        );
         let w = m * p.body.gravity_m_s2;
         for s in &r.samples {
             let o = &s.obs;
@@ -114,7 +122,10 @@ fn converges_between_tolerances() {
                 // relative to the speed, floored at 1 % of the top speed (t ≈ 0 has v ≈ 0)
                 worst = worst.max((v6 - v10).abs() / v10.abs().max(0.01 * vmax));
             }
-            assert!(worst < 1e-5, "{name} {surface}: speed differs by {worst:e} relative");
+            assert!(
+                worst < 1e-5,
+                "{name} {surface}: speed differs by {worst:e} relative"
+            );
         }
     }
 }
@@ -125,7 +136,14 @@ fn paper_initial_slip_spike() {
     let expected = 2.0 * 0.3 * rpm_to_rad_s(100.0) / 0.1;
     near(expected, 62.83, 5e-3);
     for surface in ["dry", "wet"] {
-        let r = run("paper-icem", surface, &RunOptions { duration_s: 0.5, ..opts(1e-6) });
+        let r = run(
+            "paper-icem",
+            surface,
+            &RunOptions {
+                duration_s: 0.5,
+                ..opts(1e-6)
+            },
+        );
         let s0 = &r.samples[0];
         near(s0.obs.slip_front, expected, 1e-9);
         near(s0.obs.slip_rear, expected, 1e-9);
@@ -172,7 +190,10 @@ fn lower_friction_roads_cover_less_distance() {
         } else {
             // the EM never asks for more than ~0.04 slip, where the wet curve of spec §2 is
             // the stiffer one (B·C·D 22.6 vs 19.0): wet is within 1 % of dry, not below it
-            assert!((wet - dry).abs() < 0.01 * dry, "{name}: dry {dry} wet {wet}");
+            assert!(
+                (wet - dry).abs() < 0.01 * dry,
+                "{name}: dry {dry} wet {wet}"
+            );
         }
     }
 }

@@ -8,13 +8,20 @@ use motodyn::vehicle::{ModelParams, Vehicle};
 #[track_caller]
 pub fn close(a: f64, b: f64, tol: f64) {
     let err = (a - b).abs();
-    assert!(err <= tol * b.abs().max(1e-300), "{a} vs {b}: error {err:e} > {tol:e} relative");
+    assert!(
+        err <= tol * b.abs().max(1e-300),
+        "{a} vs {b}: error {err:e} > {tol:e} relative"
+    );
 }
 
 /// Assert `|a − b| ≤ tol`.
 #[track_caller]
 pub fn near(a: f64, b: f64, tol: f64) {
-    assert!((a - b).abs() <= tol, "{a} vs {b}: |diff| = {:e} > {tol:e}", (a - b).abs());
+    assert!(
+        (a - b).abs() <= tol,
+        "{a} vs {b}: |diff| = {:e} > {tol:e}",
+        (a - b).abs()
+    );
 }
 
 /// Run a parameter set.

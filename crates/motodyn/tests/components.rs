@@ -26,7 +26,11 @@ fn engine_full_throttle_torque_matches_eqs_2_3() {
     let tpp = 173.623_574_282_067_66;
     close(e.full_throttle_torque(rpm_to_rad_s(5500.0)), tpp, 1e-12);
     // w = 0.5: p1 + p2/2 − p3/4 = 1.25
-    close(e.full_throttle_torque(rpm_to_rad_s(2750.0)), 1.25 * tpp, 1e-12);
+    close(
+        e.full_throttle_torque(rpm_to_rad_s(2750.0)),
+        1.25 * tpp,
+        1e-12,
+    );
     // power at Ω0 is Pmax (eq. 4) and is stationary there (eq. 5)
     let w0 = rpm_to_rad_s(5500.0);
     close(e.full_throttle_torque(w0) * w0, 1e5, 1e-12);
@@ -41,13 +45,25 @@ fn engine_fades_at_stall_and_above_max_speed() {
     // stall 200 rpm, threshold 20 rpm: full torque at 200, half at 190, none at/below 180
     let t = |rpm: f64| e.torque(rpm_to_rad_s(rpm), 1.0);
     close(t(200.0), e.full_throttle_torque(rpm_to_rad_s(200.0)), 1e-12);
-    close(t(190.0), 0.5 * e.full_throttle_torque(rpm_to_rad_s(190.0)), 1e-9);
+    close(
+        t(190.0),
+        0.5 * e.full_throttle_torque(rpm_to_rad_s(190.0)),
+        1e-9,
+    );
     near(t(180.0), 0.0, 1e-9);
     assert_eq!(t(0.0), 0.0);
     assert_eq!(t(-100.0), 0.0);
     // max 7000 rpm: full at 7000, half at 7010, none from 7020 on
-    close(t(7000.0), e.full_throttle_torque(rpm_to_rad_s(7000.0)), 1e-12);
-    close(t(7010.0), 0.5 * e.full_throttle_torque(rpm_to_rad_s(7010.0)), 1e-9);
+    close(
+        t(7000.0),
+        e.full_throttle_torque(rpm_to_rad_s(7000.0)),
+        1e-12,
+    );
+    close(
+        t(7010.0),
+        0.5 * e.full_throttle_torque(rpm_to_rad_s(7010.0)),
+        1e-9,
+    );
     near(t(7020.0), 0.0, 1e-9);
     assert_eq!(t(9000.0), 0.0);
     // throttle scales linearly; lag rate (1 − 0)/0.2 s
@@ -61,7 +77,10 @@ fn engine_coefficients_must_satisfy_eqs_4_5() {
         kind: EngineKind::Diesel,
         ..Default::default()
     };
-    assert!(p.check("engine").errors.is_empty(), "diesel p satisfies eqs 4-5");
+    assert!(
+        p.check("engine").errors.is_empty(),
+        "diesel p satisfies eqs 4-5"
+    );
     p.kind = EngineKind::Custom;
     p.power_coefficients = [1.0, 1.0, 0.5];
     let errs = p.check("engine").errors;
@@ -171,7 +190,12 @@ fn body_static_loads_and_load_transfer_identity() {
     let (f, r) = b.normal_loads(0.0);
     close(f, 863.28, 1e-12);
     close(r, 755.37, 1e-12);
-    for &(muf, mur, fd) in &[(0.5, 0.8, 100.0), (-0.3, 0.9, 0.0), (0.9, -0.2, 300.0), (0.0, 0.0, 10.0)] {
+    for &(muf, mur, fd) in &[
+        (0.5, 0.8, 100.0),
+        (-0.3, 0.9, 0.0),
+        (0.9, -0.2, 300.0),
+        (0.0, 0.0, 10.0),
+    ] {
         let lt = b.solve_load_transfer(muf, mur, fd);
         assert_eq!(lt.lift_off, LiftOff::None);
         // the loop closes: S from the forces reproduces the loads, and m·dv/dt balances
@@ -223,8 +247,15 @@ fn tire_magic_formula_values() {
     let (k, mu) = mf.peak();
     near(mu, 1.0, 1e-12);
     let z = 10.0 * k;
-    near(0.03 * z + 0.97 * z.atan(), (std::f64::consts::PI / 3.8).tan(), 1e-6);
-    assert!((0.17..0.19).contains(&k), "dry peak near κ = 0.181, got {k}");
+    near(
+        0.03 * z + 0.97 * z.atan(),
+        (std::f64::consts::PI / 3.8).tan(),
+        1e-6,
+    );
+    assert!(
+        (0.17..0.19).contains(&k),
+        "dry peak near κ = 0.181, got {k}"
+    );
     // zero load: no force
     assert_eq!(longitudinal_force(&mf, 0.0, 0.2), 0.0);
     assert_eq!(longitudinal_force(&mf, -5.0, 0.2), 0.0);
@@ -315,8 +346,14 @@ fn parameter_checks_name_the_key() {
     assert_eq!(p.check("pwm").errors[0].key, "pwm.max_reference_voltage_v");
     let mut c = TorqueConverterParams::default();
     c.speed_ratio[3] = 0.55;
-    assert_eq!(c.check("torque_converter").errors[0].key, "torque_converter.speed_ratio[3]");
+    assert_eq!(
+        c.check("torque_converter").errors[0].key,
+        "torque_converter.speed_ratio[3]"
+    );
     c = TorqueConverterParams::default();
     c.torque_ratio.pop();
-    assert_eq!(c.check("torque_converter").errors[0].key, "torque_converter.torque_ratio");
+    assert_eq!(
+        c.check("torque_converter").errors[0].key,
+        "torque_converter.torque_ratio"
+    );
 }

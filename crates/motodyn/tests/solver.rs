@@ -65,7 +65,10 @@ fn error_falls_with_tolerance() {
     let (e6, _, n6) = max_dense_error(-10.0, 1e-6);
     let (e9, _, n9) = max_dense_error(-10.0, 1e-9);
     assert!(e6 < 5e-5, "{e6:e}");
-    assert!(e9 < e6 / 50.0, "rtol 1e-9 error {e9:e} vs 1e-6 error {e6:e}");
+    assert!(
+        e9 < e6 / 50.0,
+        "rtol 1e-9 error {e9:e} vs 1e-6 error {e6:e}"
+    );
     // order 4: 1000× tighter tolerance needs about 1000^(1/4) ≈ 5.6× more steps
     let ratio = n9 as f64 / n6 as f64;
     assert!((3.0..10.0).contains(&ratio), "step ratio {ratio}");
@@ -109,7 +112,9 @@ fn coasting_body_follows_closed_form() {
                 // v = v0/(1 + k·v0·t), x = ln(1 + k·v0·t)/k
                 let v = v0 / (1.0 + k * v0 * t);
                 let x = (1.0 + k * v0 * t).ln() / k;
-                worst = worst.max(((buf[0] - v) / v).abs()).max(((buf[1] - x) / x.max(1.0)).abs());
+                worst = worst
+                    .max(((buf[0] - v) / v).abs())
+                    .max(((buf[1] - x) / x.max(1.0)).abs());
             }
             true
         })
