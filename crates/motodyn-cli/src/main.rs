@@ -3,9 +3,11 @@
 //! Exit codes: 0 success, 1 simulation failure (rows computed so far are kept and flagged
 //! incomplete), 2 usage or input error (nothing written).
 
+mod files;
 mod run;
 
 use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Longitudinal dynamics of ICE and electric motorcycles on dry, wet, snowy and icy roads.
@@ -14,7 +16,7 @@ use std::process::ExitCode;
     name = "motodyn",
     version,
     about,
-    after_help = "Exit codes: 0 success, 1 simulation failure (partial results flagged incomplete), 2 usage or input error (nothing written)."
+    after_help = "Exit codes:\n  0  success\n  1  simulation failure (rows computed so far are kept, summary says \"complete\": false)\n  2  usage or input error (nothing is written)"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -23,8 +25,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate one case and write timeseries.csv and summary.json.
+    /// Simulate one case: timeseries.csv, summary.json and figures in --out.
     Run(run::RunArgs),
+    /// Check a scenario file and report every problem at once (exit 2 if any).
+    Validate {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Override a parameter, as in `run` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// List the built-in presets and surfaces.
     Presets,
 }
@@ -48,8 +58,9 @@ fn main() -> ExitCode {
     };
     let res = match cli.command {
         Command::Run(a) => run::run(&a),
+        Command::Validate { file, set } => run::validate(&file, &set),
         Command::Presets => {
-            for (name, desc) in motodyn::presets::PRESETS {
+            for (name, desc) in motodyn::presets::list() {
                 println!("{name:<12} {desc}");
             }
             println!("surfaces: {}", motodyn::road::SURFACE_NAMES.join(", "));

@@ -1,178 +1,298 @@
-//! `motodyn run`.
+//! `motodyn run` and `motodyn validate`.
 
+use crate::files::Staging;
 use crate::CliError;
 use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use motodyn::error::ParamErrors;
 use motodyn::output::{summary_table, TimeSeriesWriter};
-use motodyn::presets::preset;
-use motodyn::simulate::{simulate, RunOptions};
-use motodyn::vehicle::{DriveLayout, InitialCondition, Vehicle};
+use motodyn::scenario::{self, Scenario};
+use motodyn::simulate::simulate_streaming;
+use motodyn::vehicle::Vehicle;
 use std::fs;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// Built-in preset (see `motodyn presets`).
-    #[arg(long, default_value = "paper-icem")]
-    preset: String,
-    /// Road surface: dry, wet, snow or ice.
-    #[arg(long, default_value = "dry")]
-    surface: String,
+    /// Scenario file (TOML); without it, --preset is used.
+    scenario: Option<PathBuf>,
+    /// Built-in preset (see `motodyn presets`) when no scenario file is given.
+    #[arg(long, conflicts_with = "scenario")]
+    preset: Option<String>,
+    /// Road surface: dry, wet, snow or ice (same as --set surface=NAME).
+    #[arg(long)]
+    surface: Option<String>,
+    /// Override any parameter with the key names of the scenario files, e.g.
+    /// --set body.mass_kg=200 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Output directory (created; must be empty or absent unless --force).
     #[arg(long)]
     out: PathBuf,
-    /// Simulated time, s.
+    /// Simulated time, s (same as --set run.duration_s=...).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Relative tolerance of the integrator.
+    /// Relative tolerance of the integrator (same as --set run.rtol=...).
     #[arg(long, allow_negative_numbers = true)]
     rtol: Option<f64>,
-    /// Drive layout: differential, rear or front.
-    #[arg(long, value_parser = ["differential", "rear", "front"])]
+    /// Drive layout: differential, rear or front (same as --set layout=...).
+    #[arg(long)]
     layout: Option<String>,
-    /// Initial condition: paper or rest.
-    #[arg(long, value_parser = ["paper", "rest"])]
+    /// Initial condition: paper or rest (same as --set initial_condition=...).
+    #[arg(long)]
     initial_condition: Option<String>,
-    /// Overwrite files in an existing output directory.
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
     #[arg(long)]
     force: bool,
+    /// Do not draw the figures.
+    #[arg(long)]
+    no_plots: bool,
 }
 
-/// Write `bytes` to `path` atomically (temporary name in the same directory, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let tmp = path.with_extension("tmp~");
-    let res = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    res.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        CliError::Input(format!("cannot write {}: {e}", path.display()))
+/// Flags that are shorthands for keys, for error messages.
+const FLAG_KEYS: [(&str, &str); 5] = [
+    ("--surface", "surface"),
+    ("--duration", "run.duration_s"),
+    ("--rtol", "run.rtol"),
+    ("--layout", "layout"),
+    ("--initial-condition", "initial_condition"),
+];
+
+fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
+    let lines: Vec<String> = errors
+        .0
+        .iter()
+        .map(|e| {
+            let flag = FLAG_KEYS
+                .iter()
+                .find(|(f, k)| *k == e.key && flags_used.contains(f))
+                .map(|(f, _)| format!(" (from {f})"))
+                .unwrap_or_default();
+            format!("{source}: {e}{flag}")
+        })
+        .collect();
+    lines.join("\n")
+}
+
+fn read_file(path: &Path) -> Result<String, CliError> {
+    let bytes = fs::read(path)
+        .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
+    String::from_utf8(bytes).map_err(|e| {
+        CliError::Input(format!(
+            "{}: not UTF-8 text (invalid byte at offset {}); scenario files are UTF-8 TOML",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
     })
 }
 
-fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), CliError> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(CliError::Input(format!(
-                "--out {}: exists and is not a directory",
-                dir.display()
-            )));
+fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
+    let mut overrides = Vec::new();
+    let mut flags = Vec::new();
+    let mut add = |flag: &'static str, key: &str, v: Option<String>| {
+        if let Some(v) = v {
+            overrides.push(format!("{key}={v}"));
+            flags.push(flag);
         }
-        let non_empty = fs::read_dir(dir)
-            .map_err(|e| CliError::Input(format!("--out {}: {e}", dir.display())))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            return Err(CliError::Input(format!(
-                "--out {}: directory is not empty; pass --force to overwrite",
-                dir.display()
-            )));
+    };
+    add(
+        "--surface",
+        "surface",
+        a.surface.as_ref().map(|s| format!("{s:?}")),
+    );
+    add(
+        "--duration",
+        "run.duration_s",
+        a.duration.map(|d| format!("{d:?}")),
+    );
+    add("--rtol", "run.rtol", a.rtol.map(|d| format!("{d:?}")));
+    add(
+        "--layout",
+        "layout",
+        a.layout.as_ref().map(|s| format!("{s:?}")),
+    );
+    add(
+        "--initial-condition",
+        "initial_condition",
+        a.initial_condition.as_ref().map(|s| format!("{s:?}")),
+    );
+    overrides.extend(a.set.iter().cloned());
+    let (res, source, label) = match &a.scenario {
+        Some(path) => {
+            let text = read_file(path)?;
+            let label = path
+                .file_stem()
+                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
+            (
+                scenario::parse(&text, &overrides),
+                path.display().to_string(),
+                label,
+            )
+        }
+        None => {
+            let name = a.preset.clone().unwrap_or_else(|| "paper-icem".into());
+            (
+                scenario::from_preset(&name, &overrides),
+                format!("preset {name}"),
+                name,
+            )
+        }
+    };
+    res.map(|s| (s, label))
+        .map_err(|e| CliError::Input(describe(&e, &flags, &source)))
+}
+
+pub fn validate(path: &Path, set: &[String]) -> Result<(), CliError> {
+    let text = read_file(path)?;
+    match scenario::parse(&text, set) {
+        Ok(s) => {
+            println!(
+                "{}: ok ({} on {}, {} layout, {} s)",
+                path.display(),
+                match s.params.powertrain {
+                    motodyn::vehicle::PowertrainKind::Icem => "ICEM",
+                    motodyn::vehicle::PowertrainKind::Em => "EM",
+                },
+                s.params.surface.name,
+                s.params.layout.name(),
+                s.run.duration_s
+            );
+            Ok(())
+        }
+        Err(e) => {
+            let n = e.0.len();
+            Err(CliError::Input(format!(
+                "{} problem{} found\n{}",
+                n,
+                if n == 1 { "" } else { "s" },
+                describe(&e, &[], &path.display().to_string())
+            )))
         }
     }
-    Ok(())
+}
+
+fn progress(duration_s: f64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some((duration_s * 1000.0) as u64),
+        ProgressDrawTarget::hidden(),
+    );
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {msg} simulated, ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
 }
 
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
-    let mut params = preset(&a.preset, &a.surface).map_err(CliError::Input)?;
-    if let Some(l) = &a.layout {
-        params.layout = match l.as_str() {
-            "rear" => DriveLayout::Rear,
-            "front" => DriveLayout::Front,
-            _ => DriveLayout::Differential,
-        };
-    }
-    if let Some(ic) = &a.initial_condition {
-        params.initial_condition = if ic == "rest" {
-            InitialCondition::Rest
-        } else {
-            InitialCondition::Paper
-        };
-    }
-    let mut opts = RunOptions::default();
-    if let Some(d) = a.duration {
-        opts.duration_s = d;
-    }
-    if let Some(r) = a.rtol {
-        opts.rtol = r;
-    }
-    let mut errors = Vec::new();
-    if let Err(e) = opts.check("run").finish() {
-        errors.extend(e.0.into_iter().map(|e| {
-            let flag = match e.key.as_str() {
-                "run.duration_s" => "--duration",
-                "run.rtol" => "--rtol",
-                _ => "run",
-            };
-            format!("{flag} {}: expected {}", e.value, e.expected)
-        }));
-    }
-    let vehicle = match Vehicle::new(&params) {
-        Ok(v) => Some(v),
-        Err(e) => {
-            errors.extend(e.0.iter().map(|e| e.to_string()));
-            None
+    let (sc, label) = load(a)?;
+    let vehicle =
+        Vehicle::new(&sc.params).map_err(|e| CliError::Input(describe(&e, &[], "scenario")))?;
+    let staging = Staging::new(&a.out, a.force)?;
+    let result = (|| -> Result<Option<String>, CliError> {
+        let file = fs::File::create(staging.path("timeseries.csv"))
+            .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+        let mut writer = TimeSeriesWriter::new(sc.params.powertrain, BufWriter::new(file))
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        let mut rows = Vec::new();
+        let mut write_error = None;
+        let bar = progress(sc.run.duration_s);
+        let start = Instant::now();
+        let mut shown = false;
+        let outcome = simulate_streaming(&vehicle, &sc.run, |s| {
+            if write_error.is_none() {
+                if let Err(e) = writer.write(s) {
+                    write_error = Some(e);
+                }
+            }
+            if !a.no_plots {
+                rows.push(*s);
+            }
+            if !shown && start.elapsed() > Duration::from_secs(1) {
+                bar.set_draw_target(ProgressDrawTarget::stderr());
+                shown = true;
+            }
+            bar.set_position((s.t * 1000.0) as u64);
+            bar.set_message(format!("{:.1} s", s.t));
+        });
+        bar.finish_and_clear();
+        if let Some(e) = write_error {
+            return Err(CliError::Input(format!("--out {}: {e}", a.out.display())));
         }
-    };
-    if !errors.is_empty() {
-        return Err(CliError::Input(errors.join("\n")));
-    }
-    let vehicle = vehicle.expect("checked above");
-    prepare_out_dir(&a.out, a.force)?;
-    let (samples, summary, failure) = match simulate(&vehicle, &opts) {
-        Ok(r) => (r.samples, r.summary, None),
-        Err(f) => (f.samples, f.summary, Some(f.error)),
-    };
-    fs::create_dir_all(&a.out)
-        .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
-    let mut w = TimeSeriesWriter::new(params.powertrain, BufWriter::new(Vec::new()))
-        .map_err(|e| CliError::Input(e.to_string()))?;
-    for s in &samples {
-        w.write(s).map_err(|e| CliError::Input(e.to_string()))?;
-    }
-    let csv = w
-        .finish()
-        .map_err(|e| CliError::Input(e.to_string()))?
-        .into_inner()
-        .map_err(|e| CliError::Input(e.to_string()))?;
-    let json = serde_json::to_string_pretty(&serde_json::json!({
-        "preset": a.preset,
-        "surface": params.surface.name,
-        "layout": params.layout.name(),
-        "initial_condition": params.initial_condition.name(),
-        "rtol": opts.rtol,
-        "output_interval_s": opts.output_interval_s,
-        "summary": summary,
-    }))
-    .map_err(|e| CliError::Input(e.to_string()))?;
-    // summary fields at top level for scripts, with the run metadata beside them
-    let mut value: serde_json::Value = serde_json::from_str(&json).expect("own JSON");
-    if let Some(obj) = value.as_object_mut() {
-        if let Some(serde_json::Value::Object(s)) = obj.remove("summary") {
+        writer
+            .finish()
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        let (summary, failure) = match outcome {
+            Ok(s) => (s, None),
+            Err(b) => {
+                let (e, s) = *b;
+                (s, Some(e))
+            }
+        };
+        let mut value = serde_json::json!({
+            "scenario": label,
+            "powertrain": sc.params.powertrain,
+            "surface": sc.params.surface.name,
+            "layout": sc.params.layout.name(),
+            "initial_condition": sc.params.initial_condition.name(),
+            "rtol": sc.run.rtol,
+            "output_interval_s": sc.run.output_interval_s,
+        });
+        if let (Some(obj), serde_json::Value::Object(s)) = (
+            value.as_object_mut(),
+            serde_json::to_value(&summary).expect("summary serialises"),
+        ) {
             obj.extend(s);
         }
-    }
-    let json = serde_json::to_string_pretty(&value).expect("own JSON") + "\n";
-    write_atomic(&a.out.join("timeseries.csv"), &csv)?;
-    write_atomic(&a.out.join("summary.json"), json.as_bytes())?;
-    println!(
-        "{} on {} ({} layout, {} start), {} s:",
-        a.preset,
-        params.surface.name,
-        params.layout.name(),
-        params.initial_condition.name(),
-        opts.duration_s
-    );
-    print!("{}", summary_table(&summary));
-    println!("wrote {}/timeseries.csv and summary.json", a.out.display());
-    match failure {
-        None => Ok(()),
-        Some(e) => Err(CliError::Simulation(format!(
-            "{e}; {} rows up to t = {} s kept, summary.json has \"complete\": false",
-            samples.len(),
-            summary.simulated_s
-        ))),
+        let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
+        staging.write("summary.json", json.as_bytes())?;
+        let params_toml =
+            toml::to_string(&sc.params).map_err(|e| CliError::Input(e.to_string()))?;
+        staging.write(
+            "parameters.toml",
+            format!(
+                "# every parameter of this run (format {})\nformat = 1\n{params_toml}",
+                scenario::FORMAT_VERSION
+            )
+            .as_bytes(),
+        )?;
+        if !a.no_plots && !rows.is_empty() {
+            motodyn::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
+                .map_err(|e| CliError::Input(e.to_string()))?;
+        }
+        println!(
+            "{label} on {} ({} layout, {} start), {} s:",
+            sc.params.surface.name,
+            sc.params.layout.name(),
+            sc.params.initial_condition.name(),
+            sc.run.duration_s
+        );
+        print!("{}", summary_table(&summary));
+        Ok(failure.map(|e| {
+            format!(
+                "{e}; rows up to t = {} s kept in timeseries.csv, summary.json has \"complete\": false",
+                summary.simulated_s
+            )
+        }))
+    })();
+    match result {
+        Ok(failure) => {
+            let files = staging.commit()?;
+            let names: Vec<String> = files
+                .iter()
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
+            println!("wrote {}: {}", a.out.display(), names.join(", "));
+            match failure {
+                None => Ok(()),
+                Some(msg) => Err(CliError::Simulation(msg)),
+            }
+        }
+        Err(e) => {
+            staging.abort();
+            Err(e)
+        }
     }
 }

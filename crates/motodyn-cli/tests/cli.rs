@@ -1,6 +1,6 @@
 //! Tests of the real `motodyn` binary, each in its own temporary directory.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn motodyn(args: &[&str], cwd: &Path) -> Output {
@@ -19,8 +19,30 @@ fn text(o: &Output) -> String {
     )
 }
 
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Width and height from a PNG's IHDR chunk, after checking the signature.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    assert_eq!(&b[12..16], b"IHDR");
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
 #[test]
-fn run_writes_timeseries_and_summary() {
+fn run_writes_timeseries_summary_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let o = motodyn(
         &[
@@ -37,7 +59,8 @@ fn run_writes_timeseries_and_summary() {
         dir.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
-    let csv = std::fs::read_to_string(dir.path().join("out/timeseries.csv")).unwrap();
+    let out = dir.path().join("out");
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     for col in [
@@ -57,10 +80,7 @@ fn run_writes_timeseries_and_summary() {
     assert_eq!(rows.len(), 301, "0 to 3 s every 0.01 s");
     let last: Vec<&str> = rows[300].split(',').collect();
     assert_eq!(last[0], "3");
-    let json: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
-    )
-    .unwrap();
+    let json = summary(&out);
     for key in [
         "final_speed_km_per_h",
         "max_speed_km_per_h",
@@ -75,7 +95,7 @@ fn run_writes_timeseries_and_summary() {
     ] {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
-    // the summary's final speed is the last row's speed
+    assert_eq!(json["surface"], "wet");
     let speed_col = header.iter().position(|c| *c == "speed_km_per_h").unwrap();
     let v_last: f64 = last[speed_col].parse().unwrap();
     assert!((json["final_speed_km_per_h"].as_f64().unwrap() - v_last).abs() < 1e-9);
@@ -84,8 +104,29 @@ fn run_writes_timeseries_and_summary() {
         "never reached in 3 s"
     );
     assert!(json["solver"]["steps"].as_u64().unwrap() > 10);
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("speed at end"), "{out}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("speed at end"));
+    // figures: PNG of the stated size and SVG beside each
+    assert_eq!(png_size(&out.join("speed.png")), (1200, 800));
+    assert_eq!(png_size(&out.join("slip.png")), (1200, 1100));
+    assert_eq!(png_size(&out.join("slip_speed_time_3d.png")), (1200, 800));
+    for (f, title) in [
+        ("speed.svg", "Vehicle speed"),
+        ("slip.svg", "Wheel slip ratio"),
+        ("slip_speed_time_3d.svg", "Slip ratio vs speed"),
+    ] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains(title), "{f}");
+    }
+    // the parameters of the run, as a scenario that reproduces it
+    let params = out.join("parameters.toml");
+    let o2 = motodyn(&["validate", params.to_str().unwrap()], dir.path());
+    assert!(o2.status.success(), "{}", text(&o2));
+    // no staging left behind
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .starts_with('.')));
 }
 
 #[test]
@@ -100,6 +141,7 @@ fn em_preset_reports_motor_columns() {
             "o",
             "--duration",
             "1",
+            "--no-plots",
         ],
         dir.path(),
     );
@@ -109,24 +151,116 @@ fn em_preset_reports_motor_columns() {
     for col in ["motor_speed_rpm", "current_a", "soc", "terminal_voltage_v"] {
         assert!(header.contains(col), "missing {col}");
     }
+    assert!(!dir.path().join("o/speed.png").exists(), "--no-plots");
 }
 
 #[test]
-fn bad_input_exits_2_and_writes_nothing() {
+fn every_shipped_scenario_runs() {
     let dir = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for e in std::fs::read_dir(scenarios_dir()).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+        let o = motodyn(
+            &["run", p.to_str().unwrap(), "--out", &name, "--no-plots"],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let s = summary(&dir.path().join(&name));
+        assert_eq!(s["complete"], true, "{name}");
+        assert!(s["final_speed_km_per_h"].as_f64().unwrap() > 10.0, "{name}");
+        let v = motodyn(&["validate", p.to_str().unwrap()], dir.path());
+        assert!(v.status.success(), "{name}: {}", text(&v));
+        n += 1;
+    }
+    assert!(n >= 4, "{n} scenarios");
+}
+
+#[test]
+fn set_changes_the_result_in_the_expected_direction() {
+    let dir = tempfile::tempdir().unwrap();
+    let speed = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--preset",
+            "paper-em",
+            "--out",
+            out,
+            "--duration",
+            "10",
+            "--no-plots",
+        ];
+        args.extend_from_slice(extra);
+        let o = motodyn(&args, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        summary(&dir.path().join(out))["distance_m"]
+            .as_f64()
+            .unwrap()
+    };
+    let base = speed("base", &[]);
+    let heavy = speed("heavy", &["--set", "body.mass_kg=160"]);
+    let uphill = speed(
+        "uphill",
+        &["--set", "body.grade_deg=3", "--set", "layout=rear"],
+    );
+    assert!(heavy < base, "heavier is slower: {heavy} vs {base}");
+    assert!(uphill < base, "uphill is slower: {uphill} vs {base}");
+}
+
+#[test]
+fn bad_input_exits_2_names_the_key_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "format = 1\n[body]\nmass_kg = -3\nmass_kgg = 1\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("binary.toml"), [0xff, 0xfe, 0x00, 0x41]).unwrap();
+    std::fs::create_dir(dir.path().join("empty")).unwrap();
     for (args, needle) in [
-        (vec!["run", "--preset", "nope", "--out", "o"], "paper-icem"),
+        (
+            vec!["run", "--preset", "nope", "--out", "o"],
+            "paper-icem, paper-em",
+        ),
         (
             vec!["run", "--surface", "mud", "--out", "o"],
             "dry, wet, snow, ice",
         ),
         (vec!["run", "--duration", "-1", "--out", "o"], "--duration"),
-        (vec!["run", "--rtol", "NaN", "--out", "o"], "--rtol"),
+        (vec!["run", "--rtol", "NaN", "--out", "o"], "run.rtol"),
+        (
+            vec!["run", "--set", "body.mass_kg=-1", "--out", "o"],
+            "body.mass_kg",
+        ),
+        (
+            vec!["run", "--set", "body.mass_kg=-1", "--out", "empty"],
+            "body.mass_kg",
+        ),
+        (
+            vec!["run", "--set", "tire.radius=0.3", "--out", "o"],
+            "tire.rolling_radius_m",
+        ),
+        (
+            vec!["run", "--set", "layout=sideways", "--out", "o"],
+            "differential, rear, front",
+        ),
+        (vec!["run", "bad.toml", "--out", "o"], "body.mass_kgg"),
+        (vec!["run", "missing.toml", "--out", "o"], "missing.toml"),
+        (vec!["run", "binary.toml", "--out", "o"], "not UTF-8"),
+        (vec!["validate", "bad.toml"], "2 problems"),
     ] {
         let o = motodyn(&args, dir.path());
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
         assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
         assert!(!dir.path().join("o").exists(), "{args:?} created output");
+        assert_eq!(
+            std::fs::read_dir(dir.path().join("empty")).unwrap().count(),
+            0,
+            "{args:?}"
+        );
     }
 }
 
@@ -145,13 +279,20 @@ fn existing_output_is_not_clobbered_without_force() {
     );
     assert!(o.status.success(), "{}", text(&o));
     assert!(dir.path().join("o/timeseries.csv").exists());
+    assert!(
+        dir.path().join("o/keep.txt").exists(),
+        "--force replaces only motodyn's files"
+    );
 }
 
 #[test]
-fn presets_lists_both() {
+fn presets_lists_both_and_help_documents_exit_codes() {
     let dir = tempfile::tempdir().unwrap();
     let o = motodyn(&["presets"], dir.path());
     assert!(o.status.success());
     let t = text(&o);
     assert!(t.contains("paper-icem") && t.contains("paper-em"), "{t}");
+    let h = motodyn(&["--help"], dir.path());
+    assert!(text(&h).contains("Exit codes"), "{}", text(&h));
+    assert_eq!(motodyn(&["frobnicate"], dir.path()).status.code(), Some(2));
 }

@@ -64,6 +64,15 @@ impl SimError {
     }
 }
 
+/// A number as people write it: `1e-12`, not `0.000000000001`.
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Collects parameter problems under a key prefix.
 #[derive(Debug, Default)]
 pub struct Check {
@@ -119,7 +128,7 @@ impl Check {
     /// Finite and within `[lo, hi]`.
     pub fn within(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
         if !(v.is_finite() && v >= lo && v <= hi) {
-            self.fail(name, v, &format!("a number in [{lo}, {hi}]"));
+            self.fail(name, v, &format!("a number in [{}, {}]", num(lo), num(hi)));
         }
     }
 

@@ -24,9 +24,11 @@
 pub mod chassis;
 pub mod error;
 pub mod output;
+pub mod plot;
 pub mod powertrain;
 pub mod presets;
 pub mod road;
+pub mod scenario;
 pub mod simulate;
 pub mod solver;
 pub mod units;

@@ -1,36 +1,21 @@
-//! Built-in presets (spec §6).
+//! Built-in presets (spec §6). Each is a readable scenario file in `scenarios/`, embedded in
+//! the binary; see [`crate::scenario::PRESET_FILES`].
 
 use crate::road::{Surface, SURFACE_NAMES};
+use crate::scenario::{preset_params, PRESET_FILES};
 use crate::vehicle::ModelParams;
 
 /// Names and one-line descriptions of the built-in presets.
-pub const PRESETS: [(&str, &str); 2] = [
-    (
-        "paper-icem",
-        "the study's ICE motorcycle: 100 kW SI engine, torque converter, gFB 2, open differential to both wheels, 165 kg",
-    ),
-    (
-        "paper-em",
-        "the study's electric motorcycle: 72 V 60 Ah battery, PWM, H-bridge, traction DC motor, gearbox 10, 80 kg",
-    ),
-];
+pub fn list() -> Vec<(&'static str, &'static str)> {
+    PRESET_FILES.iter().map(|p| (p.0, p.1)).collect()
+}
 
 /// A preset on a built-in surface. Errors name what is accepted.
 pub fn preset(name: &str, surface: &str) -> Result<ModelParams, String> {
-    let mut p = match name {
-        "paper-icem" => ModelParams::paper_icem(),
-        "paper-em" => ModelParams::paper_em(),
-        _ => {
-            let names: Vec<&str> = PRESETS.iter().map(|p| p.0).collect();
-            return Err(format!(
-                "unknown preset \"{name}\": expected one of {}",
-                names.join(", ")
-            ));
-        }
-    };
+    let mut p = preset_params(name).map_err(|e| e.to_string())?;
     p.surface = Surface::named(surface).ok_or_else(|| {
         format!(
-            "unknown surface \"{surface}\": expected one of {}",
+            "surface = \"{surface}\": expected one of {}",
             SURFACE_NAMES.join(", ")
         )
     })?;

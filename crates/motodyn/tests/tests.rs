@@ -3,4 +3,5 @@
 mod assembly;
 mod common;
 mod components;
+mod scenario;
 mod solver;

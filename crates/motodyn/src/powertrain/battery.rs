@@ -30,7 +30,7 @@ impl Default for BatteryParams {
             capacity_ah: 60.0,
             initial_soc: 1.0,
             second_point_soc: 0.5,
-            second_point_voltage_v: 0.9583 * 72.0,
+            second_point_voltage_v: 68.9976, // 0.9583·V0
             internal_resistance_ohm: 0.05,
         }
     }

@@ -1,0 +1,443 @@
+//! Figures as PNG and SVG (plotters, with an embedded DejaVu Sans font so no system font
+//! library is needed): speed vs time, front/rear slip vs time (the paper's Figures 2 and 3),
+//! and the slip–speed–time curve in 3D (Figures 4 and 5).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Default figure size, pixels.
+pub const SIZE: (u32, u32) = (1200, 800);
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // the embedded font is valid TrueType; failure would be a build defect
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// Error while drawing or writing a figure.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw {path}: {message}")]
+pub struct PlotError {
+    /// File being written.
+    pub path: String,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// One curve of a 2-D chart.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+}
+
+/// One curve of a 3-D chart.
+#[derive(Debug, Clone)]
+pub struct Series3 {
+    /// Legend label.
+    pub label: String,
+    /// (x, y, z) points.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+}
+
+/// Colours of the curves, colour-blind safe (Okabe–Ito).
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+];
+
+fn range(points: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in points.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// A 2-D line chart drawn on `area`.
+pub struct LineChart<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// X-axis label with unit.
+    pub x_label: &'a str,
+    /// Y-axis label with unit.
+    pub y_label: &'a str,
+    /// Curves.
+    pub series: &'a [Series],
+    /// Y range (auto if `None`).
+    pub y_range: Option<(f64, f64)>,
+    /// X range (auto if `None`).
+    pub x_range: Option<(f64, f64)>,
+}
+
+fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> PlotError + '_ {
+    move |e| PlotError {
+        path: path.display().to_string(),
+        message: format!("{e:?}"),
+    }
+}
+
+/// Anything that can be drawn on any plotters backend.
+pub trait Figure {
+    /// Draw on `area`; `path` names the file in errors.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        path: &Path,
+    ) -> Result<(), PlotError>;
+}
+
+/// Charts stacked vertically, sharing the figure equally.
+pub struct Stack<'a>(pub &'a [LineChart<'a>]);
+
+impl Figure for Stack<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        path: &Path,
+    ) -> Result<(), PlotError> {
+        let parts = area.split_evenly((self.0.len().max(1), 1));
+        for (chart, part) in self.0.iter().zip(parts.iter()) {
+            chart.draw(part, path)?;
+        }
+        Ok(())
+    }
+}
+
+impl Figure for LineChart<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        path: &Path,
+    ) -> Result<(), PlotError> {
+        let e = draw_err(path);
+        let (x0, x1) = self.x_range.unwrap_or_else(|| {
+            range(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.0)),
+            )
+        });
+        let (y0, y1) = self.y_range.unwrap_or_else(|| {
+            range(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.1)),
+            )
+        });
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 30))
+            .margin(20)
+            .x_label_area_size(60)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(&e)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .axis_desc_style(("sans-serif", 24))
+            .label_style(("sans-serif", 20))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&e)?;
+        for s in self.series {
+            let color = s.color;
+            chart
+                .draw_series(LineSeries::new(
+                    s.points
+                        .iter()
+                        .filter(|p| p.1.is_finite())
+                        .map(|p| (p.0, p.1.clamp(y0, y1))),
+                    color.stroke_width(3),
+                ))
+                .map_err(&e)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                });
+        }
+        if self.series.len() > 1 || self.series.iter().any(|s| !s.label.is_empty()) {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 22))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(&e)?;
+        }
+        Ok(())
+    }
+}
+
+/// A 3-D curve chart (x = time, y = speed, z = slip in the run figures).
+pub struct Curve3Chart<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// Axis labels with units: (horizontal x, vertical, depth).
+    pub labels: (&'a str, &'a str, &'a str),
+    /// Curves.
+    pub series: &'a [Series3],
+    /// Z range (auto if `None`).
+    pub z_range: Option<(f64, f64)>,
+}
+
+impl Figure for Curve3Chart<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        path: &Path,
+    ) -> Result<(), PlotError> {
+        let e = draw_err(path);
+        let xs = range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+        );
+        let ys = range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1)),
+        );
+        let zs = self.z_range.unwrap_or_else(|| {
+            range(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.2)),
+            )
+        });
+        let mut chart = ChartBuilder::on(area)
+            .caption(self.title, ("sans-serif", 30))
+            .margin(20)
+            .build_cartesian_3d(xs.0..xs.1, zs.0..zs.1, ys.0..ys.1)
+            .map_err(&e)?;
+        chart.with_projection(|mut p| {
+            p.pitch = 0.35;
+            p.yaw = 0.6;
+            p.scale = 0.85;
+            p.into_matrix()
+        });
+        chart
+            .configure_axes()
+            .label_style(("sans-serif", 18))
+            .light_grid_style(RGBColor(230, 230, 230))
+            .max_light_lines(3)
+            .draw()
+            .map_err(&e)?;
+        for s in self.series {
+            let color = s.color;
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().map(|p| (p.0, p.2.clamp(zs.0, zs.1), p.1)),
+                    color.stroke_width(3),
+                ))
+                .map_err(&e)?
+                .label(s.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 22))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(&e)?;
+        // axis names: plotters has no 3-D axis titles, so write them as a legend line
+        let (_, h) = area.dim_in_pixel();
+        area.draw(&Text::new(
+            format!(
+                "axes: {} (horizontal), {} (depth), {} (vertical)",
+                self.labels.0, self.labels.2, self.labels.1
+            ),
+            (40, h as i32 - 40),
+            ("sans-serif", 22).into_font(),
+        ))
+        .map_err(&e)?;
+        Ok(())
+    }
+}
+
+/// Render `fig` to `stem.png` and `stem.svg` (both at `size`); returns the two paths.
+pub fn render<F: Figure>(
+    stem: &Path,
+    size: (u32, u32),
+    fig: &F,
+) -> Result<Vec<PathBuf>, PlotError> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(&png))?;
+        fig.draw(&root, &png)?;
+        root.present().map_err(draw_err(&png))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err(&svg))?;
+        fig.draw(&root, &svg)?;
+        root.present().map_err(draw_err(&svg))?;
+    }
+    Ok(vec![png, svg])
+}
+
+/// The run figures of one or more runs (label, rows): `speed`, `slip` and
+/// `slip_speed_time_3d`, each as PNG and SVG in `dir`. Returns the files written.
+pub fn run_figures(
+    dir: &Path,
+    runs: &[(String, &[crate::simulate::Sample])],
+) -> Result<Vec<PathBuf>, PlotError> {
+    use crate::units::m_s_to_km_h;
+    let mut files = Vec::new();
+    let speed: Vec<Series> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (label, rows))| Series {
+            label: label.clone(),
+            points: rows
+                .iter()
+                .map(|s| (s.t, m_s_to_km_h(s.obs.vx_m_s)))
+                .collect(),
+            color: PALETTE[i % PALETTE.len()],
+        })
+        .collect();
+    files.extend(render(
+        &dir.join("speed"),
+        SIZE,
+        &LineChart {
+            title: "Vehicle speed",
+            x_label: "time (s)",
+            y_label: "speed (km/h)",
+            series: &speed,
+            y_range: None,
+            x_range: None,
+        },
+    )?);
+    let mut slips = Vec::new();
+    for (i, (label, rows)) in runs.iter().enumerate() {
+        let sep = if label.is_empty() { "" } else { " " };
+        slips.push(Series {
+            label: format!("{label}{sep}front"),
+            points: rows.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
+            color: PALETTE[(2 * i) % PALETTE.len()],
+        });
+        slips.push(Series {
+            label: format!("{label}{sep}rear"),
+            points: rows.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
+            color: PALETTE[(2 * i + 1) % PALETTE.len()],
+        });
+    }
+    // the start can spike to ~60 (spec §4): the top panel shows the whole run with the axis
+    // fitted to the slip after the first second, the bottom panel the first second in full
+    let t_end = runs
+        .iter()
+        .filter_map(|r| r.1.last().map(|s| s.t))
+        .fold(0.0, f64::max);
+    let settle_from = (0.05 * t_end).min(1.0);
+    let later = range(
+        slips
+            .iter()
+            .flat_map(|s| s.points.iter().filter(|p| p.0 >= settle_from).map(|p| p.1)),
+    );
+    let later = (later.0.min(0.0), later.1.max(0.0));
+    let early_end = settle_from.max(1e-3);
+    let early: Vec<Series> = slips
+        .iter()
+        .map(|s| Series {
+            label: s.label.clone(),
+            points: s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0 <= early_end)
+                .collect(),
+            color: s.color,
+        })
+        .collect();
+    let top_title = format!("Wheel slip ratio (axis fitted to t >= {settle_from:.2} s)");
+    let bottom_title = format!("Wheel slip ratio, first {early_end:.2} s (full range)");
+    files.extend(render(
+        &dir.join("slip"),
+        (SIZE.0, SIZE.1 + 300),
+        &Stack(&[
+            LineChart {
+                title: &top_title,
+                x_label: "time (s)",
+                y_label: "slip ratio (-)",
+                series: &slips,
+                y_range: Some(later),
+                x_range: None,
+            },
+            LineChart {
+                title: &bottom_title,
+                x_label: "time (s)",
+                y_label: "slip ratio (-)",
+                series: &early,
+                y_range: None,
+                x_range: Some((0.0, early_end)),
+            },
+        ]),
+    )?);
+    let mut curves = Vec::new();
+    for (i, (label, rows)) in runs.iter().enumerate() {
+        let sep = if label.is_empty() { "" } else { " " };
+        for (j, (wheel, pick)) in [("front", 0usize), ("rear", 1)].into_iter().enumerate() {
+            curves.push(Series3 {
+                label: format!("{label}{sep}{wheel}"),
+                points: rows
+                    .iter()
+                    .filter(|s| s.t >= settle_from)
+                    .map(|s| {
+                        let k = if pick == 0 {
+                            s.obs.slip_front
+                        } else {
+                            s.obs.slip_rear
+                        };
+                        (s.t, m_s_to_km_h(s.obs.vx_m_s), k)
+                    })
+                    .collect(),
+                color: PALETTE[(2 * i + j) % PALETTE.len()],
+            });
+        }
+    }
+    let title3 = format!("Slip ratio vs speed through time (t >= {settle_from:.2} s)");
+    files.extend(render(
+        &dir.join("slip_speed_time_3d"),
+        SIZE,
+        &Curve3Chart {
+            title: &title3,
+            labels: ("time (s)", "slip ratio (-)", "speed (km/h)"),
+            series: &curves,
+            z_range: None,
+        },
+    )?);
+    Ok(files)
+}

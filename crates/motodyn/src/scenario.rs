@@ -1,0 +1,503 @@
+//! Scenario files (TOML): a format version, an optional base preset, the model parameters
+//! (units in the key names), the surface by name or by its own B/C/D/E, and the run options.
+//! Overrides `key.path=value` are applied as if written in the file. Every problem of a file
+//! is reported at once, each with its dotted key, the value and what is accepted.
+
+use crate::error::{ParamError, ParamErrors};
+use crate::road::{Surface, SURFACE_NAMES};
+use crate::simulate::RunOptions;
+use crate::vehicle::ModelParams;
+use toml::{Table, Value};
+
+/// The scenario format this build reads.
+pub const FORMAT_VERSION: i64 = 1;
+
+/// Preset files shipped in `scenarios/` and embedded in the binary: (name, description, text).
+pub const PRESET_FILES: [(&str, &str, &str); 2] = [
+    (
+        "paper-icem",
+        "the study's ICE motorcycle: 100 kW SI engine, torque converter, gFB 2, open differential to both wheels, 165 kg",
+        include_str!("../../../scenarios/paper-icem.toml"),
+    ),
+    (
+        "paper-em",
+        "the study's electric motorcycle: 72 V 60 Ah battery, PWM, H-bridge, traction DC motor, gearbox 10, 80 kg",
+        include_str!("../../../scenarios/paper-em.toml"),
+    ),
+];
+
+/// Keys whose values are names from a fixed list.
+const ENUM_KEYS: [(&str, &[&str]); 5] = [
+    ("powertrain", &["icem", "em"]),
+    ("layout", &["differential", "rear", "front"]),
+    ("initial_condition", &["paper", "rest"]),
+    ("engine.kind", &["spark-ignition", "diesel", "custom"]),
+    ("damper.placement", &["series", "ground"]),
+];
+
+/// A parsed, validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Model parameters.
+    pub params: ModelParams,
+    /// Run options.
+    pub run: RunOptions,
+    /// Base preset, if any.
+    pub preset: Option<String>,
+}
+
+fn err(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ParamError {
+    ParamError::new(key, value, expected)
+}
+
+fn show(v: &Value) -> String {
+    match v {
+        Value::String(s) => format!("\"{s}\""),
+        Value::Table(_) => "a table".to_string(),
+        other => other.to_string(),
+    }
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+/// Every dotted key of a reference table (leaves only).
+fn leaf_keys(t: &Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(sub) => leaf_keys(sub, &key, out),
+            _ => out.push(key),
+        }
+    }
+}
+
+fn suggestion(key: &str, name: &str, siblings: &Table, all: &[String]) -> String {
+    let mut best: Option<(f64, String)> = None;
+    for k in siblings.keys() {
+        let mut s = strsim::jaro_winkler(name, k);
+        if name.len() >= 3 && k.contains(name) {
+            s = s.max(0.9);
+        }
+        if s > 0.8 && best.as_ref().is_none_or(|b| s > b.0) {
+            let full = match key.rfind('.') {
+                Some(i) => format!("{}.{k}", &key[..i]),
+                None => k.clone(),
+            };
+            best = Some((s, full));
+        }
+    }
+    if best.is_none() {
+        // the same name in another section
+        if let Some(full) = all.iter().find(|f| f.rsplit('.').next() == Some(name)) {
+            best = Some((1.0, full.clone()));
+        }
+    }
+    best.map_or(String::new(), |b| format!(" (did you mean `{}`?)", b.1))
+}
+
+/// The reference tree of every accepted key: the full parameter set plus the run options.
+pub fn reference_table() -> Table {
+    let mut t = match Value::try_from(ModelParams::paper_icem()).expect("params serialise") {
+        Value::Table(t) => t,
+        _ => unreachable!("a struct serialises to a table"),
+    };
+    t.insert("format".into(), Value::Integer(FORMAT_VERSION));
+    t.insert("preset".into(), Value::String("paper-icem".into()));
+    t.insert(
+        "run".into(),
+        Value::try_from(RunOptions::default()).expect("options serialise"),
+    );
+    t
+}
+
+/// Every accepted dotted key (what `docs/scenario-format.md` documents).
+pub fn all_keys() -> Vec<String> {
+    let mut v = Vec::new();
+    leaf_keys(&reference_table(), "", &mut v);
+    v.sort();
+    v
+}
+
+/// Check the user's table against the reference: unknown keys, wrong types, enum names.
+/// Integers are turned into floats where a number is expected. Offending entries are removed
+/// (after being reported) so that the rest of the file can still be checked for ranges.
+fn check_tree(
+    user: &mut Table,
+    reference: &Table,
+    prefix: &str,
+    all: &[String],
+    errors: &mut Vec<ParamError>,
+) {
+    let mut bad = Vec::new();
+    for (k, v) in user.iter_mut() {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        let before = errors.len();
+        let Some(r) = reference.get(k) else {
+            errors.push(err(
+                &key,
+                show(v),
+                format!(
+                    "a known key{}; every key is listed in docs/scenario-format.md",
+                    suggestion(&key, k, reference, all)
+                ),
+            ));
+            bad.push(k.clone());
+            continue;
+        };
+        match (r, &mut *v) {
+            (Value::Table(rt), Value::Table(ut)) => check_tree(ut, rt, &key, all, errors),
+            (Value::Table(_), other) => errors.push(err(&key, show(other), "a table of keys")),
+            (Value::Float(_), Value::Integer(i)) => *v = Value::Float(*i as f64),
+            (Value::Float(_), Value::Float(_)) => {}
+            (Value::Integer(_), Value::Integer(i)) if *i >= 0 && *i <= u32::MAX as i64 => {}
+            (Value::Integer(_), other) => {
+                errors.push(err(&key, show(other), "a non-negative integer"))
+            }
+            (Value::String(_), Value::String(s)) => {
+                if let Some((_, allowed)) = ENUM_KEYS.iter().find(|e| e.0 == key) {
+                    if !allowed.contains(&s.as_str()) {
+                        errors.push(err(&key, show(v), format!("one of {}", allowed.join(", "))));
+                    }
+                }
+            }
+            (Value::Array(ra), Value::Array(ua)) => {
+                let numeric = ra.first().is_none_or(|x| matches!(x, Value::Float(_)));
+                for (i, x) in ua.iter_mut().enumerate() {
+                    match x {
+                        Value::Integer(n) if numeric => *x = Value::Float(*n as f64),
+                        Value::Float(_) if numeric => {}
+                        other => errors.push(err(&format!("{key}[{i}]"), show(other), "a number")),
+                    }
+                }
+                if matches!(k.as_str(), "coefficients" | "power_coefficients")
+                    && ua.len() != ra.len()
+                {
+                    errors.push(err(
+                        &key,
+                        format!("{} values", ua.len()),
+                        format!("exactly {} numbers", ra.len()),
+                    ));
+                }
+            }
+            (Value::Array(_), other) => errors.push(err(&key, show(other), "an array of numbers")),
+            (r, other) => errors.push(err(&key, show(other), type_name(r).to_string())),
+        }
+        if errors.len() > before && !matches!(v, Value::Table(_)) {
+            bad.push(k.clone());
+        }
+    }
+    for k in bad {
+        user.remove(&k);
+    }
+}
+
+/// Deep-merge `user` onto `base`.
+fn merge(base: &mut Table, user: &Table) {
+    for (k, v) in user {
+        match (base.get_mut(k), v) {
+            (Some(Value::Table(b)), Value::Table(u)) => merge(b, u),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -> Option<Surface> {
+    match v {
+        Value::String(name) => match Surface::named(name) {
+            Some(s) => Some(s),
+            None => {
+                let close = SURFACE_NAMES
+                    .iter()
+                    .find(|n| strsim::jaro_winkler(n, name) > 0.8)
+                    .map_or(String::new(), |n| format!(" (did you mean \"{n}\"?)"));
+                errors.push(err(
+                    "surface",
+                    show(v),
+                    format!(
+                        "one of {}{close}, or a table with name, b, c, d, e",
+                        SURFACE_NAMES.join(", ")
+                    ),
+                ));
+                None
+            }
+        },
+        Value::Table(t) => {
+            let mut s = current.clone();
+            for k in t.keys() {
+                if !["name", "b", "c", "d", "e"].contains(&k.as_str()) {
+                    errors.push(err(
+                        &format!("surface.{k}"),
+                        show(&t[k]),
+                        "one of the keys name, b, c, d, e",
+                    ));
+                }
+            }
+            if let Some(n) = t.get("name") {
+                match n {
+                    Value::String(name) => match Surface::named(name) {
+                        Some(named) => s = named,
+                        None => {
+                            s.name = name.clone();
+                            for c in ["b", "c", "d", "e"] {
+                                if !t.contains_key(c) {
+                                    errors.push(err(
+                                        &format!("surface.{c}"),
+                                        "missing",
+                                        format!("a number: a custom surface (\"{name}\") needs all of b, c, d, e"),
+                                    ));
+                                }
+                            }
+                        }
+                    },
+                    other => errors.push(err("surface.name", show(other), "a string")),
+                }
+            }
+            let mut num = |c: &str, slot: &mut f64| {
+                if let Some(x) = t.get(c) {
+                    match x {
+                        Value::Float(f) => *slot = *f,
+                        Value::Integer(i) => *slot = *i as f64,
+                        other => errors.push(err(&format!("surface.{c}"), show(other), "a number")),
+                    }
+                }
+            };
+            let mut coef = s.coefficients;
+            num("b", &mut coef.b);
+            num("c", &mut coef.c);
+            num("d", &mut coef.d);
+            num("e", &mut coef.e);
+            s.coefficients = coef;
+            Some(s)
+        }
+        other => {
+            errors.push(err(
+                "surface",
+                show(other),
+                "a surface name or a table with name, b, c, d, e",
+            ));
+            None
+        }
+    }
+}
+
+/// Parse an override `key.path=value`. The value is read as a TOML value, or as a string if
+/// it is not one (so `--set layout=rear` works without quotes).
+pub fn parse_override(text: &str) -> Result<(String, Value), ParamError> {
+    let Some((key, raw)) = text.split_once('=') else {
+        return Err(err("--set", text, "key.path=value, e.g. body.mass_kg=200"));
+    };
+    let key = key.trim();
+    if key.is_empty()
+        || key
+            .split('.')
+            .any(|p| p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+    {
+        return Err(err(
+            "--set",
+            text,
+            "a dotted key of letters, digits and _, e.g. body.mass_kg=200",
+        ));
+    }
+    let raw = raw.trim();
+    let value = match toml::from_str::<Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").expect("parsed key"),
+        Err(_) => Value::String(raw.to_string()),
+    };
+    Ok((key.to_string(), value))
+}
+
+fn set_path(t: &mut Table, key: &str, value: Value) -> Result<(), ParamError> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().expect("non-empty");
+    let mut cur = t;
+    let mut path = String::new();
+    for p in parts {
+        if !path.is_empty() {
+            path.push('.');
+        }
+        path.push_str(p);
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| Value::Table(Table::new()));
+        match entry {
+            Value::Table(sub) => cur = sub,
+            // `surface = "wet"` then `--set surface.d=0.5`: start from the named surface
+            Value::String(name) if path == "surface" => {
+                let mut sub = Table::new();
+                sub.insert("name".into(), Value::String(name.clone()));
+                *entry = Value::Table(sub);
+                match entry {
+                    Value::Table(sub) => cur = sub,
+                    _ => unreachable!(),
+                }
+            }
+            other => return Err(err(&path, show(other), "a table (it has sub-keys)")),
+        }
+    }
+    cur.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// Parse a scenario from TOML text, then apply the overrides (`key.path=value`).
+pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> {
+    let mut errors = Vec::new();
+    let mut user: Table = match toml::from_str(text) {
+        Ok(t) => t,
+        Err(e) => {
+            let msg = e.message().to_string();
+            let at = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_default();
+            return Err(ParamErrors(vec![err(
+                "(file)",
+                at,
+                format!("valid TOML: {msg}"),
+            )]));
+        }
+    };
+    for o in overrides {
+        match parse_override(o).and_then(|(k, v)| set_path(&mut user, &k, v)) {
+            Ok(()) => {}
+            Err(e) => errors.push(e),
+        }
+    }
+    match user.remove("format") {
+        Some(Value::Integer(FORMAT_VERSION)) => {}
+        Some(other) => errors.push(err(
+            "format",
+            show(&other),
+            format!("{FORMAT_VERSION} (the scenario format this motodyn reads)"),
+        )),
+        None => errors.push(err(
+            "format",
+            "missing",
+            format!("format = {FORMAT_VERSION} at the top of the file"),
+        )),
+    }
+    let preset = match user.remove("preset") {
+        None => None,
+        Some(Value::String(s)) => Some(s),
+        Some(other) => {
+            errors.push(err("preset", show(&other), "a preset name"));
+            None
+        }
+    };
+    let base = match &preset {
+        Some(name) => match preset_params(name) {
+            Ok(p) => p,
+            Err(e) => {
+                errors.push(e);
+                ModelParams::paper_icem()
+            }
+        },
+        None => match user.get("powertrain") {
+            Some(Value::String(s)) if s == "em" => ModelParams::paper_em(),
+            _ => ModelParams::paper_icem(),
+        },
+    };
+    let surface_value = user.remove("surface");
+    let reference = reference_table();
+    let all = all_keys();
+    check_tree(&mut user, &reference, "", &all, &mut errors);
+    let surface = match &surface_value {
+        Some(v) => resolve_surface(v, &base.surface, &mut errors),
+        None => Some(base.surface.clone()),
+    };
+    let run_user = match user.remove("run") {
+        Some(Value::Table(t)) => t,
+        _ => Table::new(),
+    };
+    let mut base_table = match Value::try_from(&base).expect("params serialise") {
+        Value::Table(t) => t,
+        _ => unreachable!(),
+    };
+    merge(&mut base_table, &user);
+    let mut params: ModelParams = match Value::Table(base_table).try_into() {
+        Ok(p) => p,
+        Err(e) => {
+            errors.push(err("(scenario)", "", format!("consistent parameters: {e}")));
+            return Err(ParamErrors(errors));
+        }
+    };
+    if let Some(s) = surface {
+        params.surface = s;
+    }
+    let mut run_table = match Value::try_from(RunOptions::default()).expect("serialise") {
+        Value::Table(t) => t,
+        _ => unreachable!(),
+    };
+    merge(&mut run_table, &run_user);
+    let run: RunOptions = match Value::Table(run_table).try_into() {
+        Ok(r) => r,
+        Err(e) => {
+            errors.push(err("run", "", format!("valid run options: {e}")));
+            return Err(ParamErrors(errors));
+        }
+    };
+    let mut c = params.check();
+    c.absorb(run.check("run"));
+    errors.extend(c.errors);
+    if errors.is_empty() {
+        Ok(Scenario {
+            params,
+            run,
+            preset,
+        })
+    } else {
+        Err(ParamErrors(errors))
+    }
+}
+
+/// Parameters of a shipped preset (parsed from its embedded file).
+pub fn preset_params(name: &str) -> Result<ModelParams, ParamError> {
+    match PRESET_FILES.iter().find(|p| p.0 == name) {
+        Some((_, _, text)) => parse(text, &[]).map(|s| s.params).map_err(|e| {
+            err(
+                "preset",
+                format!("\"{name}\""),
+                format!("a valid preset file: {e}"),
+            )
+        }),
+        None => {
+            let names: Vec<&str> = PRESET_FILES.iter().map(|p| p.0).collect();
+            Err(err(
+                "preset",
+                format!("\"{name}\""),
+                format!("one of {}", names.join(", ")),
+            ))
+        }
+    }
+}
+
+/// A preset as a scenario with overrides (the `--preset NAME --set …` path of the CLI).
+pub fn from_preset(name: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> {
+    let text = format!(
+        "format = {FORMAT_VERSION}\npreset = {}\n",
+        Value::String(name.to_string())
+    );
+    parse(&text, overrides)
+}

@@ -1,0 +1,203 @@
+//! Scenario files: presets as files, key set documented, every key settable, all problems
+//! reported at once with their keys.
+
+use motodyn::scenario::{all_keys, from_preset, parse, preset_params, PRESET_FILES};
+use motodyn::vehicle::{DriveLayout, ModelParams};
+
+fn messages(text: &str, overrides: &[&str]) -> Vec<String> {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    parse(text, &o)
+        .expect_err("should fail")
+        .0
+        .iter()
+        .map(|e| e.to_string())
+        .collect()
+}
+
+#[test]
+fn preset_files_are_the_spec_presets() {
+    assert_eq!(
+        preset_params("paper-icem").unwrap(),
+        ModelParams::paper_icem()
+    );
+    assert_eq!(preset_params("paper-em").unwrap(), ModelParams::paper_em());
+}
+
+#[test]
+fn documented_keys_are_the_real_keys() {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/scenario-format.md"
+    ))
+    .unwrap();
+    let mut documented: Vec<String> = doc
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
+        .collect();
+    documented.sort();
+    documented.dedup();
+    assert_eq!(
+        documented,
+        all_keys(),
+        "docs/scenario-format.md and the parser disagree"
+    );
+}
+
+#[test]
+fn every_key_round_trips_through_toml() {
+    // a non-default value for every numeric leaf, written as a scenario, read back
+    let mut p = ModelParams::paper_em();
+    p.layout = DriveLayout::Front;
+    p.body.mass_kg = 91.5;
+    p.tire.relaxation_length_m = 0.25;
+    p.motor.armature_inductance_h = 2e-4;
+    p.torque_converter.capacity_factor[3] = 13.7;
+    p.surface.name = "gravel".into();
+    p.surface.coefficients.b = 7.5;
+    let text = format!("format = 1\n{}", toml::to_string(&p).unwrap());
+    let back = parse(&text, &[]).unwrap();
+    assert_eq!(back.params, p);
+}
+
+#[test]
+fn every_documented_key_can_be_set() {
+    // --set each numeric key to a value inside its range and see it arrive
+    let base = ModelParams::paper_icem();
+    let base_v = toml::Value::try_from(&base).unwrap();
+    for key in all_keys() {
+        let mut cur = &base_v;
+        for part in key.split('.') {
+            cur = match cur.get(part) {
+                Some(v) => v,
+                None => break,
+            };
+        }
+        let Some(x) = cur.as_float() else { continue };
+        if !x.is_finite() {
+            continue;
+        }
+        // nudge by 1 % (or to a small positive value from zero), staying in range
+        let new = if x == 0.0 { 1e-3 } else { x * 0.99 };
+        let s = from_preset("paper-icem", &[format!("{key}={new:?}")])
+            .unwrap_or_else(|e| panic!("--set {key}={new}: {e}"));
+        let v = toml::Value::try_from(&s.params).unwrap();
+        let mut got = &v;
+        for part in key.split('.') {
+            got = got.get(part).unwrap();
+        }
+        assert_eq!(got.as_float(), Some(new), "{key}");
+    }
+}
+
+#[test]
+fn unknown_keys_get_a_suggestion() {
+    let m = messages("format = 1\n[body]\nmass_kgg = 200\n", &[]);
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(m[0].starts_with("body.mass_kgg"), "{m:?}");
+    assert!(m[0].contains("did you mean `body.mass_kg`"), "{m:?}");
+    let m = messages("format = 1\nmass_kg = 200\n", &[]);
+    assert!(m[0].contains("body.mass_kg"), "{m:?}");
+}
+
+#[test]
+fn all_problems_are_reported_at_once() {
+    let text = r#"
+format = 1
+layout = "sideways"
+[body]
+mass_kg = -5
+cg_height_m = "tall"
+[tire]
+rolling_radius_m = 0
+[run]
+rtol = 1.0
+"#;
+    let m = messages(text, &[]);
+    let keys: Vec<&str> = m.iter().map(|s| s.split(' ').next().unwrap()).collect();
+    // names, types and ranges together
+    assert_eq!(
+        keys,
+        [
+            "layout",
+            "body.cg_height_m",
+            "body.mass_kg",
+            "tire.rolling_radius_m",
+            "run.rtol"
+        ],
+        "{m:?}"
+    );
+    let text =
+        "format = 1\n[body]\nmass_kg = -5\n[tire]\nrolling_radius_m = 0\n[run]\nrtol = 1.0\n";
+    let m = messages(text, &[]);
+    assert_eq!(m.len(), 3, "{m:?}");
+    assert!(
+        m.iter()
+            .any(|s| s.starts_with("body.mass_kg = -5: expected")),
+        "{m:?}"
+    );
+    assert!(
+        m.iter().any(|s| s.starts_with("tire.rolling_radius_m = 0")),
+        "{m:?}"
+    );
+    assert!(
+        m.iter()
+            .any(|s| s.starts_with("run.rtol = 1: expected a number in [1e-12, 0.01]")),
+        "{m:?}"
+    );
+}
+
+#[test]
+fn format_surface_and_syntax_errors() {
+    assert!(messages("[body]\nmass_kg = 1\n", &[])[0].starts_with("format = missing"));
+    assert!(messages("format = 2\n", &[])[0].starts_with("format = 2"));
+    let m = messages("format = 1\nsurface = \"wett\"\n", &[]);
+    assert!(m[0].contains("did you mean \"wet\""), "{m:?}");
+    let m = messages("format = 1\n[surface]\nname = \"gravel\"\nb = 5\n", &[]);
+    assert_eq!(m.len(), 3, "c, d, e missing: {m:?}");
+    let m = messages("format = 1\n[body\n", &[]);
+    assert!(m[0].starts_with("(file) = line 2"), "{m:?}");
+    let m = messages("format = 1\n", &["body.mass_kg"]);
+    assert!(m[0].starts_with("--set"), "{m:?}");
+    let m = messages("format = 1\n", &["body.mass_kg=heavy"]);
+    assert!(
+        m[0].starts_with("body.mass_kg = \"heavy\": expected a number"),
+        "{m:?}"
+    );
+}
+
+#[test]
+fn named_surface_can_be_tweaked_and_presets_extended() {
+    let s = parse(
+        "format = 1\npreset = \"paper-em\"\n[surface]\nname = \"wet\"\nd = 0.7\n",
+        &[],
+    )
+    .unwrap();
+    assert_eq!(s.params.surface.name, "wet");
+    assert_eq!(s.params.surface.coefficients.d, 0.7);
+    assert_eq!(s.params.surface.coefficients.b, 12.0);
+    assert_eq!(s.params.body.mass_kg, 80.0, "the preset's own values stay");
+    let s = from_preset(
+        "paper-em",
+        &["surface=snow".into(), "surface.d=0.25".into()],
+    )
+    .unwrap();
+    assert_eq!(s.params.surface.coefficients.d, 0.25);
+    assert_eq!(s.params.surface.coefficients.b, 5.0);
+}
+
+#[test]
+fn shipped_scenario_files_parse() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            parse(&text, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= PRESET_FILES.len());
+}
