@@ -5,6 +5,7 @@
 
 mod files;
 mod run;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,6 +38,10 @@ enum Command {
     },
     /// List the built-in presets and surfaces.
     Presets,
+    /// Run the study's four cases and write the reproduction report with Figures 2–5.
+    Reproduce(study::ReproduceArgs),
+    /// Calibrate scenario parameters to targets (summary values or a measured speed trace).
+    Fit(study::FitArgs),
 }
 
 /// Error of a command, mapped to the documented exit codes.
@@ -59,6 +64,8 @@ fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(&a),
         Command::Validate { file, set } => run::validate(&file, &set),
+        Command::Reproduce(a) => study::reproduce_cmd(&a),
+        Command::Fit(a) => study::fit_cmd(&a),
         Command::Presets => {
             for (name, desc) in motodyn::presets::list() {
                 println!("{name:<12} {desc}");

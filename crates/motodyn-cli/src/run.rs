@@ -76,7 +76,7 @@ fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
     lines.join("\n")
 }
 
-fn read_file(path: &Path) -> Result<String, CliError> {
+pub fn read_file(path: &Path) -> Result<String, CliError> {
     let bytes = fs::read(path)
         .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
     String::from_utf8(bytes).map_err(|e| {

@@ -296,3 +296,87 @@ fn presets_lists_both_and_help_documents_exit_codes() {
     assert!(text(&h).contains("Exit codes"), "{}", text(&h));
     assert_eq!(motodyn(&["frobnicate"], dir.path()).status.code(), Some(2));
 }
+
+#[test]
+fn reproduce_writes_report_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(&["reproduce", "--out", "r"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let r = dir.path().join("r");
+    let md = std::fs::read_to_string(r.join("reproduction.md")).unwrap();
+    assert!(
+        md.contains("| ICEM dry | speed at 20 s (km/h) | 91.32 |"),
+        "{md}"
+    );
+    for f in ["fig2-slip", "fig3-speed", "fig4-icem-3d", "fig5-em-3d"] {
+        assert!(md.contains(&format!("(reproduction-{f}.png)")));
+        png_size(&r.join(format!("reproduction-{f}.png")));
+        assert!(r.join(format!("reproduction-{f}.svg")).exists());
+    }
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(r.join("reproduction.json")).unwrap())
+            .unwrap();
+    assert_eq!(js["comparisons"].as_array().unwrap().len(), 19);
+}
+
+#[test]
+fn fit_reports_values_and_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "fit",
+            "--preset",
+            "paper-em",
+            "--param",
+            "motor.motor_constant_v_s_per_rad=0.005:0.06:0.02",
+            "--target",
+            "final_speed_km_per_h=74.77",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains("motor.motor_constant_v_s_per_rad = 0.0186"),
+        "{t}"
+    );
+    assert!(t.contains("simulations"), "{t}");
+    std::fs::write(dir.path().join("bad.csv"), "time,speed\n0,1\n").unwrap();
+    for (args, needle) in [
+        (
+            vec![
+                "fit",
+                "--param",
+                "body.mass_kg=200:100",
+                "--target",
+                "final_speed_km_per_h=70",
+            ],
+            "LO < HI",
+        ),
+        (
+            vec![
+                "fit",
+                "--param",
+                "body.mass_kg=50:100",
+                "--target",
+                "top=70",
+            ],
+            "summary fields",
+        ),
+        (
+            vec![
+                "fit",
+                "--param",
+                "body.mass_kg=50:100",
+                "--trace",
+                "bad.csv",
+            ],
+            "time_s",
+        ),
+        (vec!["fit", "--param", "body.mass_kg=50:100"], "--target"),
+    ] {
+        let o = motodyn(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
+    }
+}

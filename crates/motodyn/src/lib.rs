@@ -23,10 +23,12 @@
 
 pub mod chassis;
 pub mod error;
+pub mod fit;
 pub mod output;
 pub mod plot;
 pub mod powertrain;
 pub mod presets;
+pub mod reproduce;
 pub mod road;
 pub mod scenario;
 pub mod simulate;

@@ -39,6 +39,20 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Colour.
     pub color: RGBColor,
+    /// Draw as markers (published values) instead of a line.
+    pub markers: bool,
+}
+
+impl Series {
+    /// A line.
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            markers: false,
+        }
+    }
 }
 
 /// One curve of a 3-D chart.
@@ -112,15 +126,32 @@ pub trait Figure {
 }
 
 /// Charts stacked vertically, sharing the figure equally.
-pub struct Stack<'a>(pub &'a [LineChart<'a>]);
+pub struct Stack<'a, F: Figure>(pub &'a [F]);
 
-impl Figure for Stack<'_> {
+impl<F: Figure> Figure for Stack<'_, F> {
     fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
         path: &Path,
     ) -> Result<(), PlotError> {
         let parts = area.split_evenly((self.0.len().max(1), 1));
+        for (chart, part) in self.0.iter().zip(parts.iter()) {
+            chart.draw(part, path)?;
+        }
+        Ok(())
+    }
+}
+
+/// Charts side by side, sharing the figure equally.
+pub struct Row<'a, F: Figure>(pub &'a [F]);
+
+impl<F: Figure> Figure for Row<'_, F> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        path: &Path,
+    ) -> Result<(), PlotError> {
+        let parts = area.split_evenly((1, self.0.len().max(1)));
         for (chart, part) in self.0.iter().zip(parts.iter()) {
             chart.draw(part, path)?;
         }
@@ -187,7 +218,11 @@ impl Figure for LineChart<'_> {
                 .label_font(("sans-serif", 22))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
+                .position(if self.series.iter().any(|s| s.markers) {
+                    SeriesLabelPosition::LowerRight
+                } else {
+                    SeriesLabelPosition::UpperRight
+                })
                 .draw()
                 .map_err(&e)?;
         }
@@ -267,17 +302,16 @@ impl Figure for Curve3Chart<'_> {
             .label_font(("sans-serif", 22))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(&e)?;
         // axis names: plotters has no 3-D axis titles, so write them as a legend line
-        let (_, h) = area.dim_in_pixel();
         area.draw(&Text::new(
             format!(
                 "axes: {} (horizontal), {} (depth), {} (vertical)",
                 self.labels.0, self.labels.2, self.labels.1
             ),
-            (40, h as i32 - 40),
+            (30, 55),
             ("sans-serif", 22).into_font(),
         ))
         .map_err(&e)?;
@@ -327,6 +361,7 @@ pub fn run_figures(
                 .map(|s| (s.t, m_s_to_km_h(s.obs.vx_m_s)))
                 .collect(),
             color: PALETTE[i % PALETTE.len()],
+            markers: false,
         })
         .collect();
     files.extend(render(
@@ -344,16 +379,16 @@ pub fn run_figures(
     let mut slips = Vec::new();
     for (i, (label, rows)) in runs.iter().enumerate() {
         let sep = if label.is_empty() { "" } else { " " };
-        slips.push(Series {
-            label: format!("{label}{sep}front"),
-            points: rows.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
-            color: PALETTE[(2 * i) % PALETTE.len()],
-        });
-        slips.push(Series {
-            label: format!("{label}{sep}rear"),
-            points: rows.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
-            color: PALETTE[(2 * i + 1) % PALETTE.len()],
-        });
+        slips.push(Series::line(
+            format!("{label}{sep}front"),
+            rows.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
+            PALETTE[(2 * i) % PALETTE.len()],
+        ));
+        slips.push(Series::line(
+            format!("{label}{sep}rear"),
+            rows.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
+            PALETTE[(2 * i + 1) % PALETTE.len()],
+        ));
     }
     // the start can spike to ~60 (spec §4): the top panel shows the whole run with the axis
     // fitted to the slip after the first second, the bottom panel the first second in full
@@ -380,6 +415,7 @@ pub fn run_figures(
                 .filter(|p| p.0 <= early_end)
                 .collect(),
             color: s.color,
+            markers: s.markers,
         })
         .collect();
     let top_title = format!("Wheel slip ratio (axis fitted to t >= {settle_from:.2} s)");

@@ -3,5 +3,6 @@
 mod assembly;
 mod common;
 mod components;
+mod fit;
 mod scenario;
 mod solver;

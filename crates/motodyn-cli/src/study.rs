@@ -1,0 +1,148 @@
+//! `motodyn reproduce` and `motodyn fit`.
+
+use crate::files::Staging;
+use crate::run::read_file;
+use crate::CliError;
+use clap::Args;
+use motodyn::fit::{FitParam, FitProblem, Target};
+use motodyn::reproduce::reproduce;
+use motodyn::scenario::FORMAT_VERSION;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct ReproduceArgs {
+    /// Output directory for reproduction.md, reproduction.json and the figures.
+    #[arg(long)]
+    out: PathBuf,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn reproduce_cmd(a: &ReproduceArgs) -> Result<(), CliError> {
+    let staging = Staging::new(&a.out, a.force)?;
+    let result = (|| -> Result<(), CliError> {
+        eprintln!("running the study's four cases and the analyses ...");
+        let rep = reproduce();
+        let prefix = "reproduction-";
+        rep.figures(&staging.dir, prefix)
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        staging.write("reproduction.md", rep.markdown(prefix).as_bytes())?;
+        let json = serde_json::to_string_pretty(&rep.json()).expect("JSON") + "\n";
+        staging.write("reproduction.json", json.as_bytes())?;
+        println!(
+            "{:<10} {:<24} {:>12} {:>12} {:>9}",
+            "case", "quantity", "paper", "model", "diff"
+        );
+        for c in &rep.comparisons {
+            println!(
+                "{:<10} {:<24} {:>12.4} {:>12.4} {:>8.1}%",
+                c.case,
+                c.quantity,
+                c.paper,
+                c.model,
+                100.0 * c.relative_difference
+            );
+        }
+        Ok(())
+    })();
+    match result {
+        Ok(()) => {
+            let files = staging.commit()?;
+            println!(
+                "wrote {} files to {} (see reproduction.md)",
+                files.len(),
+                a.out.display()
+            );
+            Ok(())
+        }
+        Err(e) => {
+            staging.abort();
+            Err(e)
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct FitArgs {
+    /// Scenario file (TOML); without it, --preset is used.
+    scenario: Option<PathBuf>,
+    /// Built-in preset when no scenario file is given.
+    #[arg(long, conflicts_with = "scenario")]
+    preset: Option<String>,
+    /// Override a parameter before fitting (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Parameter to fit with its bounds: KEY=LO:HI or KEY=LO:HI:START (repeatable).
+    #[arg(long = "param", value_name = "KEY=LO:HI[:START]", required = true)]
+    params: Vec<String>,
+    /// Scalar target on a summary field: FIELD=VALUE, e.g. final_speed_km_per_h=74.77 (repeatable).
+    #[arg(long = "target", value_name = "FIELD=VALUE")]
+    targets: Vec<String>,
+    /// Measured speed trace: CSV with the columns time_s and speed_km_per_h.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+}
+
+pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
+    let scenario = match &a.scenario {
+        Some(p) => read_file(p)?,
+        None => format!(
+            "format = {FORMAT_VERSION}\npreset = \"{}\"\n",
+            a.preset.clone().unwrap_or_else(|| "paper-icem".into())
+        ),
+    };
+    let mut errors = Vec::new();
+    let params: Vec<FitParam> = a
+        .params
+        .iter()
+        .filter_map(|p| {
+            FitParam::parse(p)
+                .map_err(|e| errors.push(e.to_string()))
+                .ok()
+        })
+        .collect();
+    let mut targets: Vec<Target> = a
+        .targets
+        .iter()
+        .filter_map(|t| {
+            Target::parse_scalar(t)
+                .map_err(|e| errors.push(e.to_string()))
+                .ok()
+        })
+        .collect();
+    if let Some(path) = &a.trace {
+        let text = read_file(path)?;
+        match Target::parse_trace(&text, &path.display().to_string()) {
+            Ok(t) => targets.push(t),
+            Err(e) => errors.push(format!("{}: expected {}", e.key, e.expected)),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(CliError::Input(errors.join("\n")));
+    }
+    let problem = FitProblem {
+        scenario,
+        overrides: a.set.clone(),
+        params,
+        targets,
+    };
+    let r = problem
+        .solve()
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    println!(
+        "fitted in {} simulations ({} Nelder–Mead iterations):",
+        r.simulations, r.iterations
+    );
+    for (k, v) in &r.values {
+        println!("  {k} = {v:.6}");
+    }
+    println!("residuals:");
+    for res in &r.residuals {
+        println!(
+            "  {:<36} model {:>12.5}  target {:>12.5}  relative {:+.2e}",
+            res.name, res.model, res.target, res.relative
+        );
+    }
+    Ok(())
+}

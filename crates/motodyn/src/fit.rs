@@ -1,0 +1,476 @@
+//! Calibration: fit chosen scenario parameters to targets by least squares with a
+//! derivative-free Nelder–Mead search (argmin), with bounds per parameter.
+//!
+//! Bounds are enforced by the transform `x = lo + (hi − lo)·(1 + sin z)/2`, so the simplex
+//! moves freely in `z` and every candidate is admissible.
+
+use crate::error::{ParamError, ParamErrors};
+use crate::scenario::{self, Scenario};
+use crate::simulate::{simulate, Summary};
+use crate::units::m_s_to_km_h;
+use crate::vehicle::Vehicle;
+use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use std::cell::Cell;
+
+/// A parameter to fit: a numeric scenario key and its bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitParam {
+    /// Dotted scenario key, e.g. `motor.motor_constant_v_s_per_rad`.
+    pub key: String,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Starting value (midpoint if `None`).
+    pub start: Option<f64>,
+}
+
+impl FitParam {
+    /// Parse `KEY=LO:HI` or `KEY=LO:HI:START`.
+    pub fn parse(text: &str) -> Result<Self, ParamError> {
+        let bad = || {
+            ParamError::new(
+                "--param",
+                text,
+                "KEY=LO:HI or KEY=LO:HI:START with numbers, e.g. body.mass_kg=60:200",
+            )
+        };
+        let (key, rest) = text.split_once('=').ok_or_else(bad)?;
+        let nums: Vec<f64> = rest
+            .split(':')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| bad())?;
+        let (lo, hi, start) = match nums.as_slice() {
+            [lo, hi] => (*lo, *hi, None),
+            [lo, hi, s] => (*lo, *hi, Some(*s)),
+            _ => return Err(bad()),
+        };
+        Ok(Self {
+            key: key.trim().to_string(),
+            lo,
+            hi,
+            start,
+        })
+    }
+
+    fn value(&self, z: f64) -> f64 {
+        self.lo + (self.hi - self.lo) * 0.5 * (1.0 + z.sin())
+    }
+
+    fn z_of(&self, x: f64) -> f64 {
+        (2.0 * (x - self.lo) / (self.hi - self.lo) - 1.0)
+            .clamp(-1.0, 1.0)
+            .asin()
+    }
+}
+
+/// What the fitted model must match.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A numeric field of the run summary (e.g. `final_speed_km_per_h`) and its value.
+    Scalar {
+        /// Summary field.
+        field: String,
+        /// Target value.
+        value: f64,
+    },
+    /// A measured speed trace: times (s) and speeds (km/h).
+    Trace {
+        /// Times, s, increasing.
+        times_s: Vec<f64>,
+        /// Speeds, km/h.
+        speeds_km_per_h: Vec<f64>,
+    },
+}
+
+impl Target {
+    /// Parse `FIELD=VALUE`.
+    pub fn parse_scalar(text: &str) -> Result<Self, ParamError> {
+        let bad = |why: &str| ParamError::new("--target", text, why);
+        let (f, v) = text
+            .split_once('=')
+            .ok_or_else(|| bad("FIELD=VALUE, e.g. final_speed_km_per_h=74.77"))?;
+        let value: f64 = v.trim().parse().map_err(|_| bad("a number after ="))?;
+        if !value.is_finite() {
+            return Err(bad("a finite number after ="));
+        }
+        let field = f.trim().to_string();
+        if !scalar_fields().contains(&field) {
+            return Err(ParamError::new(
+                "--target",
+                text,
+                format!("one of the summary fields {}", scalar_fields().join(", ")),
+            ));
+        }
+        Ok(Target::Scalar { field, value })
+    }
+
+    /// Read a trace from CSV text with the columns `time_s` and `speed_km_per_h`.
+    pub fn parse_trace(csv_text: &str, source: &str) -> Result<Self, ParamError> {
+        let bad = |why: String| ParamError::new(source, "", why);
+        let mut r = csv::Reader::from_reader(csv_text.as_bytes());
+        let headers = r
+            .headers()
+            .map_err(|e| bad(format!("a CSV file: {e}")))?
+            .clone();
+        let col = |name: &str| {
+            headers
+                .iter()
+                .position(|h| h.trim() == name)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "a header with the column {name} (found: {})",
+                        headers.iter().collect::<Vec<_>>().join(", ")
+                    ))
+                })
+        };
+        let (it, iv) = (col("time_s")?, col("speed_km_per_h")?);
+        let (mut times_s, mut speeds_km_per_h) = (Vec::new(), Vec::new());
+        for (n, rec) in r.records().enumerate() {
+            let rec = rec.map_err(|e| bad(format!("valid CSV: {e}")))?;
+            let num = |i: usize, what: &str| -> Result<f64, ParamError> {
+                let s = rec.get(i).unwrap_or("");
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "a finite number for {what} on data row {} (got {s:?})",
+                            n + 1
+                        ))
+                    })
+            };
+            let t = num(it, "time_s")?;
+            if times_s.last().is_some_and(|&p| t <= p) || t < 0.0 {
+                return Err(bad(format!(
+                    "increasing, non-negative time_s (row {})",
+                    n + 1
+                )));
+            }
+            times_s.push(t);
+            speeds_km_per_h.push(num(iv, "speed_km_per_h")?);
+        }
+        if times_s.len() < 2 {
+            return Err(bad("at least 2 data rows".to_string()));
+        }
+        Ok(Target::Trace {
+            times_s,
+            speeds_km_per_h,
+        })
+    }
+}
+
+/// Summary fields that can be targets.
+pub fn scalar_fields() -> Vec<String> {
+    [
+        "final_speed_km_per_h",
+        "max_speed_km_per_h",
+        "time_to_50_km_per_h_s",
+        "time_to_100_km_per_h_s",
+        "distance_m",
+        "final_slip_front",
+        "final_slip_rear",
+        "peak_slip_front",
+        "peak_slip_rear",
+        "energy_drawn_j",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+/// One residual of the fitted model.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Residual {
+    /// What is compared.
+    pub name: String,
+    /// Model value.
+    pub model: f64,
+    /// Target value.
+    pub target: f64,
+    /// (model − target)/|target| (trace: RMS difference over the RMS of the data).
+    pub relative: f64,
+}
+
+/// Outcome of a fit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FitResult {
+    /// Fitted parameter values, in the order given.
+    pub values: Vec<(String, f64)>,
+    /// Residuals at the fitted values.
+    pub residuals: Vec<Residual>,
+    /// Final cost (sum of squared relative residuals).
+    pub cost: f64,
+    /// Simulations run.
+    pub simulations: usize,
+    /// Nelder–Mead iterations.
+    pub iterations: u64,
+}
+
+/// A calibration problem on a scenario (TOML text plus overrides).
+#[derive(Debug, Clone)]
+pub struct FitProblem {
+    /// Scenario text.
+    pub scenario: String,
+    /// Overrides applied before the fitted parameters.
+    pub overrides: Vec<String>,
+    /// Parameters.
+    pub params: Vec<FitParam>,
+    /// Targets.
+    pub targets: Vec<Target>,
+}
+
+fn overrides_with(base: &[String], params: &[FitParam], x: &[f64]) -> Vec<String> {
+    let mut o = base.to_vec();
+    o.extend(
+        params
+            .iter()
+            .zip(x)
+            .map(|(p, v)| format!("{}={v:?}", p.key)),
+    );
+    o
+}
+
+impl FitProblem {
+    /// Check parameters (numeric keys, bounds inside their admissible range) and targets.
+    pub fn check(&self) -> Result<(), ParamErrors> {
+        let mut errors = Vec::new();
+        if self.params.is_empty() {
+            errors.push(ParamError::new("--param", "none", "at least one KEY=LO:HI"));
+        }
+        if self.targets.is_empty() {
+            errors.push(ParamError::new(
+                "--target",
+                "none",
+                "at least one --target FIELD=VALUE or a --trace FILE",
+            ));
+        }
+        let reference = toml::Value::Table(scenario::reference_table());
+        for p in &self.params {
+            let mut cur = Some(&reference);
+            for part in p.key.split('.') {
+                cur = cur.and_then(|c| c.get(part));
+            }
+            if !matches!(cur, Some(toml::Value::Float(_))) {
+                errors.push(ParamError::new(
+                    "--param",
+                    &p.key,
+                    "a numeric scalar key of the scenario format (docs/scenario-format.md)",
+                ));
+                continue;
+            }
+            if !(p.lo.is_finite() && p.hi.is_finite() && p.lo < p.hi) {
+                errors.push(ParamError::new(
+                    format!("--param {}", p.key),
+                    format!("{}:{}", p.lo, p.hi),
+                    "finite bounds with LO < HI",
+                ));
+                continue;
+            }
+            if let Some(s) = p.start {
+                if !(s >= p.lo && s <= p.hi) {
+                    errors.push(ParamError::new(
+                        format!("--param {}", p.key),
+                        s,
+                        format!("a start value in [{}, {}]", p.lo, p.hi),
+                    ));
+                }
+            }
+            for b in [p.lo, p.hi] {
+                if let Err(e) = scenario::parse(
+                    &self.scenario,
+                    &overrides_with(&self.overrides, std::slice::from_ref(p), &[b]),
+                ) {
+                    for e in e.0 {
+                        errors.push(ParamError::new(
+                            format!("--param {} bound", p.key),
+                            b,
+                            format!("a value the model accepts ({})", e.expected),
+                        ));
+                    }
+                }
+            }
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ParamErrors(errors))
+        }
+    }
+
+    /// Build the scenario at parameter values `x`.
+    pub fn scenario_at(&self, x: &[f64]) -> Result<Scenario, ParamErrors> {
+        scenario::parse(
+            &self.scenario,
+            &overrides_with(&self.overrides, &self.params, x),
+        )
+    }
+
+    /// Residuals of the model at `x` (`None` if the run fails).
+    pub fn residuals(&self, x: &[f64]) -> Option<Vec<Residual>> {
+        let sc = self.scenario_at(x).ok()?;
+        let mut run = sc.run;
+        if let Some(t_end) = self.targets.iter().find_map(|t| match t {
+            Target::Trace { times_s, .. } => times_s.last().copied(),
+            _ => None,
+        }) {
+            run.duration_s = run.duration_s.max(t_end);
+        }
+        let v = Vehicle::new(&sc.params).ok()?;
+        let r = simulate(&v, &run).ok()?;
+        let summary = serde_json::to_value(&r.summary).ok()?;
+        let mut out = Vec::new();
+        for t in &self.targets {
+            match t {
+                Target::Scalar { field, value } => {
+                    // a field that is null (e.g. never reached 100 km/h) counts as far off
+                    let m = summary
+                        .get(field)
+                        .and_then(|v| v.as_f64())
+                        .unwrap_or(f64::INFINITY);
+                    out.push(Residual {
+                        name: field.clone(),
+                        model: m,
+                        target: *value,
+                        relative: (m - value) / value.abs().max(1e-12),
+                    });
+                }
+                Target::Trace {
+                    times_s,
+                    speeds_km_per_h,
+                } => {
+                    let (mut ss, mut sd) = (0.0, 0.0);
+                    for (t, d) in times_s.iter().zip(speeds_km_per_h) {
+                        let m = speed_at(&r.samples, *t);
+                        ss += (m - d) * (m - d);
+                        sd += d * d;
+                    }
+                    let n = times_s.len() as f64;
+                    let rms = (ss / n).sqrt();
+                    out.push(Residual {
+                        name: format!("speed trace ({} points), RMS km/h", times_s.len()),
+                        model: rms,
+                        target: 0.0,
+                        relative: rms / (sd / n).sqrt().max(1e-12),
+                    });
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// Run the fit.
+    pub fn solve(&self) -> Result<FitResult, ParamErrors> {
+        self.check()?;
+        let sims = Cell::new(0usize);
+        let cost = Cost {
+            problem: self,
+            sims: &sims,
+        };
+        let z0: Vec<f64> = self
+            .params
+            .iter()
+            .map(|p| p.z_of(p.start.unwrap_or(0.5 * (p.lo + p.hi))))
+            .collect();
+        let mut simplex = vec![z0.clone()];
+        for i in 0..z0.len() {
+            let mut v = z0.clone();
+            v[i] += if v[i] > 1.0 { -0.4 } else { 0.4 };
+            simplex.push(v);
+        }
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(1e-13)
+            .map_err(|e| ParamErrors(vec![ParamError::new("fit", "", e.to_string())]))?;
+        let res = Executor::new(cost, solver)
+            .configure(|s| s.max_iters(400))
+            .run()
+            .map_err(|e| {
+                ParamErrors(vec![ParamError::new(
+                    "fit",
+                    "",
+                    format!("a converging search: {e}"),
+                )])
+            })?;
+        let state = res.state();
+        let zb = state.get_best_param().cloned().ok_or_else(|| {
+            ParamErrors(vec![ParamError::new(
+                "fit",
+                "",
+                "at least one successful simulation",
+            )])
+        })?;
+        let x: Vec<f64> = self
+            .params
+            .iter()
+            .zip(&zb)
+            .map(|(p, z)| p.value(*z))
+            .collect();
+        let residuals = self.residuals(&x).ok_or_else(|| {
+            ParamErrors(vec![ParamError::new(
+                "fit",
+                format!("{x:?}"),
+                "parameters at which the model runs",
+            )])
+        })?;
+        Ok(FitResult {
+            values: self.params.iter().map(|p| p.key.clone()).zip(x).collect(),
+            cost: residuals.iter().map(|r| r.relative * r.relative).sum(),
+            residuals,
+            simulations: sims.get() + 1,
+            iterations: state.get_iter(),
+        })
+    }
+}
+
+/// Speed (km/h) at time `t` by linear interpolation of the rows.
+pub fn speed_at(samples: &[crate::simulate::Sample], t: f64) -> f64 {
+    let i = samples.partition_point(|s| s.t < t);
+    if i == 0 {
+        return m_s_to_km_h(samples[0].obs.vx_m_s);
+    }
+    if i >= samples.len() {
+        return m_s_to_km_h(samples[samples.len() - 1].obs.vx_m_s);
+    }
+    let (a, b) = (&samples[i - 1], &samples[i]);
+    let w = (t - a.t) / (b.t - a.t);
+    m_s_to_km_h(a.obs.vx_m_s + w * (b.obs.vx_m_s - a.obs.vx_m_s))
+}
+
+struct Cost<'a> {
+    problem: &'a FitProblem,
+    sims: &'a Cell<usize>,
+}
+
+impl CostFunction for Cost<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, z: &Self::Param) -> Result<f64, ArgminError> {
+        self.sims.set(self.sims.get() + 1);
+        let x: Vec<f64> = self
+            .problem
+            .params
+            .iter()
+            .zip(z)
+            .map(|(p, z)| p.value(*z))
+            .collect();
+        Ok(match self.problem.residuals(&x) {
+            Some(r) => r
+                .iter()
+                .map(|r| r.relative * r.relative)
+                .sum::<f64>()
+                .min(1e12),
+            None => 1e12,
+        })
+    }
+}
+
+/// Convenience: the summary of a scenario at the fitted values.
+pub fn summary_at(problem: &FitProblem, x: &[f64]) -> Option<Summary> {
+    let sc = problem.scenario_at(x).ok()?;
+    let v = Vehicle::new(&sc.params).ok()?;
+    simulate(&v, &sc.run).ok().map(|r| r.summary)
+}

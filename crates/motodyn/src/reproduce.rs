@@ -1,0 +1,729 @@
+//! Reproduction of the study: its four cases (ICEM and EM, dry and wet, 20 s), every number
+//! it publishes beside the model's, and runs that explain each difference (spec §6).
+
+use crate::chassis::body::Body;
+use crate::chassis::tire::Tire;
+use crate::fit::{FitParam, FitProblem, Target};
+use crate::plot::{self, Curve3Chart, LineChart, PlotError, Row, Series, Series3, Stack, PALETTE};
+use crate::presets::preset;
+use crate::road::{Surface, SURFACE_NAMES};
+use crate::scenario::FORMAT_VERSION;
+use crate::simulate::{simulate, Sample, Summary};
+use crate::units::{km_h_to_m_s, m_s_to_km_h, rad_s_to_rpm};
+use crate::vehicle::{ModelParams, Vehicle};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// One of the paper's cases.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// `ICEM dry`, …
+    pub name: String,
+    /// Preset.
+    pub preset: &'static str,
+    /// Surface.
+    pub surface: &'static str,
+    /// Rows.
+    pub samples: Vec<Sample>,
+    /// Summary.
+    pub summary: Summary,
+}
+
+/// One published number beside the model's.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// Case.
+    pub case: String,
+    /// Quantity.
+    pub quantity: String,
+    /// Published value.
+    pub paper: f64,
+    /// When the paper says it occurs, s.
+    pub paper_time_s: Option<f64>,
+    /// Model value.
+    pub model: f64,
+    /// When it occurs in the model, s.
+    pub model_time_s: Option<f64>,
+    /// (model − paper)/|paper|.
+    pub relative_difference: f64,
+}
+
+/// The paper metric on one surface.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceMetric {
+    /// Preset.
+    pub preset: String,
+    /// Surface.
+    pub surface: String,
+    /// Speed at the end of the 20 s full-throttle run, km/h.
+    pub speed_km_per_h: f64,
+    /// Settled front slip.
+    pub slip_front: f64,
+    /// Settled rear slip.
+    pub slip_rear: f64,
+    /// When the slips settle (2 % band), s (the later of the two).
+    pub settled_at_s: f64,
+}
+
+/// A sensitivity or consistency finding, with the numbers behind it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Finding {
+    /// Short title.
+    pub title: String,
+    /// Explanation with the computed numbers.
+    pub text: String,
+    /// The numbers (name, value).
+    pub numbers: Vec<(String, f64)>,
+}
+
+/// The whole reproduction.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    /// The four cases.
+    pub cases: Vec<Case>,
+    /// Published vs model.
+    pub comparisons: Vec<Comparison>,
+    /// The paper metric on every surface.
+    pub surfaces: Vec<SurfaceMetric>,
+    /// Explanations.
+    pub findings: Vec<Finding>,
+}
+
+/// The published values of spec §6: (case, quantity, value, time).
+pub const PUBLISHED: [(&str, &str, f64, Option<f64>); 16] = [
+    ("ICEM dry", "speed at 20 s (km/h)", 91.32, None),
+    ("ICEM dry", "final slip front", 0.035, None),
+    ("ICEM dry", "final slip rear", 0.002, None),
+    ("ICEM dry", "initial slip front", 62.83, Some(0.0)),
+    ("ICEM dry", "initial slip rear", 16.87, Some(0.0)),
+    ("ICEM wet", "speed at 20 s (km/h)", 82.55, None),
+    ("ICEM wet", "final slip front", 0.157, None),
+    ("ICEM wet", "final slip rear", 0.072, None),
+    ("ICEM wet", "initial slip front", 62.83, Some(0.0)),
+    ("ICEM wet", "initial slip rear", 21.07, Some(0.0)),
+    ("EM dry", "speed at 20 s (km/h)", 74.77, None),
+    ("EM dry", "final slip front", 0.058, None),
+    ("EM dry", "final slip rear", 0.00167, None),
+    ("EM dry", "peak slip front", 0.27, Some(0.02)),
+    ("EM wet", "speed at 20 s (km/h)", 64.96, None),
+    ("EM wet", "peak slip rear", 0.64, Some(1.23)),
+];
+
+/// The EM wet final slips and early front peak are published too; kept apart because the
+/// array above is fixed-size by case.
+pub const PUBLISHED_EM_WET_EXTRA: [(&str, f64, Option<f64>); 3] = [
+    ("final slip front", 0.304, None),
+    ("final slip rear", 0.2, None),
+    ("peak slip front", 3.93, Some(0.035)),
+];
+
+fn run_params(p: &ModelParams) -> (Vec<Sample>, Summary) {
+    let v = Vehicle::new(p).expect("preset parameters are valid");
+    let r = simulate(&v, &Default::default()).expect("paper runs finish");
+    (r.samples, r.summary)
+}
+
+fn case(name: &str, preset_name: &'static str, surface: &'static str) -> Case {
+    let (samples, summary) = run_params(&preset(preset_name, surface).expect("preset"));
+    Case {
+        name: name.to_string(),
+        preset: preset_name,
+        surface,
+        samples,
+        summary,
+    }
+}
+
+fn model_value(c: &Case, quantity: &str) -> (f64, Option<f64>) {
+    let s = &c.summary;
+    match quantity {
+        "speed at 20 s (km/h)" => (s.final_speed_km_per_h, None),
+        "final slip front" => (s.final_slip_front, None),
+        "final slip rear" => (s.final_slip_rear, None),
+        "initial slip front" => (c.samples[0].obs.slip_front, Some(0.0)),
+        "initial slip rear" => (c.samples[0].obs.slip_rear, Some(0.0)),
+        "peak slip front" => (s.peak_slip_front, Some(s.peak_slip_front_time_s)),
+        "peak slip rear" => (s.peak_slip_rear, Some(s.peak_slip_rear_time_s)),
+        _ => unreachable!("known quantity"),
+    }
+}
+
+/// First time the rear slip falls to `level` after the start, by linear interpolation.
+fn time_slip_falls_to(samples: &[Sample], level: f64, rear: bool) -> Option<f64> {
+    let k = |s: &Sample| {
+        if rear {
+            s.obs.slip_rear
+        } else {
+            s.obs.slip_front
+        }
+    };
+    samples.windows(2).find_map(|w| {
+        let (a, b) = (k(&w[0]), k(&w[1]));
+        (a >= level && b < level).then(|| w[0].t + (w[1].t - w[0].t) * (a - level) / (a - b))
+    })
+}
+
+fn fit1(preset_name: &str, surface: &str, param: &str, target: f64) -> Option<(f64, f64, usize)> {
+    let problem = FitProblem {
+        scenario: format!(
+            "format = {FORMAT_VERSION}\npreset = \"{preset_name}\"\nsurface = \"{surface}\"\n"
+        ),
+        overrides: vec![],
+        params: vec![FitParam::parse(param).ok()?],
+        targets: vec![Target::Scalar {
+            field: "final_speed_km_per_h".into(),
+            value: target,
+        }],
+    };
+    let r = problem.solve().ok()?;
+    Some((r.values[0].1, r.residuals[0].model, r.simulations))
+}
+
+/// Where a range of peak friction D sits among the surfaces of spec §2.
+fn describe_friction(lo: f64, hi: f64) -> String {
+    let near = |d: f64| {
+        SURFACE_NAMES
+            .iter()
+            .filter_map(|n| Surface::named(n).map(|s| (n, s.coefficients.d)))
+            .min_by(|a, b| (a.1 - d).abs().total_cmp(&(b.1 - d).abs()))
+            .map(|(n, d)| format!("{n} (D = {d})"))
+            .unwrap_or_default()
+    };
+    let (a, b) = (near(lo), near(hi));
+    if a == b {
+        format!("about the friction of {a}, not of wet tarmac (D = 0.82)")
+    } else {
+        format!("the friction of {a} to {b}, not of wet tarmac (D = 0.82)")
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:+.1} %", 100.0 * x)
+}
+
+/// Run the study and every analysis.
+pub fn reproduce() -> Reproduction {
+    let cases = vec![
+        case("ICEM dry", "paper-icem", "dry"),
+        case("ICEM wet", "paper-icem", "wet"),
+        case("EM dry", "paper-em", "dry"),
+        case("EM wet", "paper-em", "wet"),
+    ];
+    let by = |n: &str| cases.iter().find(|c| c.name == n).expect("case");
+    let mut comparisons = Vec::new();
+    let mut push = |case_name: &str, q: &str, paper: f64, t: Option<f64>| {
+        let (model, mt) = model_value(by(case_name), q);
+        comparisons.push(Comparison {
+            case: case_name.into(),
+            quantity: q.into(),
+            paper,
+            paper_time_s: t,
+            model,
+            model_time_s: mt,
+            relative_difference: (model - paper) / paper.abs(),
+        });
+    };
+    for (c, q, v, t) in PUBLISHED {
+        push(c, q, v, t);
+    }
+    for (q, v, t) in PUBLISHED_EM_WET_EXTRA {
+        push("EM wet", q, v, t);
+    }
+    comparisons.sort_by_key(|c| {
+        ["ICEM dry", "ICEM wet", "EM dry", "EM wet"]
+            .iter()
+            .position(|n| *n == c.case)
+    });
+
+    let mut surfaces = Vec::new();
+    for p in ["paper-icem", "paper-em"] {
+        for s in SURFACE_NAMES {
+            let (_, sum) = run_params(&preset(p, s).expect("preset"));
+            surfaces.push(SurfaceMetric {
+                preset: p.into(),
+                surface: s.into(),
+                speed_km_per_h: sum.final_speed_km_per_h,
+                slip_front: sum.final_slip_front,
+                slip_rear: sum.final_slip_rear,
+                settled_at_s: sum
+                    .slip_settle_time_front_s
+                    .max(sum.slip_settle_time_rear_s),
+            });
+        }
+    }
+    let findings = findings(&cases);
+    Reproduction {
+        cases,
+        comparisons,
+        surfaces,
+        findings,
+    }
+}
+
+fn findings(cases: &[Case]) -> Vec<Finding> {
+    let by = |n: &str| cases.iter().find(|c| c.name == n).expect("case");
+    let mut out = Vec::new();
+    let icem = preset("paper-icem", "dry").expect("preset");
+    let (idry, iwet, edry) = (by("ICEM dry"), by("ICEM wet"), by("EM dry"));
+
+    // 1. what limits the speed at 20 s
+    let last = |c: &Case| *c.samples.last().expect("rows");
+    let rpm_end = rad_s_to_rpm(last(idry).obs.prime_speed);
+    let rpm_end_wet = rad_s_to_rpm(last(iwet).obs.prime_speed);
+    let em_rpm = rad_s_to_rpm(last(edry).obs.prime_speed);
+    let em_noload_rpm = rad_s_to_rpm(72.0 / 0.02);
+    let d_needed_icem = fit1("paper-icem", "wet", "surface.d=0.02:0.82:0.5", 82.55);
+    let d_needed_em = fit1("paper-em", "wet", "surface.d=0.02:0.82:0.5", 64.96);
+    let mut text = format!(
+        "In the model the ICEM is not traction-limited at the end of the run: its engine turns at {rpm_end:.0} rpm (dry) and \
+         {rpm_end_wet:.0} rpm (wet) at 20 s, in the fade band just above its {:.0} rpm maximum speed, so the speed at 20 s is \
+         fixed by the maximum engine speed, the ratios gFB·gD = 8, the slip of the series damper and the tire slip. The road \
+         only changes the small final slip; wet and dry end within {:.1} km/h of each other. The EM ends with its motor at \
+         {em_rpm:.0} rpm against a no-load speed V0/k = {em_noload_rpm:.0} rpm: it is limited by back-EMF and drag, again not \
+         by the road. ",
+        icem.engine.max_speed_rpm,
+        (idry.summary.final_speed_km_per_h - iwet.summary.final_speed_km_per_h).abs()
+    );
+    let mut numbers = vec![
+        ("ICEM engine speed at 20 s, dry (rpm)".into(), rpm_end),
+        ("ICEM engine speed at 20 s, wet (rpm)".into(), rpm_end_wet),
+        ("EM motor speed at 20 s, dry (rpm)".into(), em_rpm),
+    ];
+    match (d_needed_icem, d_needed_em) {
+        (Some((di, vi, ni)), Some((de, ve, ne))) => {
+            text.push_str(&format!(
+                "For the wet road to cost what the paper reports, the wet peak friction D would have to fall from 0.82 to \
+                 {di:.3} for the ICEM (giving {vi:.2} km/h, fitted in {ni} runs) and to {de:.3} for the EM ({ve:.2} km/h, {ne} runs) \
+                 — {}. With the paper's printed inputs the \
+                 wet-road speeds cannot be reached; they suggest the paper's runs were traction-limited, which its own driveline \
+                 (full-throttle torque far above the friction limit, speed capped by the engine) does not give.",
+                describe_friction(di.min(de), di.max(de))
+            ));
+            numbers.push(("wet D for the paper's ICEM wet speed".into(), di));
+            numbers.push(("wet D for the paper's EM wet speed".into(), de));
+        }
+        _ => text.push_str("The fit of the wet peak friction D to the paper's wet speeds did not converge within [0.02, 0.82]."),
+    }
+    out.push(Finding {
+        title: "Speed at 20 s: what limits it, and what the wet values would need".into(),
+        text,
+        numbers,
+    });
+
+    // 2. EM motor constant fitted to the dry case, wet predicted
+    if let Some((k, v, n)) = fit1(
+        "paper-em",
+        "dry",
+        "motor.motor_constant_v_s_per_rad=0.005:0.06:0.02",
+        74.77,
+    ) {
+        let mut p = preset("paper-em", "wet").expect("preset");
+        p.motor.motor_constant_v_s_per_rad = k;
+        let (_, s) = run_params(&p);
+        out.push(Finding {
+            title: "EM: motor constant fitted to the dry case, wet case predicted".into(),
+            text: format!(
+                "`motodyn fit` of the motor constant k to the dry speed at 20 s (74.77 km/h) gives k = {k:.5} V·s/rad \
+                 ({v:.3} km/h, {n} runs; the spec's traction-sized default is 0.02, the paper's printed 7.2e-5 V/rpm = 6.9e-4 \
+                 V·s/rad cannot move the vehicle). With that k the wet case is predicted at {:.2} km/h against the paper's \
+                 64.96 km/h ({}). The fitted motor reproduces the dry number by construction; the wet number stays out of reach \
+                 for the reason of the first finding.",
+                s.final_speed_km_per_h,
+                pct((s.final_speed_km_per_h - 64.96) / 64.96)
+            ),
+            numbers: vec![
+                ("fitted k (V·s/rad)".into(), k),
+                ("EM wet predicted speed (km/h)".into(), s.final_speed_km_per_h),
+            ],
+        });
+    }
+
+    // 3. final slips: an open differential splits the torque equally
+    let body = Body::new(&icem.body);
+    let tire = Tire::new(&icem.tire);
+    let mut numbers = Vec::new();
+    let mut parts = Vec::new();
+    for (name, surface, v_kmh, kf, kr, model) in [
+        ("ICEM dry", "dry", 91.32, 0.035, 0.002, idry),
+        ("ICEM wet", "wet", 82.55, 0.157, 0.072, iwet),
+    ] {
+        let mf = Surface::named(surface).expect("surface").coefficients;
+        let v = km_h_to_m_s(v_kmh);
+        let fd = body.drag_force(v);
+        // quasi-static loads at the paper's speed with the paper's slips
+        let lt =
+            body.solve_load_transfer(mf.friction_coefficient(kf), mf.friction_coefficient(kr), fd);
+        let ratio = lt.fx_front_n / lt.fx_rear_n;
+        let accel = lt.accel_m_s2;
+        let o = last(model).obs;
+        parts.push(format!(
+            "{name}: the paper's slips {kf}/{kr} would need Fxf/Fxr = {ratio:.1} (front {:.0} N, rear {:.0} N); together they \
+             push {:.0} N against {fd:.0} N of drag at {v_kmh} km/h, an acceleration of {accel:.2} m/s² where the paper's speed \
+             is constant. The model's open differential gives Fxf/Fxr = {:.4} at 20 s (front {:.1} N, rear {:.1} N), which \
+             balances the drag.",
+            lt.fx_front_n,
+            lt.fx_rear_n,
+            lt.fx_front_n + lt.fx_rear_n,
+            o.fx_front_n / o.fx_rear_n,
+            o.fx_front_n,
+            o.fx_rear_n
+        ));
+        numbers.push((
+            format!("{name}: force ratio implied by the paper's slips"),
+            ratio,
+        ));
+        numbers.push((
+            format!("{name}: acceleration implied by the paper's slips (m/s²)"),
+            accel,
+        ));
+    }
+    out.push(Finding {
+        title: "Final slips: an open differential cannot give front and rear slips that different".into(),
+        text: format!(
+            "An ideal open differential delivers gD·TD/2 to each side shaft, so with equal wheels the two tire forces are \
+             equal at steady speed and the two slips differ only through the normal loads. {} The paper's final slips are \
+             therefore not consistent with its own drivetrain and speeds: they match neither an equal torque split nor a \
+             steady state.",
+            parts.join(" ")
+        ),
+        numbers,
+    });
+
+    // 4. initial rear slip
+    let r = tire.radius_m;
+    let vth = tire.vth_m_s;
+    let mut numbers = Vec::new();
+    let mut parts = Vec::new();
+    for (name, target, model) in [("ICEM dry", 16.87, idry), ("ICEM wet", 21.07, iwet)] {
+        let t = time_slip_falls_to(&model.samples, target, true);
+        let omega = target * vth / (2.0 * r);
+        parts.push(format!(
+            "{name}: the model's rear slip falls through {target} at t = {} s; a rear slip of {target} at t = 0 needs the rear \
+             wheel at {:.1} rpm instead of the {:.1} rpm the ratios give.",
+            t.map_or("—".into(), |t| format!("{t:.4}")),
+            rad_s_to_rpm(omega),
+            rad_s_to_rpm(model.samples[0].obs.omega_rear)
+        ));
+        numbers.push((
+            format!("{name}: time the model's rear slip passes the paper's initial value (s)"),
+            t.unwrap_or(f64::NAN),
+        ));
+    }
+    out.push(Finding {
+        title: "Initial slips: 62.83 on both wheels".into(),
+        text: format!(
+            "The front value 62.83 = 2·r·ω/vth is reproduced exactly: the driveline starts at 800 rpm with the vehicle at rest \
+             (spec §4). The paper's rear values cannot both start from the same driveline: the ideal differential turns both \
+             wheels at the same speed when the damper carries no slip. {} The paper's rear values equal the model's a \
+             few hundredths of a second into the model's decay (times above); whether the paper read them there cannot be \
+             told from its text.",
+            parts.join(" ")
+        ),
+        numbers,
+    });
+
+    // 5. EM early peak slip
+    let mut rows = Vec::new();
+    for (label, f) in [
+        ("series damper (paper)", None),
+        ("damper to ground (rigid coupling)", Some("ground")),
+    ] {
+        let mut p = preset("paper-em", "dry").expect("preset");
+        if let Some(pl) = f {
+            p.damper.placement = serde_json::from_str(&format!("\"{pl}\"")).expect("placement");
+        }
+        let (samples, s) = run_params(&p);
+        let early = samples
+            .iter()
+            .take_while(|x| x.t <= 0.1)
+            .map(|x| x.obs.slip_front)
+            .fold(f64::NEG_INFINITY, f64::max);
+        rows.push((label, s.peak_slip_front, s.peak_slip_front_time_s, early));
+    }
+    out.push(Finding {
+        title: "EM: the early front slip peak (0.27 at 0.02 s)".into(),
+        text: format!(
+            "With the paper's series damper the motor torque reaches the wheels only as the coupling slips, so the front slip \
+             peaks late: {:.3} at {:.2} s (largest within the first 0.1 s: {:.3}). With the damper to ground (motor rigidly \
+             geared to the wheels) the stall torque reaches the wheels at once: peak {:.3} at {:.2} s (largest within 0.1 s: \
+             {:.3}), {:.1} times below the paper's 0.27. An early peak needs the torque to arrive at once, which the \
+             paper's printed series coupling does not give; its height needs more stall torque than the spec's motor has.",
+            rows[0].1,
+            rows[0].2,
+            rows[0].3,
+            rows[1].1,
+            rows[1].2,
+            rows[1].3,
+            0.27 / rows[1].1
+        ),
+        numbers: vec![
+            ("EM peak front slip, series".into(), rows[0].1),
+            ("EM peak front slip time, series (s)".into(), rows[0].2),
+            ("EM peak front slip, ground".into(), rows[1].1),
+            ("EM peak front slip time, ground (s)".into(), rows[1].2),
+        ],
+    });
+    out
+}
+
+fn fmt_value(v: f64) -> String {
+    if v.abs() >= 10.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn fmt_time(t: Option<f64>) -> String {
+    t.map_or(String::new(), |t| format!(" at {t:.2} s"))
+}
+
+impl Reproduction {
+    /// The report as Markdown; figures are linked as `{prefix}figN….png`.
+    pub fn markdown(&self, prefix: &str) -> String {
+        let mut m = String::new();
+        m.push_str("# Reproduction of the study\n\n");
+        m.push_str(
+            "Generated by `motodyn reproduce --out docs --force` — do not edit by hand. The four cases of the paper \
+             (ICEM and EM, dry and wet, 20 s at full throttle) are run with the presets `paper-icem` and `paper-em` \
+             (`scenarios/`), which hold the values the paper prints and, where it prints none, the public Simscape \
+             defaults fixed by the spec. Every number below is computed by the command.\n\n",
+        );
+        m.push_str("## Published values beside the model\n\n");
+        m.push_str("| case | quantity | paper | model | difference |\n|---|---|---|---|---|\n");
+        for c in &self.comparisons {
+            m.push_str(&format!(
+                "| {} | {} | {}{} | {}{} | {} |\n",
+                c.case,
+                c.quantity,
+                fmt_value(c.paper),
+                fmt_time(c.paper_time_s),
+                fmt_value(c.model),
+                fmt_time(c.model_time_s),
+                pct(c.relative_difference)
+            ));
+        }
+        let big = self
+            .comparisons
+            .iter()
+            .filter(|c| c.relative_difference.abs() > 0.05)
+            .count();
+        m.push_str(&format!(
+            "\n{} of {} published numbers are within 5 %; the other {big} are explained below, each by runs.\n\n",
+            self.comparisons.len() - big,
+            self.comparisons.len()
+        ));
+        m.push_str("## Figures\n\n");
+        for (f, caption) in [
+            (
+                "fig2-slip",
+                "Figure 2 — front and rear slip ratio vs time, (a) dry, (b) wet",
+            ),
+            (
+                "fig3-speed",
+                "Figure 3 — speed vs time, (a) dry, (b) wet; crosses: the paper's speeds at 20 s",
+            ),
+            (
+                "fig4-icem-3d",
+                "Figure 4 — ICEM slip ratio and speed through time, (a) dry, (b) wet",
+            ),
+            (
+                "fig5-em-3d",
+                "Figure 5 — EM slip ratio and speed through time, (a) dry, (b) wet",
+            ),
+        ] {
+            m.push_str(&format!(
+                "![{caption}]({prefix}{f}.png)\n\n*{caption}.*\n\n"
+            ));
+        }
+        m.push_str("## Why the numbers differ\n\n");
+        for f in &self.findings {
+            m.push_str(&format!("### {}\n\n{}\n\n", f.title, f.text));
+        }
+        m.push_str("## The paper's metric on every surface\n\n");
+        m.push_str(
+            "\"Maximum suitable speed\": the speed at the end of the 20 s full-throttle run, with the settled slips.\n\n\
+             | preset | surface | speed at 20 s (km/h) | settled slip front | settled slip rear | settled by (s) |\n|---|---|---|---|---|---|\n",
+        );
+        for s in &self.surfaces {
+            m.push_str(&format!(
+                "| {} | {} | {:.2} | {:.4} | {:.4} | {:.2} |\n",
+                s.preset, s.surface, s.speed_km_per_h, s.slip_front, s.slip_rear, s.settled_at_s
+            ));
+        }
+        m.push_str(
+            "\nOn snow and ice the run is traction-limited and the metric falls with the friction; on dry and wet tarmac it is \
+             set by the powertrain (first finding), which is why the paper's metric alone says little about safety on a wet \
+             road — `motodyn advise` adds the stopping distances.\n",
+        );
+        m
+    }
+
+    /// The report as JSON.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "comparisons": self.comparisons,
+            "surfaces": self.surfaces,
+            "findings": self.findings,
+            "cases": self.cases.iter().map(|c| serde_json::json!({"case": c.name, "preset": c.preset, "surface": c.surface, "summary": c.summary})).collect::<Vec<_>>(),
+        })
+    }
+
+    /// Write the figures (PNG and SVG) into `dir` as `{prefix}figN….`; returns the files.
+    pub fn figures(&self, dir: &Path, prefix: &str) -> Result<Vec<PathBuf>, PlotError> {
+        let by = |n: &str| self.cases.iter().find(|c| c.name == n).expect("case");
+        let mut files = Vec::new();
+        let slip_series = |surface: &str| -> Vec<Series> {
+            let mut v = Vec::new();
+            for (i, kind) in ["ICEM", "EM"].iter().enumerate() {
+                let c = by(&format!("{kind} {surface}"));
+                v.push(Series::line(
+                    format!("{kind} front"),
+                    c.samples.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
+                    PALETTE[2 * i],
+                ));
+                v.push(Series::line(
+                    format!("{kind} rear"),
+                    c.samples.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
+                    PALETTE[2 * i + 1],
+                ));
+            }
+            v
+        };
+        let (dry, wet) = (slip_series("dry"), slip_series("wet"));
+        let fit_range = |series: &[Series]| {
+            let hi = series
+                .iter()
+                .flat_map(|s| s.points.iter().filter(|p| p.0 >= 0.1).map(|p| p.1))
+                .fold(0.0, f64::max);
+            (-0.05 * hi, 1.1 * hi)
+        };
+        files.extend(plot::render(
+            &dir.join(format!("{prefix}fig2-slip")),
+            (1200, 1100),
+            &Stack(&[
+                LineChart {
+                    title: "(a) dry road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at 62.83)",
+                    x_label: "time (s)",
+                    y_label: "slip ratio (-)",
+                    series: &dry,
+                    y_range: Some(fit_range(&dry)),
+                    x_range: None,
+                },
+                LineChart {
+                    title: "(b) wet road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at 62.83)",
+                    x_label: "time (s)",
+                    y_label: "slip ratio (-)",
+                    series: &wet,
+                    y_range: Some(fit_range(&wet)),
+                    x_range: None,
+                },
+            ]),
+        )?);
+        let speed_series = |surface: &str| -> Vec<Series> {
+            let mut v = Vec::new();
+            for (i, kind) in ["ICEM", "EM"].iter().enumerate() {
+                let c = by(&format!("{kind} {surface}"));
+                v.push(Series::line(
+                    format!("{kind} model"),
+                    c.samples
+                        .iter()
+                        .map(|s| (s.t, m_s_to_km_h(s.obs.vx_m_s)))
+                        .collect(),
+                    PALETTE[i],
+                ));
+                let paper = PUBLISHED
+                    .iter()
+                    .find(|p| p.0 == c.name && p.1.starts_with("speed"))
+                    .map(|p| p.2)
+                    .unwrap_or(f64::NAN);
+                v.push(Series {
+                    label: format!("{kind} paper at 20 s"),
+                    points: vec![(20.0, paper)],
+                    color: PALETTE[i],
+                    markers: true,
+                });
+            }
+            v
+        };
+        let (sd, sw) = (speed_series("dry"), speed_series("wet"));
+        files.extend(plot::render(
+            &dir.join(format!("{prefix}fig3-speed")),
+            (1200, 1100),
+            &Stack(&[
+                LineChart {
+                    title: "(a) dry road — speed",
+                    x_label: "time (s)",
+                    y_label: "speed (km/h)",
+                    series: &sd,
+                    y_range: Some((0.0, 100.0)),
+                    x_range: Some((0.0, 20.5)),
+                },
+                LineChart {
+                    title: "(b) wet road — speed",
+                    x_label: "time (s)",
+                    y_label: "speed (km/h)",
+                    series: &sw,
+                    y_range: Some((0.0, 100.0)),
+                    x_range: Some((0.0, 20.5)),
+                },
+            ]),
+        )?);
+        for (fig, kind) in [("fig4-icem-3d", "ICEM"), ("fig5-em-3d", "EM")] {
+            let curves = |surface: &str| -> Vec<Series3> {
+                let c = by(&format!("{kind} {surface}"));
+                let pts = |rear: bool| {
+                    c.samples
+                        .iter()
+                        .filter(|s| s.t >= 0.1)
+                        .map(|s| {
+                            (
+                                s.t,
+                                m_s_to_km_h(s.obs.vx_m_s),
+                                if rear {
+                                    s.obs.slip_rear
+                                } else {
+                                    s.obs.slip_front
+                                },
+                            )
+                        })
+                        .collect()
+                };
+                vec![
+                    Series3 {
+                        label: "front".into(),
+                        points: pts(false),
+                        color: PALETTE[0],
+                    },
+                    Series3 {
+                        label: "rear".into(),
+                        points: pts(true),
+                        color: PALETTE[1],
+                    },
+                ]
+            };
+            let (a, b) = (curves("dry"), curves("wet"));
+            let ta = format!("(a) {kind}, dry road (t >= 0.1 s)");
+            let tb = format!("(b) {kind}, wet road (t >= 0.1 s)");
+            files.extend(plot::render(
+                &dir.join(format!("{prefix}{fig}")),
+                (1800, 800),
+                &Row(&[
+                    Curve3Chart {
+                        title: &ta,
+                        labels: ("time (s)", "slip ratio (-)", "speed (km/h)"),
+                        series: &a,
+                        z_range: None,
+                    },
+                    Curve3Chart {
+                        title: &tb,
+                        labels: ("time (s)", "slip ratio (-)", "speed (km/h)"),
+                        series: &b,
+                        z_range: None,
+                    },
+                ]),
+            )?);
+        }
+        Ok(files)
+    }
+}

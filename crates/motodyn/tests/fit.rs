@@ -1,0 +1,159 @@
+//! Calibration: recovery of known parameters and clean failures.
+
+use motodyn::fit::{FitParam, FitProblem, Target};
+use motodyn::scenario::{from_preset, FORMAT_VERSION};
+use motodyn::simulate::simulate;
+use motodyn::units::m_s_to_km_h;
+use motodyn::vehicle::Vehicle;
+
+fn em_dry() -> String {
+    format!("format = {FORMAT_VERSION}\npreset = \"paper-em\"\n")
+}
+
+#[test]
+fn recovers_a_known_motor_constant_from_a_synthetic_trace() {
+    // the "measurement": the model itself with k = 0.025 V·s/rad, sampled every 0.1 s
+    let truth = 0.025;
+    let sc = from_preset(
+        "paper-em",
+        &[format!("motor.motor_constant_v_s_per_rad={truth}")],
+    )
+    .unwrap();
+    let run = simulate(&Vehicle::new(&sc.params).unwrap(), &sc.run).unwrap();
+    let mut csv = String::from("time_s,speed_km_per_h\n");
+    for s in run.samples.iter().step_by(10) {
+        csv.push_str(&format!("{},{}\n", s.t, m_s_to_km_h(s.obs.vx_m_s)));
+    }
+    let problem = FitProblem {
+        scenario: em_dry(),
+        overrides: vec![],
+        params: vec![FitParam::parse("motor.motor_constant_v_s_per_rad=0.01:0.05:0.02").unwrap()],
+        targets: vec![Target::parse_trace(&csv, "trace.csv").unwrap()],
+    };
+    let r = problem.solve().unwrap();
+    let k = r.values[0].1;
+    assert!(
+        (k / truth - 1.0).abs() < 1e-3,
+        "fitted k = {k}, truth {truth}"
+    );
+    assert!(
+        r.simulations > 5 && r.simulations < 500,
+        "{} simulations",
+        r.simulations
+    );
+}
+
+#[test]
+fn fits_a_scalar_target_and_two_parameters() {
+    // two parameters, two targets: mass and motor constant from speed at 20 s and distance
+    let sc = from_preset(
+        "paper-em",
+        &[
+            "body.mass_kg=100".into(),
+            "motor.motor_constant_v_s_per_rad=0.022".into(),
+        ],
+    )
+    .unwrap();
+    let s = simulate(&Vehicle::new(&sc.params).unwrap(), &sc.run)
+        .unwrap()
+        .summary;
+    let problem = FitProblem {
+        scenario: em_dry(),
+        overrides: vec![],
+        params: vec![
+            FitParam::parse("body.mass_kg=60:150").unwrap(),
+            FitParam::parse("motor.motor_constant_v_s_per_rad=0.015:0.03").unwrap(),
+        ],
+        targets: vec![
+            Target::parse_scalar(&format!("final_speed_km_per_h={}", s.final_speed_km_per_h))
+                .unwrap(),
+            Target::parse_scalar(&format!(
+                "time_to_50_km_per_h_s={}",
+                s.time_to_50_km_per_h_s.unwrap()
+            ))
+            .unwrap(),
+        ],
+    };
+    let r = problem.solve().unwrap();
+    for res in &r.residuals {
+        assert!(res.relative.abs() < 1e-4, "{res:?}");
+    }
+    assert!((r.values[0].1 / 100.0 - 1.0).abs() < 1e-2, "{:?}", r.values);
+    assert!((r.values[1].1 / 0.022 - 1.0).abs() < 1e-2, "{:?}", r.values);
+}
+
+#[test]
+fn bad_parameters_and_targets_fail_cleanly() {
+    assert_eq!(
+        FitParam::parse("body.mass_kg=1").unwrap_err().key,
+        "--param"
+    );
+    assert_eq!(FitParam::parse("body.mass_kg").unwrap_err().key, "--param");
+    assert!(Target::parse_scalar("top_speed=3")
+        .unwrap_err()
+        .expected
+        .contains("final_speed_km_per_h"));
+    assert!(Target::parse_scalar("final_speed_km_per_h=NaN").is_err());
+    assert!(Target::parse_trace("t,v\n1,2\n", "m.csv")
+        .unwrap_err()
+        .expected
+        .contains("time_s"));
+    assert!(Target::parse_trace("time_s,speed_km_per_h\n1,2\n0.5,3\n", "m.csv").is_err());
+    let target = vec![Target::parse_scalar("final_speed_km_per_h=70").unwrap()];
+    for (param, needle) in [
+        ("body.mass_kg=200:100", "LO < HI"),
+        ("body.mass_kg=-50:100", "a value the model accepts"),
+        ("layout=1:2", "numeric scalar key"),
+        ("body.mass=1:2", "numeric scalar key"),
+        ("body.mass_kg=60:100:500", "start value"),
+    ] {
+        let p = FitProblem {
+            scenario: em_dry(),
+            overrides: vec![],
+            params: vec![FitParam::parse(param).unwrap()],
+            targets: target.clone(),
+        };
+        let e = p.solve().unwrap_err().to_string();
+        assert!(e.contains(needle), "{param}: {e}");
+    }
+}
+
+#[test]
+fn reproduction_report_values_are_fresh_runs() {
+    let rep = motodyn::reproduce::reproduce();
+    assert_eq!(rep.cases.len(), 4);
+    for c in &rep.cases {
+        let p = motodyn::presets::preset(c.preset, c.surface).unwrap();
+        let fresh = simulate(&Vehicle::new(&p).unwrap(), &Default::default())
+            .unwrap()
+            .summary;
+        assert_eq!(c.summary, fresh, "{}", c.name);
+        let speed = rep
+            .comparisons
+            .iter()
+            .find(|x| x.case == c.name && x.quantity.starts_with("speed"))
+            .unwrap();
+        assert_eq!(speed.model, fresh.final_speed_km_per_h);
+        let rear = rep
+            .comparisons
+            .iter()
+            .find(|x| x.case == c.name && x.quantity == "final slip rear");
+        if let Some(r) = rear {
+            assert_eq!(r.model, fresh.final_slip_rear);
+        }
+    }
+    // every published number of spec §6 is in the table
+    assert_eq!(rep.comparisons.len(), 19);
+    assert_eq!(rep.surfaces.len(), 8);
+    // the committed report is what the command writes
+    let committed = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/reproduction.md"
+    ))
+    .unwrap();
+    assert_eq!(
+        committed,
+        rep.markdown("reproduction-"),
+        "docs/reproduction.md is stale: run `motodyn reproduce --out docs --force`"
+    );
+}
