@@ -40,6 +40,9 @@ enum Command {
     Presets,
     /// Run the study's four cases and write the reproduction report with Figures 2–5.
     Reproduce(study::ReproduceArgs),
+    /// Suitable speeds per surface: paper metric, stopping distances with and without ABS,
+    /// and the highest speed that stops within each sight distance.
+    Advise(study::AdviseArgs),
     /// Calibrate scenario parameters to targets (summary values or a measured speed trace).
     Fit(study::FitArgs),
 }
@@ -53,6 +56,12 @@ pub enum CliError {
 }
 
 fn main() -> ExitCode {
+    // behave like other command-line tools when the reader of stdout goes away (`| head`)
+    #[cfg(unix)]
+    // SAFETY: resetting a signal disposition at start-up, before any thread exists
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -66,6 +75,7 @@ fn main() -> ExitCode {
         Command::Validate { file, set } => run::validate(&file, &set),
         Command::Reproduce(a) => study::reproduce_cmd(&a),
         Command::Fit(a) => study::fit_cmd(&a),
+        Command::Advise(a) => study::advise_cmd(&a),
         Command::Presets => {
             for (name, desc) in motodyn::presets::list() {
                 println!("{name:<12} {desc}");

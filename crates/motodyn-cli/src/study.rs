@@ -146,3 +146,95 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
+
+#[derive(Args)]
+pub struct AdviseArgs {
+    /// Scenario file (TOML); without it, --preset is used.
+    scenario: Option<PathBuf>,
+    /// Built-in preset when no scenario file is given.
+    #[arg(long, conflicts_with = "scenario")]
+    preset: Option<String>,
+    /// Override a parameter (repeatable), e.g. --set surface.d=0.6 adds a custom surface.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Sight distances, m, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "50,100,150",
+        allow_negative_numbers = true
+    )]
+    sight_distance: Vec<f64>,
+    /// Rider reaction time, s (same as --set manoeuvre.reaction_time_s=...).
+    #[arg(long, allow_negative_numbers = true)]
+    reaction_time: Option<f64>,
+    /// Write advice.json and the stopping-distance plot here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
+    use motodyn::scenario;
+    let mut overrides = a.set.clone();
+    if let Some(t) = a.reaction_time {
+        overrides.push(format!("manoeuvre.reaction_time_s={t:?}"));
+    }
+    let sc = match &a.scenario {
+        Some(p) => scenario::parse(&read_file(p)?, &overrides),
+        None => scenario::from_preset(a.preset.as_deref().unwrap_or("paper-icem"), &overrides),
+    }
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    let bad: Vec<String> = a
+        .sight_distance
+        .iter()
+        .filter(|s| !(s.is_finite() && **s > 0.0 && **s <= 10_000.0))
+        .map(|s| format!("--sight-distance {s}: expected distances in (0, 10000] m"))
+        .collect();
+    if !bad.is_empty() {
+        return Err(CliError::Input(bad.join("\n")));
+    }
+    let staging = match &a.out {
+        Some(dir) => Some(Staging::new(dir, a.force)?),
+        None => None,
+    };
+    eprintln!(
+        "advising on {} surfaces (20 s run, stops, safe-speed searches) ...",
+        motodyn::advise::surfaces_for(&sc.params).len()
+    );
+    let advice = match motodyn::advise::advise(&sc.params, &sc.run, &a.sight_distance) {
+        Ok(x) => x,
+        Err(e) => {
+            if let Some(s) = staging {
+                s.abort();
+            }
+            return Err(CliError::Simulation(e.to_string()));
+        }
+    };
+    print!("{}", advice.table());
+    if let Some(st) = staging {
+        let res = (|| -> Result<(), CliError> {
+            let json = serde_json::to_string_pretty(&advice).expect("JSON") + "\n";
+            st.write("advice.json", json.as_bytes())?;
+            st.write("advice.txt", advice.table().as_bytes())?;
+            advice
+                .plot(&st.dir)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            Ok(())
+        })();
+        match res {
+            Ok(()) => {
+                let dest = st.dest.clone();
+                let files = st.commit()?;
+                println!("wrote {} files to {}", files.len(), dest.display());
+            }
+            Err(e) => {
+                st.abort();
+                return Err(e);
+            }
+        }
+    }
+    Ok(())
+}

@@ -380,3 +380,78 @@ fn fit_reports_values_and_fails_cleanly() {
         assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
     }
 }
+
+#[test]
+fn advise_prints_table_and_writes_json_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "scooter-125",
+            "--sight-distance",
+            "60,120",
+            "--reaction-time",
+            "0.8",
+            "--out",
+            "a",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    for needle in [
+        "Paper metric",
+        "Stopping distance",
+        "sight 60 m",
+        "sight 120 m",
+        "from 100 km/h",
+        "ice",
+    ] {
+        assert!(t.contains(needle), "{needle}: {t}");
+    }
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a/advice.json")).unwrap())
+            .unwrap();
+    let surfaces = js["surfaces"].as_array().unwrap();
+    assert_eq!(surfaces.len(), 4);
+    assert_eq!(js["reaction_time_s"], 0.8);
+    for s in surfaces {
+        assert_eq!(s["safe"].as_array().unwrap().len(), 2);
+        let stop = &s["stops"][2];
+        assert_eq!(stop["from_km_per_h"], 100.0);
+        assert!(
+            stop["with_abs"]["total_distance_m"].as_f64().unwrap()
+                <= stop["without_abs"]["total_distance_m"].as_f64().unwrap()
+        );
+    }
+    assert_eq!(
+        png_size(&dir.path().join("a/stopping_distance.png")),
+        (1200, 800)
+    );
+    // a custom surface is added to the four
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-em",
+            "--set",
+            "surface.name=gravel",
+            "--set",
+            "surface.b=6",
+            "--set",
+            "surface.c=1.8",
+            "--set",
+            "surface.d=0.55",
+            "--set",
+            "surface.e=0.9",
+            "--sight-distance",
+            "80",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("gravel"));
+    let o = motodyn(&["advise", "--sight-distance", "-5"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}

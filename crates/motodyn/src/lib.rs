@@ -21,6 +21,7 @@
 // of their sources.
 #![allow(clippy::needless_range_loop, clippy::excessive_precision)]
 
+pub mod advise;
 pub mod chassis;
 pub mod error;
 pub mod fit;
@@ -33,5 +34,6 @@ pub mod road;
 pub mod scenario;
 pub mod simulate;
 pub mod solver;
+pub mod stopping;
 pub mod units;
 pub mod vehicle;

@@ -106,6 +106,8 @@ pub struct LineChart<'a> {
     pub y_range: Option<(f64, f64)>,
     /// X range (auto if `None`).
     pub x_range: Option<(f64, f64)>,
+    /// Legend corner (upper right, or lower right when there are markers, if `None`).
+    pub legend: Option<SeriesLabelPosition>,
 }
 
 fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> PlotError + '_ {
@@ -198,19 +200,26 @@ impl Figure for LineChart<'_> {
             .map_err(&e)?;
         for s in self.series {
             let color = s.color;
-            chart
-                .draw_series(LineSeries::new(
-                    s.points
-                        .iter()
-                        .filter(|p| p.1.is_finite())
-                        .map(|p| (p.0, p.1.clamp(y0, y1))),
-                    color.stroke_width(3),
-                ))
-                .map_err(&e)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
-                });
+            let pts = s
+                .points
+                .iter()
+                .filter(|p| p.1.is_finite())
+                .map(|p| (p.0, p.1.clamp(y0, y1)));
+            if s.markers {
+                chart
+                    .draw_series(pts.map(|p| Cross::new(p, 8, color.stroke_width(3))))
+                    .map_err(&e)?
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| Cross::new((x + 15, y), 7, color.stroke_width(3)));
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(3)))
+                    .map_err(&e)?
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                    });
+            }
         }
         if self.series.len() > 1 || self.series.iter().any(|s| !s.label.is_empty()) {
             chart
@@ -218,11 +227,15 @@ impl Figure for LineChart<'_> {
                 .label_font(("sans-serif", 22))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(if self.series.iter().any(|s| s.markers) {
-                    SeriesLabelPosition::LowerRight
-                } else {
-                    SeriesLabelPosition::UpperRight
-                })
+                .position(
+                    self.legend
+                        .clone()
+                        .unwrap_or(if self.series.iter().any(|s| s.markers) {
+                            SeriesLabelPosition::LowerRight
+                        } else {
+                            SeriesLabelPosition::UpperRight
+                        }),
+                )
                 .draw()
                 .map_err(&e)?;
         }
@@ -374,6 +387,7 @@ pub fn run_figures(
             series: &speed,
             y_range: None,
             x_range: None,
+            legend: None,
         },
     )?);
     let mut slips = Vec::new();
@@ -431,6 +445,7 @@ pub fn run_figures(
                 series: &slips,
                 y_range: Some(later),
                 x_range: None,
+                legend: None,
             },
             LineChart {
                 title: &bottom_title,
@@ -439,6 +454,7 @@ pub fn run_figures(
                 series: &early,
                 y_range: None,
                 x_range: Some((0.0, early_end)),
+                legend: None,
             },
         ]),
     )?);

@@ -609,6 +609,7 @@ impl Reproduction {
                     series: &dry,
                     y_range: Some(fit_range(&dry)),
                     x_range: None,
+                    legend: None,
                 },
                 LineChart {
                     title: "(b) wet road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at 62.83)",
@@ -617,6 +618,7 @@ impl Reproduction {
                     series: &wet,
                     y_range: Some(fit_range(&wet)),
                     x_range: None,
+                    legend: None,
                 },
             ]),
         )?);
@@ -658,6 +660,7 @@ impl Reproduction {
                     series: &sd,
                     y_range: Some((0.0, 100.0)),
                     x_range: Some((0.0, 20.5)),
+                    legend: None,
                 },
                 LineChart {
                     title: "(b) wet road — speed",
@@ -666,6 +669,7 @@ impl Reproduction {
                     series: &sw,
                     y_range: Some((0.0, 100.0)),
                     x_range: Some((0.0, 20.5)),
+                    legend: None,
                 },
             ]),
         )?);

@@ -13,7 +13,7 @@ use toml::{Table, Value};
 pub const FORMAT_VERSION: i64 = 1;
 
 /// Preset files shipped in `scenarios/` and embedded in the binary: (name, description, text).
-pub const PRESET_FILES: [(&str, &str, &str); 2] = [
+pub const PRESET_FILES: [(&str, &str, &str); 3] = [
     (
         "paper-icem",
         "the study's ICE motorcycle: 100 kW SI engine, torque converter, gFB 2, open differential to both wheels, 165 kg",
@@ -23,6 +23,11 @@ pub const PRESET_FILES: [(&str, &str, &str); 2] = [
         "paper-em",
         "the study's electric motorcycle: 72 V 60 Ah battery, PWM, H-bridge, traction DC motor, gearbox 10, 80 kg",
         include_str!("../../../scenarios/paper-em.toml"),
+    ),
+    (
+        "scooter-125",
+        "a realistic 125 cc automatic scooter (after the Honda PCX125): 9.2 kW, rear drive, 208 kg with rider",
+        include_str!("../../../scenarios/scooter-125.toml"),
     ),
 ];
 

@@ -1,6 +1,7 @@
 //! Integration tests of the motodyn library: one binary, one module per theme.
 
 mod assembly;
+mod braking;
 mod common;
 mod components;
 mod fit;

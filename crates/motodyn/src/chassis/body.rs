@@ -207,19 +207,21 @@ impl Body {
     #[inline]
     pub fn solve_load_transfer(&self, mu_front: f64, mu_rear: f64, drag_n: f64) -> LoadTransfer {
         let w = self.normal_weight();
-        let den = self.a_m + self.b_m + self.h_m * (mu_front - mu_rear);
+        let (a, b, h) = (self.a_m, self.b_m, self.h_m);
+        let den = a + b + h * (mu_front - mu_rear);
         let mut lift = LiftOff::None;
         let (mut fzf, mut fzr) = (0.0, 0.0);
-        if den > 0.0 {
-            let s = w * (mu_front * self.b_m + mu_rear * self.a_m) / den;
+        let on_ground = den > 0.0 && {
+            let s = w * (mu_front * b + mu_rear * a) / den;
             (fzf, fzr) = self.normal_loads(s);
-            if fzf < 0.0 {
-                lift = LiftOff::Front;
-            } else if fzr < 0.0 {
-                lift = LiftOff::Rear;
-            }
-        } else {
-            lift = if mu_rear > mu_front {
+            fzf >= 0.0 && fzr >= 0.0
+        };
+        if !on_ground {
+            // one wheel carries W: the rear lifts when the front force alone would unload it
+            // (h·μf ≤ −a, a stoppie), the front when the rear force alone would (h·μr ≥ b)
+            lift = if h * mu_front <= -a {
+                LiftOff::Rear
+            } else if h * mu_rear >= b || fzf < 0.0 {
                 LiftOff::Front
             } else {
                 LiftOff::Rear

@@ -2,6 +2,7 @@
 //! The assembly owns the state vector and writes the balance equations; the components it
 //! calls are pure constitutive laws.
 
+pub mod braking;
 pub mod driveline;
 mod params;
 mod state;
@@ -11,6 +12,7 @@ pub use params::{InitialCondition, ModelParams, PowertrainKind};
 pub use state::StateIndex;
 
 use crate::chassis::body::{Body, LiftOff};
+use crate::chassis::contact::contact;
 use crate::chassis::tire::{MagicFormula, Tire};
 use crate::error::ParamErrors;
 use crate::powertrain::battery::Battery;
@@ -271,22 +273,15 @@ impl Vehicle {
         let wf = y[ix.omega_front];
         let wr = y[ix.omega_rear];
         let tire = &self.tire;
-        // slip ratios (kinematic), and the ones the force uses (lagged if σ > 0)
-        let kf = tire.slip_ratio(wf, vx);
-        let kr = tire.slip_ratio(wr, vx);
-        let (kf_force, kr_force) = match (ix.lag_front, ix.lag_rear) {
-            (Some(a), Some(b)) => (y[a], y[b]),
-            _ => (kf, kr),
+        let lag = match (ix.lag_front, ix.lag_rear) {
+            (Some(a), Some(b)) => Some((y[a], y[b])),
+            _ => None,
         };
-        let muf = self.surface.friction_coefficient(kf_force);
-        let mur = self.surface.friction_coefficient(kr_force);
-        let drag = self.body.drag_force(vx);
-        let lt = self.body.solve_load_transfer(muf, mur, drag);
-        let r = tire.radius_m;
-        let trf = tire.rolling_resistance_torque(lt.fz_front_n, vx);
-        let trr = tire.rolling_resistance_torque(lt.fz_rear_n, vx);
-        let load_f = r * lt.fx_front_n + trf;
-        let load_r = r * lt.fx_rear_n + trr;
+        let c = contact(&self.body, tire, &self.surface, vx, wf, wr, lag);
+        let (lt, drag) = (c.lt, c.drag_n);
+        let (kf, kr) = (c.slip_front, c.slip_rear);
+        let load_f = c.load_front(tire);
+        let load_r = c.load_rear(tire);
 
         let mut obs = Observables {
             x_m: y[ix.x],
@@ -391,11 +386,11 @@ impl Vehicle {
             d[e] = p_source;
             d[e + 1] = drag * vx;
             d[e + 2] = self.body.grade_force() * vx;
-            d[e + 3] = n * (lt.fx_front_n * (r * wf - vx) + lt.fx_rear_n * (r * wr - vx));
+            d[e + 3] = c.slip_power(&self.body, tire, wf, wr, vx);
             d[e + 4] = p_conv_loss;
             d[e + 5] = resp.damper_loss_w;
             d[e + 6] = resp.gear_loss_w;
-            d[e + 7] = n * (trf * wf + trr * wr);
+            d[e + 7] = c.rolling_power(&self.body, wf, wr);
             d[e + 8] = p_elec;
             dy.copy_from_slice(&d[..ix.dim]);
         }

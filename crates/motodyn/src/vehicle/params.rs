@@ -2,6 +2,7 @@
 
 use super::driveline::DriveLayout;
 use crate::chassis::body::BodyParams;
+use crate::chassis::brakes::{AbsParams, BrakeParams, ManoeuvreParams};
 use crate::chassis::tire::TireParams;
 use crate::error::Check;
 use crate::powertrain::battery::BatteryParams;
@@ -88,6 +89,15 @@ pub struct ModelParams {
     pub body: BodyParams,
     /// Tires and wheels.
     pub tire: TireParams,
+    /// Brakes (emergency stops, spec §7).
+    #[serde(default)]
+    pub brakes: BrakeParams,
+    /// ABS slip controller.
+    #[serde(default)]
+    pub abs: AbsParams,
+    /// Rider's emergency-stop manoeuvre.
+    #[serde(default)]
+    pub manoeuvre: ManoeuvreParams,
 }
 
 impl ModelParams {
@@ -111,6 +121,9 @@ impl ModelParams {
             differential: DifferentialParams::default(),
             body: BodyParams::default(),
             tire: TireParams::default(),
+            brakes: BrakeParams::default(),
+            abs: AbsParams::default(),
+            manoeuvre: ManoeuvreParams::default(),
         }
     }
 
@@ -147,6 +160,9 @@ impl ModelParams {
         c.absorb(self.differential.check("differential"));
         c.absorb(self.body.check("body"));
         c.absorb(self.tire.check("tire"));
+        c.absorb(self.brakes.check("brakes"));
+        c.absorb(self.abs.check("abs"));
+        c.absorb(self.manoeuvre.check("manoeuvre"));
         c
     }
 }

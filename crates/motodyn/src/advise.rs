@@ -1,0 +1,296 @@
+//! The suitable-speed advisor (spec §7): per surface, the paper's metric (speed at the end of
+//! a full-throttle run, settled slips), acceleration times, stopping distances with and
+//! without ABS, and the largest speed from which the motorcycle stops within each sight
+//! distance. Surfaces are computed in parallel.
+
+use crate::error::SimError;
+use crate::plot::{self, LineChart, PlotError, Series, PALETTE};
+use crate::road::{Surface, SURFACE_NAMES};
+use crate::simulate::{simulate, RunOptions};
+use crate::stopping::{safe_speed_km_per_h, simulate_stop, StopResult};
+use crate::vehicle::{ModelParams, Vehicle};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Speeds of the stopping-distance table, km/h.
+pub const TABLE_SPEEDS_KM_H: [f64; 3] = [50.0, 80.0, 100.0];
+
+/// Stopping from one speed, with and without ABS.
+#[derive(Debug, Clone, Serialize)]
+pub struct StopPair {
+    /// Initial speed, km/h.
+    pub from_km_per_h: f64,
+    /// With ABS.
+    pub with_abs: StopResult,
+    /// Without ABS.
+    pub without_abs: StopResult,
+}
+
+/// Largest safe speed for one sight distance.
+#[derive(Debug, Clone, Serialize)]
+pub struct SafeSpeed {
+    /// Sight distance, m.
+    pub sight_distance_m: f64,
+    /// With ABS, km/h.
+    pub with_abs_km_per_h: u32,
+    /// Without ABS, km/h.
+    pub without_abs_km_per_h: u32,
+    /// Suitable speed: the lower of the safe speed with ABS and the paper metric, km/h.
+    pub suitable_with_abs_km_per_h: f64,
+    /// The same without ABS, km/h.
+    pub suitable_without_abs_km_per_h: f64,
+}
+
+/// Everything for one surface.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceAdvice {
+    /// Surface name.
+    pub surface: String,
+    /// Peak friction of the tire law.
+    pub peak_friction: f64,
+    /// Slip of the peak.
+    pub peak_slip: f64,
+    /// Paper metric: speed at the end of the full-throttle run, km/h.
+    pub speed_at_end_km_per_h: f64,
+    /// Settled front slip of that run.
+    pub settled_slip_front: f64,
+    /// Settled rear slip.
+    pub settled_slip_rear: f64,
+    /// Time to 50 km/h, s.
+    pub time_to_50_km_per_h_s: Option<f64>,
+    /// Time to 100 km/h, s.
+    pub time_to_100_km_per_h_s: Option<f64>,
+    /// Stops from the table speeds.
+    pub stops: Vec<StopPair>,
+    /// Safe speeds per sight distance.
+    pub safe: Vec<SafeSpeed>,
+    /// Total stopping distance vs speed: (km/h, with ABS m, without ABS m).
+    pub curve: Vec<(f64, f64, f64)>,
+}
+
+/// The advice for a motorcycle.
+#[derive(Debug, Clone, Serialize)]
+pub struct Advice {
+    /// Reaction time, s.
+    pub reaction_time_s: f64,
+    /// Duration of the full-throttle run, s.
+    pub run_duration_s: f64,
+    /// Per surface.
+    pub surfaces: Vec<SurfaceAdvice>,
+}
+
+/// The surfaces to advise on: the four built-in ones, plus the scenario's own if it is custom.
+pub fn surfaces_for(p: &ModelParams) -> Vec<Surface> {
+    let mut v: Vec<Surface> = SURFACE_NAMES
+        .iter()
+        .filter_map(|n| Surface::named(n))
+        .collect();
+    if !v.iter().any(|s| s.name == p.surface.name) {
+        v.push(p.surface.clone());
+    }
+    v
+}
+
+fn advise_surface(
+    base: &ModelParams,
+    surface: &Surface,
+    run: &RunOptions,
+    sight: &[f64],
+    rtol: f64,
+) -> Result<SurfaceAdvice, SimError> {
+    let mut p = base.clone();
+    p.surface = surface.clone();
+    let vehicle = Vehicle::new(&p).map_err(|_| SimError::NonFinite { time_s: 0.0 })?;
+    let summary = match simulate(&vehicle, run) {
+        Ok(r) => r.summary,
+        Err(f) => return Err(f.error),
+    };
+    let (peak_slip, peak_friction) = surface.coefficients.peak();
+    let mut stops = Vec::new();
+    for v in TABLE_SPEEDS_KM_H {
+        stops.push(StopPair {
+            from_km_per_h: v,
+            with_abs: simulate_stop(&p, v, true, rtol)?,
+            without_abs: simulate_stop(&p, v, false, rtol)?,
+        });
+    }
+    let mut safe = Vec::new();
+    for &s in sight {
+        let with = safe_speed_km_per_h(&p, s, true, rtol)?;
+        let without = safe_speed_km_per_h(&p, s, false, rtol)?;
+        safe.push(SafeSpeed {
+            sight_distance_m: s,
+            with_abs_km_per_h: with,
+            without_abs_km_per_h: without,
+            suitable_with_abs_km_per_h: (with as f64).min(summary.final_speed_km_per_h),
+            suitable_without_abs_km_per_h: (without as f64).min(summary.final_speed_km_per_h),
+        });
+    }
+    let mut curve = Vec::new();
+    for v in (10..=150).step_by(10) {
+        let v = v as f64;
+        curve.push((
+            v,
+            simulate_stop(&p, v, true, rtol)?.total_distance_m,
+            simulate_stop(&p, v, false, rtol)?.total_distance_m,
+        ));
+    }
+    Ok(SurfaceAdvice {
+        surface: surface.name.clone(),
+        peak_friction,
+        peak_slip,
+        speed_at_end_km_per_h: summary.final_speed_km_per_h,
+        settled_slip_front: summary.final_slip_front,
+        settled_slip_rear: summary.final_slip_rear,
+        time_to_50_km_per_h_s: summary.time_to_50_km_per_h_s,
+        time_to_100_km_per_h_s: summary.time_to_100_km_per_h_s,
+        stops,
+        safe,
+        curve,
+    })
+}
+
+/// Advise on `base` (its `manoeuvre.reaction_time_s` is the reaction time) for the sight
+/// distances given, on every surface of [`surfaces_for`], in parallel.
+pub fn advise(base: &ModelParams, run: &RunOptions, sight: &[f64]) -> Result<Advice, SimError> {
+    let surfaces = surfaces_for(base);
+    let rtol = run.rtol;
+    let results: Result<Vec<SurfaceAdvice>, SimError> = surfaces
+        .par_iter()
+        .map(|s| advise_surface(base, s, run, sight, rtol))
+        .collect();
+    Ok(Advice {
+        reaction_time_s: base.manoeuvre.reaction_time_s,
+        run_duration_s: run.duration_s,
+        surfaces: results?,
+    })
+}
+
+fn opt(t: Option<f64>) -> String {
+    t.map_or("never".into(), |t| format!("{t:.1} s"))
+}
+
+impl Advice {
+    /// The advice as a text table.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        o.push_str(&format!(
+            "Paper metric ({:.0} s full throttle) and acceleration\n  {:<14} {:>7} {:>14} {:>14} {:>10} {:>10}\n",
+            self.run_duration_s, "surface", "μ peak", "speed at end", "slip f / r", "to 50", "to 100"
+        ));
+        for s in &self.surfaces {
+            o.push_str(&format!(
+                "  {:<14} {:>7.2} {:>9.1} km/h {:>6.3} / {:<6.3} {:>10} {:>10}\n",
+                s.surface,
+                s.peak_friction,
+                s.speed_at_end_km_per_h,
+                s.settled_slip_front,
+                s.settled_slip_rear,
+                opt(s.time_to_50_km_per_h_s),
+                opt(s.time_to_100_km_per_h_s)
+            ));
+        }
+        o.push_str(&format!(
+            "\nStopping distance, reaction time {:.1} s (total = reaction + braking; ABS / no ABS)\n  {:<14}",
+            self.reaction_time_s, "surface"
+        ));
+        for v in TABLE_SPEEDS_KM_H {
+            o.push_str(&format!(" {:>22}", format!("from {v:.0} km/h")));
+        }
+        o.push('\n');
+        for s in &self.surfaces {
+            o.push_str(&format!("  {:<14}", s.surface));
+            for p in &s.stops {
+                let flag = |r: &StopResult| {
+                    let mut f = String::new();
+                    if !r.lock_up.is_empty() {
+                        f.push('L');
+                    }
+                    if !r.lift_off.is_empty() {
+                        f.push('S');
+                    }
+                    f
+                };
+                o.push_str(&format!(
+                    " {:>22}",
+                    format!(
+                        "{:.1}{} / {:.1}{} m",
+                        p.with_abs.total_distance_m,
+                        flag(&p.with_abs),
+                        p.without_abs.total_distance_m,
+                        flag(&p.without_abs)
+                    )
+                ));
+            }
+            o.push('\n');
+        }
+        o.push_str("  (L: a wheel locked, S: stoppie)\n");
+        if let Some(first) = self.surfaces.first() {
+            o.push_str("\nHighest speed that stops within the sight distance: ABS / no ABS (suitable speed with ABS)\n");
+            o.push_str(&format!("  {:<14}", "surface"));
+            for s in &first.safe {
+                o.push_str(&format!(
+                    " {:>26}",
+                    format!("sight {:.0} m", s.sight_distance_m)
+                ));
+            }
+            o.push('\n');
+            for s in &self.surfaces {
+                o.push_str(&format!("  {:<14}", s.surface));
+                for x in &s.safe {
+                    o.push_str(&format!(
+                        " {:>26}",
+                        format!(
+                            "{} / {} km/h ({:.0})",
+                            x.with_abs_km_per_h,
+                            x.without_abs_km_per_h,
+                            x.suitable_with_abs_km_per_h
+                        )
+                    ));
+                }
+                o.push('\n');
+            }
+            o.push_str(
+                "  (suitable speed = the lower of the safe speed with ABS and the paper metric)\n",
+            );
+        }
+        o
+    }
+
+    /// Plot total stopping distance vs speed per surface (lines: ABS, crosses: no ABS).
+    pub fn plot(&self, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+        let mut series = Vec::new();
+        for (i, s) in self.surfaces.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            series.push(Series::line(
+                format!("{} ABS", s.surface),
+                s.curve.iter().map(|p| (p.0, p.1)).collect(),
+                c,
+            ));
+            series.push(Series {
+                label: format!("{} no ABS", s.surface),
+                points: s.curve.iter().map(|p| (p.0, p.2)).collect(),
+                color: c,
+                markers: true,
+            });
+        }
+        let title = format!(
+            "Total stopping distance (reaction {:.1} s + braking; axis ends at 400 m)",
+            self.reaction_time_s
+        );
+        plot::render(
+            &dir.join("stopping_distance"),
+            plot::SIZE,
+            &LineChart {
+                title: &title,
+                x_label: "initial speed (km/h)",
+                y_label: "stopping distance (m)",
+                series: &series,
+                y_range: Some((0.0, 400.0)),
+                x_range: Some((0.0, 155.0)),
+                legend: Some(plotters::prelude::SeriesLabelPosition::UpperLeft),
+            },
+        )
+    }
+}

@@ -1,0 +1,80 @@
+//! The ground contact of both wheels at one instant: slips, friction, the load-transfer loop,
+//! drag and rolling resistance — the part of the balance equations every assembly shares.
+
+use super::body::{Body, LoadTransfer};
+use super::tire::{MagicFormula, Tire};
+
+/// Everything the ground does to the motorcycle at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Kinematic front slip.
+    pub slip_front: f64,
+    /// Kinematic rear slip.
+    pub slip_rear: f64,
+    /// Loads, forces, acceleration, lift-off.
+    pub lt: LoadTransfer,
+    /// Rolling-resistance torque per front wheel, N·m.
+    pub rolling_front_n_m: f64,
+    /// Rolling-resistance torque per rear wheel, N·m.
+    pub rolling_rear_n_m: f64,
+    /// Aerodynamic drag, N.
+    pub drag_n: f64,
+}
+
+impl Contact {
+    /// Ground reaction torque on a front wheel, `r·Fxf + Trf`, N·m.
+    #[inline]
+    pub fn load_front(&self, tire: &Tire) -> f64 {
+        tire.radius_m * self.lt.fx_front_n + self.rolling_front_n_m
+    }
+
+    /// Ground reaction torque on a rear wheel, `r·Fxr + Trr`, N·m.
+    #[inline]
+    pub fn load_rear(&self, tire: &Tire) -> f64 {
+        tire.radius_m * self.lt.fx_rear_n + self.rolling_rear_n_m
+    }
+
+    /// Power dissipated by tire slip, `n·Σ Fx·(r·ω − vx)`, W.
+    #[inline]
+    pub fn slip_power(&self, body: &Body, tire: &Tire, wf: f64, wr: f64, vx: f64) -> f64 {
+        let r = tire.radius_m;
+        body.n * (self.lt.fx_front_n * (r * wf - vx) + self.lt.fx_rear_n * (r * wr - vx))
+    }
+
+    /// Power dissipated by rolling resistance, W.
+    #[inline]
+    pub fn rolling_power(&self, body: &Body, wf: f64, wr: f64) -> f64 {
+        body.n * (self.rolling_front_n_m * wf + self.rolling_rear_n_m * wr)
+    }
+}
+
+/// Evaluate the contact for speed `vx` and wheel speeds; `lagged` are the relaxed slips
+/// κ'f, κ'r the forces use when the relaxation length is on (spec §3.7–§3.8).
+#[inline]
+pub fn contact(
+    body: &Body,
+    tire: &Tire,
+    surface: &MagicFormula,
+    vx: f64,
+    wf: f64,
+    wr: f64,
+    lagged: Option<(f64, f64)>,
+) -> Contact {
+    let kf = tire.slip_ratio(wf, vx);
+    let kr = tire.slip_ratio(wr, vx);
+    let (kf_force, kr_force) = lagged.unwrap_or((kf, kr));
+    let drag = body.drag_force(vx);
+    let lt = body.solve_load_transfer(
+        surface.friction_coefficient(kf_force),
+        surface.friction_coefficient(kr_force),
+        drag,
+    );
+    Contact {
+        slip_front: kf,
+        slip_rear: kr,
+        lt,
+        rolling_front_n_m: tire.rolling_resistance_torque(lt.fz_front_n, vx),
+        rolling_rear_n_m: tire.rolling_resistance_torque(lt.fz_rear_n, vx),
+        drag_n: drag,
+    }
+}
