@@ -73,6 +73,10 @@ impl Staging {
         names.sort();
         for p in names {
             let target = self.dest.join(p.file_name().expect("file"));
+            if target.is_dir() {
+                // a directory motodyn wrote before (e.g. timeseries/ of a sweep), replaced whole
+                fs::remove_dir_all(&target).map_err(io(&self.dest))?;
+            }
             fs::rename(&p, &target).map_err(io(&self.dest))?;
             moved.push(target);
         }

@@ -6,6 +6,7 @@
 mod files;
 mod run;
 mod study;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -43,6 +44,8 @@ enum Command {
     /// Suitable speeds per surface: paper metric, stopping distances with and without ABS,
     /// and the highest speed that stops within each sight distance.
     Advise(study::AdviseArgs),
+    /// Run a parameter sweep in parallel: one summary row per case.
+    Sweep(sweep::SweepArgs),
     /// Calibrate scenario parameters to targets (summary values or a measured speed trace).
     Fit(study::FitArgs),
 }
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Command::Reproduce(a) => study::reproduce_cmd(&a),
         Command::Fit(a) => study::fit_cmd(&a),
         Command::Advise(a) => study::advise_cmd(&a),
+        Command::Sweep(a) => sweep::sweep_cmd(&a),
         Command::Presets => {
             for (name, desc) in motodyn::presets::list() {
                 println!("{name:<12} {desc}");

@@ -455,3 +455,75 @@ fn advise_prints_table_and_writes_json_and_plot() {
     let o = motodyn(&["advise", "--sight-distance", "-5"], dir.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
+
+#[test]
+fn sweep_shards_concatenate_to_the_full_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "format = 1\n[base]\npreset = \"paper-icem\"\nset = [\"run.duration_s=3\"]\n[axes]\nsurface = [\"dry\", \"wet\", \"snow\"]\n\"body.mass_kg\" = [150.0, 180.0]\n",
+    )
+    .unwrap();
+    let o = motodyn(
+        &["sweep", "s.toml", "--out", "full", "--threads", "2"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let full = std::fs::read_to_string(dir.path().join("full/summary.csv")).unwrap();
+    assert_eq!(full.lines().count(), 1 + 6);
+    let mut rows: Vec<String> = Vec::new();
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        let o = motodyn(
+            &[
+                "sweep",
+                "s.toml",
+                "--out",
+                "shards",
+                "--shard",
+                &shard,
+                "--threads",
+                "1",
+                "--force",
+            ],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let t = std::fs::read_to_string(
+            dir.path()
+                .join(format!("shards/summary-shard-{i}-of-2.csv")),
+        )
+        .unwrap();
+        rows.extend(t.lines().skip(1).map(str::to_string));
+    }
+    rows.sort_by_key(|r| r.split(',').next().unwrap().parse::<usize>().unwrap());
+    let full_rows: Vec<String> = full.lines().skip(1).map(str::to_string).collect();
+    assert_eq!(rows, full_rows, "shards differ from the full sweep");
+    let o = motodyn(
+        &["sweep", "s.toml", "--out", "ts", "--timeseries"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("ts/timeseries"))
+            .unwrap()
+            .count(),
+        6
+    );
+    for (args, needle) in [
+        (
+            vec!["sweep", "s.toml", "--out", "x", "--shard", "2/2"],
+            "0 <= I < N",
+        ),
+        (
+            vec!["sweep", "s.toml", "--out", "x", "--threads", "0"],
+            "--threads",
+        ),
+        (vec!["sweep", "missing.toml", "--out", "x"], "missing.toml"),
+    ] {
+        let o = motodyn(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(needle), "{}", text(&o));
+        assert!(!dir.path().join("x").exists());
+    }
+}

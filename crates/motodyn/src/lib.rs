@@ -35,5 +35,6 @@ pub mod scenario;
 pub mod simulate;
 pub mod solver;
 pub mod stopping;
+pub mod sweep;
 pub mod units;
 pub mod vehicle;

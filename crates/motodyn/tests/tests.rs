@@ -7,3 +7,4 @@ mod components;
 mod fit;
 mod scenario;
 mod solver;
+mod sweep;

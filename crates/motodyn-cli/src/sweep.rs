@@ -1,0 +1,196 @@
+//! `motodyn sweep`.
+
+use crate::files::Staging;
+use crate::run::read_file;
+use crate::CliError;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use motodyn::output::TimeSeriesWriter;
+use motodyn::sweep::{row, CaseResult, Sweep};
+use rayon::prelude::*;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// Sweep file (TOML) with [base] and [axes]; see docs/sweeps.md.
+    file: PathBuf,
+    /// Output directory for summary.csv (and timeseries/ with --timeseries).
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only shard I of N (0-based): cases I, I+N, I+2N, … — for job arrays.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Also write every case's time series to timeseries/case-NNNNNNN.csv.
+    #[arg(long)]
+    timeseries: bool,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    force: bool,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
+    let bad = || {
+        CliError::Input(format!(
+            "--shard {s}: expected I/N with 0 <= I < N, e.g. 0/8"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
+    let text = read_file(&a.file)?;
+    let dir = a.file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let sweep = Sweep::parse(&text, |p| {
+        let path = dir.join(p);
+        std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))
+    })
+    .map_err(|e| {
+        CliError::Input(
+            e.0.iter()
+                .map(|e| format!("{}: {e}", a.file.display()))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        )
+    })?;
+    let (shard_i, shard_n) = match &a.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    if a.threads == Some(0) {
+        return Err(CliError::Input(
+            "--threads 0: expected a number of threads >= 1".into(),
+        ));
+    }
+    let indices = sweep.shard(shard_i, shard_n);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Input(format!("--threads: {e}")))?;
+    let staging = Staging::new(&a.out, a.force)?;
+    let ts_dir = staging.path("timeseries");
+    if a.timeseries {
+        std::fs::create_dir(&ts_dir).map_err(|e| CliError::Input(format!("--out: {e}")))?;
+    }
+    let bar =
+        ProgressBar::with_draw_target(Some(indices.len() as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} cases, {per_sec}, ETA {eta}")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    eprintln!(
+        "{} cases{} on {} threads",
+        indices.len(),
+        if shard_n > 1 {
+            format!(" (shard {shard_i}/{shard_n} of {})", sweep.len())
+        } else {
+            String::new()
+        },
+        pool.current_num_threads()
+    );
+    let results: Vec<Result<CaseResult, String>> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let case = sweep.case(i);
+                let outcome = if a.timeseries {
+                    let path = ts_dir.join(format!("case-{i:07}.csv"));
+                    let file = std::fs::File::create(&path)
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    let kind = {
+                        let mut o = sweep.base_overrides.clone();
+                        o.extend(
+                            sweep
+                                .axes
+                                .iter()
+                                .zip(&case.values)
+                                .map(|((k, _), v)| format!("{k}={v}")),
+                        );
+                        motodyn::scenario::parse(&sweep.base, &o).map(|s| s.params.powertrain)
+                    };
+                    match kind {
+                        Ok(kind) => {
+                            let mut w = TimeSeriesWriter::new(kind, BufWriter::new(file))
+                                .map_err(|e| e.to_string())?;
+                            let mut werr = None;
+                            let out = sweep.run_case(&case, |s| {
+                                if werr.is_none() {
+                                    werr = w.write(s).err();
+                                }
+                            });
+                            if let Some(e) = werr {
+                                return Err(format!("{}: {e}", path.display()));
+                            }
+                            w.finish().map_err(|e| e.to_string())?;
+                            out
+                        }
+                        Err(e) => Err(format!(
+                            "invalid combination: {}",
+                            e.to_string().replace('\n', "; ")
+                        )),
+                    }
+                } else {
+                    sweep.run_case(&case, |_| {})
+                };
+                bar.inc(1);
+                Ok(CaseResult { case, outcome })
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let elapsed = start.elapsed().as_secs_f64();
+    let mut rows = Vec::with_capacity(results.len());
+    for r in results {
+        match r {
+            Ok(r) => rows.push(r),
+            Err(e) => {
+                staging.abort();
+                return Err(CliError::Input(format!("--out: {e}")));
+            }
+        }
+    }
+    rows.sort_by_key(|r| r.case.index);
+    let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
+    let name = if shard_n > 1 {
+        format!("summary-shard-{shard_i}-of-{shard_n}.csv")
+    } else {
+        "summary.csv".to_string()
+    };
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| CliError::Input(e.to_string());
+    w.write_record(sweep.header()).map_err(io)?;
+    for r in &rows {
+        w.write_record(row(r)).map_err(io)?;
+    }
+    let bytes = w.into_inner().map_err(|e| CliError::Input(e.to_string()))?;
+    staging.write(&name, &bytes)?;
+    staging.commit()?;
+    println!(
+        "{} cases in {:.2} s ({:.0} cases/s); {} failed; wrote {}",
+        rows.len(),
+        elapsed,
+        rows.len() as f64 / elapsed.max(1e-9),
+        failed,
+        a.out.join(&name).display()
+    );
+    if failed > 0 {
+        return Err(CliError::Simulation(format!(
+            "{failed} case(s) failed; their rows say why in the status column"
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,382 @@
+//! Parameter sweeps: a base scenario and axes over any scenario key (surfaces included);
+//! the Cartesian product runs in parallel (rayon), one summary row per case.
+//!
+//! Sweep file (TOML):
+//!
+//! ```toml
+//! format = 1
+//! [base]
+//! preset = "paper-em"              # or scenario = "my-bike.toml" (relative to this file)
+//! set = ["layout=rear"]            # overrides applied to every case
+//! [axes]
+//! surface = ["dry", "wet"]
+//! "body.mass_kg" = { from = 60.0, to = 120.0, step = 20.0 }
+//! "motor.motor_constant_v_s_per_rad" = { from = 0.015, to = 0.025, count = 5 }
+//! ```
+
+use crate::error::{ParamError, ParamErrors};
+use crate::scenario::{self, FORMAT_VERSION};
+use crate::simulate::{simulate_streaming, Sample, Summary};
+use crate::vehicle::Vehicle;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use toml::{Table, Value};
+
+/// Largest number of cases a sweep may have.
+pub const MAX_CASES: usize = 10_000_000;
+
+/// A parsed sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    /// Scenario text of the base.
+    pub base: String,
+    /// Overrides applied to every case.
+    pub base_overrides: Vec<String>,
+    /// Axes: key and the values (as override text).
+    pub axes: Vec<(String, Vec<String>)>,
+}
+
+/// One case of the product.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Index in the full product (first axis varies slowest).
+    pub index: usize,
+    /// The axis values of this case, as text.
+    pub values: Vec<String>,
+}
+
+/// Result row of one case.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The case.
+    pub case: Case,
+    /// Summary, or the reason there is none.
+    pub outcome: Result<Summary, String>,
+}
+
+fn err(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ParamError {
+    ParamError::new(key, value, expected)
+}
+
+fn value_text(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn num(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(f) => Some(*f),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Expand an axis given as a list or a range table.
+fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String> {
+    let k = format!("axes.\"{key}\"");
+    match v {
+        Value::Array(a) if !a.is_empty() => a.iter().map(value_text).collect(),
+        Value::Array(_) => {
+            errors.push(err(&k, "[]", "a non-empty list of values"));
+            vec![]
+        }
+        Value::Table(t) => {
+            let get = |n: &str| t.get(n).and_then(num);
+            for name in t.keys() {
+                if !["from", "to", "step", "count"].contains(&name.as_str()) {
+                    errors.push(err(
+                        &format!("{k}.{name}"),
+                        value_text(&t[name]),
+                        "one of from, to, step, count",
+                    ));
+                }
+            }
+            let (Some(from), Some(to)) = (get("from"), get("to")) else {
+                errors.push(err(
+                    &k,
+                    "a table",
+                    "{ from = X, to = Y, step = S } or { from = X, to = Y, count = N }",
+                ));
+                return vec![];
+            };
+            if !(from.is_finite() && to.is_finite()) {
+                errors.push(err(&k, format!("from {from} to {to}"), "finite bounds"));
+                return vec![];
+            }
+            match (get("step"), get("count")) {
+                (Some(step), None) => {
+                    if !(step.is_finite() && step > 0.0) {
+                        errors.push(err(&format!("{k}.step"), step, "a number > 0"));
+                        return vec![];
+                    }
+                    let n = ((to - from).abs() / step + 1e-9).floor() as usize + 1;
+                    if n > MAX_CASES {
+                        errors.push(err(
+                            &format!("{k}.step"),
+                            step,
+                            "a step giving at most 1e7 values",
+                        ));
+                        return vec![];
+                    }
+                    let dir = if to >= from { 1.0 } else { -1.0 };
+                    (0..n)
+                        .map(|i| format!("{:?}", from + dir * step * i as f64))
+                        .collect()
+                }
+                (None, Some(count)) => {
+                    if !(count >= 1.0 && count.fract() == 0.0 && count <= MAX_CASES as f64) {
+                        errors.push(err(&format!("{k}.count"), count, "a whole number >= 1"));
+                        return vec![];
+                    }
+                    let n = count as usize;
+                    if n == 1 {
+                        return vec![format!("{from:?}")];
+                    }
+                    (0..n)
+                        .map(|i| format!("{:?}", from + (to - from) * i as f64 / (n - 1) as f64))
+                        .collect()
+                }
+                _ => {
+                    errors.push(err(&k, "a table", "exactly one of step or count"));
+                    vec![]
+                }
+            }
+        }
+        other => {
+            errors.push(err(
+                &k,
+                value_text(other),
+                "a list of values or a range table",
+            ));
+            vec![]
+        }
+    }
+}
+
+impl Sweep {
+    /// Parse a sweep file; `read_scenario` loads a base scenario named by path.
+    pub fn parse(
+        text: &str,
+        read_scenario: impl Fn(&str) -> Result<String, String>,
+    ) -> Result<Self, ParamErrors> {
+        let mut t: Table = toml::from_str(text).map_err(|e| {
+            ParamErrors(vec![err(
+                "(file)",
+                "",
+                format!("valid TOML: {}", e.message()),
+            )])
+        })?;
+        let mut errors = Vec::new();
+        match t.remove("format") {
+            Some(Value::Integer(FORMAT_VERSION)) => {}
+            other => errors.push(err(
+                "format",
+                other.map_or("missing".into(), |v| value_text(&v)),
+                format!("{FORMAT_VERSION}"),
+            )),
+        }
+        let mut base = format!("format = {FORMAT_VERSION}\npreset = \"paper-icem\"\n");
+        let mut base_overrides = Vec::new();
+        match t.remove("base") {
+            Some(Value::Table(b)) => {
+                for (k, v) in &b {
+                    match (k.as_str(), v) {
+                        ("preset", Value::String(p)) => {
+                            base = format!(
+                                "format = {FORMAT_VERSION}\npreset = {}\n",
+                                Value::String(p.clone())
+                            )
+                        }
+                        ("scenario", Value::String(p)) => match read_scenario(p) {
+                            Ok(s) => base = s,
+                            Err(e) => errors.push(err(
+                                "base.scenario",
+                                format!("\"{p}\""),
+                                format!("a readable scenario file ({e})"),
+                            )),
+                        },
+                        ("set", Value::Array(a)) => base_overrides.extend(a.iter().map(value_text)),
+                        _ => errors.push(err(
+                            &format!("base.{k}"),
+                            value_text(v),
+                            "preset = NAME, scenario = PATH or set = [\"key=value\", ...]",
+                        )),
+                    }
+                }
+                if b.contains_key("preset") && b.contains_key("scenario") {
+                    errors.push(err("base", "preset and scenario", "one of them"));
+                }
+            }
+            Some(other) => errors.push(err("base", value_text(&other), "a table")),
+            None => {}
+        }
+        let mut axes = Vec::new();
+        match t.remove("axes") {
+            Some(Value::Table(a)) => {
+                for (k, v) in &a {
+                    let vals = axis_values(k, v, &mut errors);
+                    // each value alone must make a valid scenario
+                    for val in &vals {
+                        let mut o = base_overrides.clone();
+                        o.push(format!("{k}={val}"));
+                        if let Err(e) = scenario::parse(&base, &o) {
+                            for e in e.0 {
+                                errors.push(err(
+                                    &format!("axes.\"{k}\" = {val}"),
+                                    e.key.clone() + " = " + &e.value,
+                                    e.expected,
+                                ));
+                            }
+                        }
+                    }
+                    axes.push((k.clone(), vals));
+                }
+            }
+            Some(other) => errors.push(err("axes", value_text(&other), "a table of key = values")),
+            None => errors.push(err(
+                "axes",
+                "missing",
+                "an [axes] table with at least one key",
+            )),
+        }
+        for k in t.keys() {
+            errors.push(err(k, value_text(&t[k]), "one of format, base, axes"));
+        }
+        if errors.is_empty() {
+            if let Err(e) = scenario::parse(&base, &base_overrides) {
+                errors.extend(e.0);
+            }
+        }
+        let sweep = Sweep {
+            base,
+            base_overrides,
+            axes,
+        };
+        if errors.is_empty() && sweep.len() > MAX_CASES {
+            errors.push(err("axes", sweep.len(), "at most 1e7 cases in the product"));
+        }
+        if errors.is_empty() {
+            Ok(sweep)
+        } else {
+            Err(ParamErrors(errors))
+        }
+    }
+
+    /// Number of cases in the product.
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(|a| a.1.len()).product()
+    }
+
+    /// Whether the product is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Case `index` of the product (first axis varies slowest).
+    pub fn case(&self, index: usize) -> Case {
+        let mut rest = index;
+        let mut values = vec![String::new(); self.axes.len()];
+        for (i, (_, vals)) in self.axes.iter().enumerate().rev() {
+            values[i] = vals[rest % vals.len()].clone();
+            rest /= vals.len();
+        }
+        Case { index, values }
+    }
+
+    /// Indices of shard `i` of `n`: i, i + n, i + 2n, …
+    pub fn shard(&self, i: usize, n: usize) -> Vec<usize> {
+        (i..self.len()).step_by(n.max(1)).collect()
+    }
+
+    /// Run one case, streaming its rows to `sink`.
+    pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
+        let mut o = self.base_overrides.clone();
+        o.extend(
+            self.axes
+                .iter()
+                .zip(&case.values)
+                .map(|((k, _), v)| format!("{k}={v}")),
+        );
+        let sc = scenario::parse(&self.base, &o)
+            .map_err(|e| format!("invalid combination: {}", e.to_string().replace('\n', "; ")))?;
+        let v = Vehicle::new(&sc.params).map_err(|e| e.to_string().replace('\n', "; "))?;
+        simulate_streaming(&v, &sc.run, sink).map_err(|b| format!("solver failed: {}", b.0))
+    }
+
+    /// Run the given cases in parallel on the current rayon pool; `progress` is called with the
+    /// number finished after each case.
+    pub fn run(&self, indices: &[usize], progress: impl Fn(usize) + Sync) -> Vec<CaseResult> {
+        let done = AtomicUsize::new(0);
+        indices
+            .par_iter()
+            .map(|&i| {
+                let case = self.case(i);
+                let outcome = self.run_case(&case, |_| {});
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                CaseResult { case, outcome }
+            })
+            .collect()
+    }
+
+    /// CSV header of the summary rows.
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["case".to_string()];
+        h.extend(self.axes.iter().map(|a| a.0.clone()));
+        h.extend(SUMMARY_COLUMNS.iter().map(|s| s.to_string()));
+        h.push("status".into());
+        h
+    }
+}
+
+/// Summary columns of a sweep row.
+pub const SUMMARY_COLUMNS: [&str; 14] = [
+    "final_speed_km_per_h",
+    "max_speed_km_per_h",
+    "time_to_50_km_per_h_s",
+    "time_to_100_km_per_h_s",
+    "distance_m",
+    "final_slip_front",
+    "final_slip_rear",
+    "peak_slip_front",
+    "peak_slip_rear",
+    "energy_drawn_j",
+    "energy_relative_residual",
+    "lift_off_events",
+    "solver_steps",
+    "solver_rhs_evaluations",
+];
+
+/// The CSV fields of a row.
+pub fn row(r: &CaseResult) -> Vec<String> {
+    let mut v = vec![r.case.index.to_string()];
+    v.extend(r.case.values.iter().cloned());
+    match &r.outcome {
+        Ok(s) => {
+            let o = |x: Option<f64>| x.map_or(String::new(), |t| format!("{t}"));
+            v.extend([
+                format!("{}", s.final_speed_km_per_h),
+                format!("{}", s.max_speed_km_per_h),
+                o(s.time_to_50_km_per_h_s),
+                o(s.time_to_100_km_per_h_s),
+                format!("{}", s.distance_m),
+                format!("{}", s.final_slip_front),
+                format!("{}", s.final_slip_rear),
+                format!("{}", s.peak_slip_front),
+                format!("{}", s.peak_slip_rear),
+                format!("{}", s.energy_drawn_j),
+                format!("{:e}", s.energy.relative_residual),
+                s.lift_off.len().to_string(),
+                s.solver.steps.to_string(),
+                s.solver.rhs_evaluations.to_string(),
+            ]);
+            v.push("ok".into());
+        }
+        Err(e) => {
+            v.extend(std::iter::repeat_n(String::new(), SUMMARY_COLUMNS.len()));
+            v.push(e.clone());
+        }
+    }
+    v
+}

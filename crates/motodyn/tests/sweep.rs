@@ -1,0 +1,98 @@
+//! Sweeps: product enumeration, shards, validation, and rows equal to single runs.
+
+use motodyn::presets::preset;
+use motodyn::simulate::simulate;
+use motodyn::sweep::{Sweep, SUMMARY_COLUMNS};
+use motodyn::vehicle::Vehicle;
+
+const FILE: &str = r#"
+format = 1
+[base]
+preset = "paper-em"
+set = ["run.duration_s=5"]
+[axes]
+surface = ["dry", "wet", "ice"]
+"body.mass_kg" = { from = 60.0, to = 100.0, step = 20.0 }
+"gearbox.ratio" = { from = 8.0, to = 12.0, count = 2 }
+"#;
+
+fn no_files(_: &str) -> Result<String, String> {
+    Err("no files here".into())
+}
+
+#[test]
+fn product_order_and_shards() {
+    let s = Sweep::parse(FILE, no_files).unwrap();
+    assert_eq!(s.len(), 3 * 3 * 2);
+    assert_eq!(s.case(0).values, ["dry", "60.0", "8.0"]);
+    assert_eq!(s.case(1).values, ["dry", "60.0", "12.0"]);
+    assert_eq!(s.case(2).values, ["dry", "80.0", "8.0"]);
+    assert_eq!(s.case(17).values, ["ice", "100.0", "12.0"]);
+    // shards partition the product
+    let mut all: Vec<usize> = (0..4).flat_map(|i| s.shard(i, 4)).collect();
+    all.sort();
+    assert_eq!(all, (0..18).collect::<Vec<_>>());
+    assert_eq!(s.shard(1, 4), [1, 5, 9, 13, 17]);
+}
+
+#[test]
+fn rows_equal_single_runs_and_heavier_is_slower() {
+    let s = Sweep::parse(FILE, no_files).unwrap();
+    let idx: Vec<usize> = (0..s.len()).collect();
+    let res = s.run(&idx, |_| {});
+    assert_eq!(res.len(), 18);
+    assert_eq!(s.header().len(), 1 + 3 + SUMMARY_COLUMNS.len() + 1);
+    // case 2: dry, 80 kg, gearbox 8 — the same as a single run with those values
+    let mut p = preset("paper-em", "dry").unwrap();
+    p.body.mass_kg = 80.0;
+    p.gearbox.ratio = 8.0;
+    let opts = motodyn::simulate::RunOptions {
+        duration_s: 5.0,
+        ..Default::default()
+    };
+    let single = simulate(&Vehicle::new(&p).unwrap(), &opts).unwrap().summary;
+    assert_eq!(res[2].outcome.as_ref().unwrap(), &single);
+    // heavier → slower at 5 s, on every surface and ratio
+    for r in res.windows(2) {
+        if r[0].case.values[0] == r[1].case.values[0] && r[0].case.values[2] == r[1].case.values[2]
+        {
+            let (a, b) = (
+                r[0].outcome.as_ref().unwrap(),
+                r[1].outcome.as_ref().unwrap(),
+            );
+            assert!(b.final_speed_km_per_h < a.final_speed_km_per_h);
+        }
+    }
+}
+
+#[test]
+fn bad_sweeps_name_the_key() {
+    for (text, needle) in [
+        ("[axes]\nsurface = [\"dry\"]\n", "format"),
+        ("format = 1\n", "axes"),
+        (
+            "format = 1\n[axes]\n\"body.mass_kg\" = [60.0, -5.0]\n",
+            "body.mass_kg = -5",
+        ),
+        (
+            "format = 1\n[axes]\n\"body.mass_kgg\" = [60.0]\n",
+            "did you mean",
+        ),
+        (
+            "format = 1\n[axes]\n\"body.mass_kg\" = { from = 1.0, to = 2.0 }\n",
+            "step",
+        ),
+        (
+            "format = 1\n[axes]\n\"body.mass_kg\" = { from = 1.0, to = 2.0, step = -1.0 }\n",
+            "> 0",
+        ),
+        (
+            "format = 1\n[base]\nscenario = \"x.toml\"\n[axes]\nsurface = [\"dry\"]\n",
+            "readable scenario",
+        ),
+        ("format = 1\n[axes]\nsurface = []\n", "non-empty"),
+    ] {
+        let e = Sweep::parse(text, no_files).unwrap_err().to_string();
+        assert!(e.contains(needle), "{text}: {e}");
+    }
+}
