@@ -197,6 +197,9 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let mut writer = TimeSeriesWriter::new(sc.params.powertrain, BufWriter::new(file))
             .map_err(|e| CliError::Input(e.to_string()))?;
         let mut rows = Vec::new();
+        let total_rows = (sc.run.duration_s / sc.run.output_interval_s).round() as usize + 1;
+        let stride = total_rows.div_ceil(20_000).max(1);
+        let mut n_rows = 0usize;
         let mut write_error = None;
         let bar = progress(sc.run.duration_s);
         let start = Instant::now();
@@ -207,9 +210,12 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
                     write_error = Some(e);
                 }
             }
-            if !a.no_plots {
+            // figures need at most ~20 000 points: keep every `stride`-th row so that a long
+            // run streams to disk without holding its rows in memory
+            if !a.no_plots && (n_rows % stride == 0 || s.t >= sc.run.duration_s) {
                 rows.push(*s);
             }
+            n_rows += 1;
             if !shown && start.elapsed() > Duration::from_secs(1) {
                 bar.set_draw_target(ProgressDrawTarget::stderr());
                 shown = true;

@@ -178,6 +178,7 @@ impl Rodas4 {
         let mut tmp = [0.0; MAX_STATES];
         let mut need_jac = true;
         let mut last_rejected = false;
+        let mut last_accepted: Option<(f64, f64)> = None;
         let eps_sqrt = f64::EPSILON.sqrt();
         if t_end <= t0 {
             return Ok(stats);
@@ -379,11 +380,18 @@ impl Rodas4 {
                 if !go_on || t >= t_end {
                     return Ok(stats);
                 }
-                let factor = if last_rejected {
-                    factor.min(1.0)
-                } else {
-                    factor
-                };
+                // predictive (Gustafsson) control as in Hairer's RODAS: also use the error
+                // trend over the last two accepted steps, which cuts rejections
+                let mut factor = factor;
+                if let Some((h_acc, err_acc)) = last_accepted {
+                    let e = err.max(1e-10);
+                    let gus = (0.9 * (h / h_acc) * (err_acc / (e * e)).powf(0.25)).clamp(0.2, 6.0);
+                    factor = factor.min(gus);
+                }
+                last_accepted = Some((h, err.max(1e-2)));
+                if last_rejected {
+                    factor = factor.min(1.0);
+                }
                 last_rejected = false;
                 h = (h * factor).min(self.options.max_step_s);
             } else {
