@@ -200,6 +200,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let total_rows = (sc.run.duration_s / sc.run.output_interval_s).round() as usize + 1;
         let stride = total_rows.div_ceil(20_000).max(1);
         let mut n_rows = 0usize;
+        let mut last_row = None;
         let mut write_error = None;
         let bar = progress(sc.run.duration_s);
         let start = Instant::now();
@@ -212,6 +213,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             }
             // figures need at most ~20 000 points: keep every `stride`-th row so that a long
             // run streams to disk without holding its rows in memory
+            last_row = Some(*s);
             if !a.no_plots && (n_rows % stride == 0 || s.t >= sc.run.duration_s) {
                 rows.push(*s);
             }
@@ -237,6 +239,18 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
                 (s, Some(e))
             }
         };
+        let last = last_row.map(|s: motodyn::simulate::Sample| {
+            let o = s.obs;
+            serde_json::json!({
+                "time_s": s.t,
+                "speed_km_per_h": motodyn::units::m_s_to_km_h(o.vx_m_s),
+                "wheel_speed_front_rad_per_s": o.omega_front,
+                "wheel_speed_rear_rad_per_s": o.omega_rear,
+                "prime_mover_speed_rpm": motodyn::units::rad_s_to_rpm(o.prime_speed),
+                "slip_front": o.slip_front,
+                "slip_rear": o.slip_rear,
+            })
+        });
         let mut value = serde_json::json!({
             "scenario": label,
             "powertrain": sc.params.powertrain,
@@ -251,6 +265,12 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             serde_json::to_value(&summary).expect("summary serialises"),
         ) {
             obj.extend(s);
+            if let Some(e) = &failure {
+                obj.insert(
+                    "failure".into(),
+                    serde_json::json!({ "error": e.to_string(), "time_s": e.time_s(), "last_row": last }),
+                );
+            }
         }
         let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
         staging.write("summary.json", json.as_bytes())?;

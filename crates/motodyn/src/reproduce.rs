@@ -1,7 +1,7 @@
 //! Reproduction of the study: its four cases (ICEM and EM, dry and wet, 20 s), every number
 //! it publishes beside the model's, and runs that explain each difference (spec §6).
 
-use crate::chassis::body::Body;
+use crate::chassis::body::{Body, LiftOff};
 use crate::chassis::tire::Tire;
 use crate::fit::{FitParam, FitProblem, Target};
 use crate::plot::{self, Curve3Chart, LineChart, PlotError, Row, Series, Series3, Stack, PALETTE};
@@ -351,8 +351,12 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
         let v = km_h_to_m_s(v_kmh);
         let fd = body.drag_force(v);
         // quasi-static loads at the paper's speed with the paper's slips
-        let lt =
-            body.solve_load_transfer(mf.friction_coefficient(kf), mf.friction_coefficient(kr), fd);
+        let lt = body.solve_load_transfer(
+            mf.friction_coefficient(kf),
+            mf.friction_coefficient(kr),
+            fd,
+            LiftOff::Front,
+        );
         let ratio = lt.fx_front_n / lt.fx_rear_n;
         let accel = lt.accel_m_s2;
         let o = last(model).obs;

@@ -21,6 +21,8 @@ pub struct RunOptions {
     pub output_interval_s: f64,
     /// Relative tolerance of the integrator.
     pub rtol: f64,
+    /// Step budget of the integrator (accepted + rejected); the run fails when it is spent.
+    pub max_steps: u64,
 }
 
 impl Default for RunOptions {
@@ -30,6 +32,7 @@ impl Default for RunOptions {
             duration_s: 20.0,
             output_interval_s: 0.01,
             rtol: 1e-6,
+            max_steps: 5_000_000,
         }
     }
 }
@@ -52,6 +55,9 @@ impl RunOptions {
             );
         }
         c.within("rtol", self.rtol, RTOL_RANGE.0, RTOL_RANGE.1);
+        if !(1..=1_000_000_000).contains(&self.max_steps) {
+            c.fail("max_steps", self.max_steps, "an integer in [1, 1e9]");
+        }
         c
     }
 }
@@ -332,6 +338,7 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     let n = vehicle.dim();
     let solver = Rodas4::new(SolverOptions {
         rtol: opts.rtol,
+        max_steps: opts.max_steps as usize,
         ..SolverOptions::default()
     });
     let res = solver.integrate(vehicle, 0.0, &y0, opts.duration_s, |step| {

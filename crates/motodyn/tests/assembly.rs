@@ -81,6 +81,7 @@ fn load_transfer_identity_at_every_output_step() {
                 duration_s: 5.0,
                 output_interval_s: 1e-3,
                 rtol: 1e-8,
+                ..Default::default()
             },
         );
         let m = p.body.mass_kg;

@@ -196,7 +196,7 @@ fn body_static_loads_and_load_transfer_identity() {
         (0.9, -0.2, 300.0),
         (0.0, 0.0, 10.0),
     ] {
-        let lt = b.solve_load_transfer(muf, mur, fd);
+        let lt = b.solve_load_transfer(muf, mur, fd, LiftOff::Front);
         assert_eq!(lt.lift_off, LiftOff::None);
         // the loop closes: S from the forces reproduces the loads, and m·dv/dt balances
         let s = fd + b.grade_force() + b.mass_kg * lt.accel_m_s2;
@@ -216,13 +216,13 @@ fn body_wheelie_and_stoppie() {
         ..Default::default()
     });
     // μr = 1, μf = 0: S = 1.4·W → Fzf = (−2·1.4 + 1.6)·W/3 < 0: wheelie, rear carries W
-    let lt = b.solve_load_transfer(0.0, 1.0, 0.0);
+    let lt = b.solve_load_transfer(0.0, 1.0, 0.0, LiftOff::Front);
     assert_eq!(lt.lift_off, LiftOff::Front);
     assert_eq!(lt.fz_front_n, 0.0);
     close(lt.fz_rear_n, b.normal_weight(), 1e-12);
     close(lt.accel_m_s2, 9.81, 1e-12);
     // hard front braking μf = −1: stoppie, front carries W and decelerates at g
-    let lt = b.solve_load_transfer(-1.0, 0.0, 0.0);
+    let lt = b.solve_load_transfer(-1.0, 0.0, 0.0, LiftOff::Rear);
     assert_eq!(lt.lift_off, LiftOff::Rear);
     close(lt.accel_m_s2, -9.81, 1e-12);
 }

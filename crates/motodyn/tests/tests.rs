@@ -5,6 +5,7 @@ mod braking;
 mod common;
 mod components;
 mod fit;
+mod robustness;
 mod scenario;
 mod solver;
 mod sweep;

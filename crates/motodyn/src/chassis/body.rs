@@ -203,9 +203,16 @@ impl Body {
     /// Solve the load-transfer loop exactly for load-independent friction coefficients
     /// `μf = Fxf/Fzf`, `μr = Fxr/Fzr` (spec §3.7 closed form
     /// `S = W·(μf·b + μr·a)/(a + b + h·(μf − μr))`), with wheel lift-off, and return the
-    /// loads, forces and the acceleration from eq. (17)–(18).
+    /// loads, forces and the acceleration from eq. (17)–(18). `lift` (`Front` when driving,
+    /// `Rear` when braking) is the wheel that lifts when both cannot stay on the ground.
     #[inline]
-    pub fn solve_load_transfer(&self, mu_front: f64, mu_rear: f64, drag_n: f64) -> LoadTransfer {
+    pub fn solve_load_transfer(
+        &self,
+        mu_front: f64,
+        mu_rear: f64,
+        drag_n: f64,
+        prefer: LiftOff,
+    ) -> LoadTransfer {
         let w = self.normal_weight();
         let (a, b, h) = (self.a_m, self.b_m, self.h_m);
         let den = a + b + h * (mu_front - mu_rear);
@@ -217,15 +224,12 @@ impl Body {
             fzf >= 0.0 && fzr >= 0.0
         };
         if !on_ground {
-            // one wheel carries W: the rear lifts when the front force alone would unload it
-            // (h·μf ≤ −a, a stoppie), the front when the rear force alone would (h·μr ≥ b)
-            lift = if h * mu_front <= -a {
-                LiftOff::Rear
-            } else if h * mu_rear >= b || fzf < 0.0 {
-                LiftOff::Front
-            } else {
-                LiftOff::Rear
-            };
+            // one wheel carries W. Which one is the assembly's `lift`: a driving motorcycle (no
+            // brakes) can only lift its front, a braking one (no drive) only its rear. Choosing
+            // from the slips instead is ill-posed: a wheel in the air keeps a kinematic slip, so
+            // both one-wheel states can be consistent at once and the choice would flip back
+            // and forth (no pitch dynamics in the quasi-static model of spec §3.7 to settle it).
+            lift = prefer;
         }
         match lift {
             LiftOff::Front => {

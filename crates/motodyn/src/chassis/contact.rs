@@ -1,7 +1,7 @@
 //! The ground contact of both wheels at one instant: slips, friction, the load-transfer loop,
 //! drag and rolling resistance — the part of the balance equations every assembly shares.
 
-use super::body::{Body, LoadTransfer};
+use super::body::{Body, LiftOff, LoadTransfer};
 use super::tire::{MagicFormula, Tire};
 
 /// Everything the ground does to the motorcycle at one instant.
@@ -49,7 +49,8 @@ impl Contact {
 }
 
 /// Evaluate the contact for speed `vx` and wheel speeds; `lagged` are the relaxed slips
-/// κ'f, κ'r the forces use when the relaxation length is on (spec §3.7–§3.8).
+/// κ'f, κ'r the forces use when the relaxation length is on (spec §3.7–§3.8); `prefer` is the
+/// wheel that lifts when both could (see [`Body::solve_load_transfer`]).
 #[inline]
 pub fn contact(
     body: &Body,
@@ -59,6 +60,7 @@ pub fn contact(
     wf: f64,
     wr: f64,
     lagged: Option<(f64, f64)>,
+    prefer: LiftOff,
 ) -> Contact {
     let kf = tire.slip_ratio(wf, vx);
     let kr = tire.slip_ratio(wr, vx);
@@ -68,6 +70,7 @@ pub fn contact(
         surface.friction_coefficient(kf_force),
         surface.friction_coefficient(kr_force),
         drag,
+        prefer,
     );
     Contact {
         slip_front: kf,

@@ -143,7 +143,16 @@ impl BrakingVehicle {
             y[idx::ACTUATION],
         );
         let lag = self.lag_at.map(|i| (y[i], y[i + 1]));
-        let c = contact(&self.body, &self.tire, &self.surface, vx, wf, wr, lag);
+        let c = contact(
+            &self.body,
+            &self.tire,
+            &self.surface,
+            vx,
+            wf,
+            wr,
+            lag,
+            LiftOff::Rear,
+        );
         let (mf, mr) = match self.abs {
             Some(_) => (y[self.abs_at], y[self.abs_at + 1]),
             None => (1.0, 1.0),

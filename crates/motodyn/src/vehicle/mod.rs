@@ -277,7 +277,16 @@ impl Vehicle {
             (Some(a), Some(b)) => Some((y[a], y[b])),
             _ => None,
         };
-        let c = contact(&self.body, tire, &self.surface, vx, wf, wr, lag);
+        let c = contact(
+            &self.body,
+            tire,
+            &self.surface,
+            vx,
+            wf,
+            wr,
+            lag,
+            LiftOff::Front,
+        );
         let (lt, drag) = (c.lt, c.drag_n);
         let (kf, kr) = (c.slip_front, c.slip_rear);
         let load_f = c.load_front(tire);

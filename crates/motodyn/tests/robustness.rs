@@ -1,0 +1,162 @@
+//! Numerical robustness: odd but valid situations run to the end without NaN.
+
+use motodyn::chassis::body::LiftOff;
+use motodyn::presets::preset;
+use motodyn::simulate::{simulate, RunOptions};
+use motodyn::vehicle::{DriveLayout, InitialCondition, ModelParams, Vehicle};
+
+fn finite(p: &ModelParams, r: &motodyn::simulate::RunResult) {
+    for s in &r.samples {
+        let v = motodyn::output::row_values(p.powertrain, s);
+        assert!(v.iter().all(|x| x.is_finite()), "non-finite at t = {}", s.t);
+    }
+}
+
+fn run(p: &ModelParams, opts: RunOptions) -> motodyn::simulate::RunResult {
+    let r = simulate(&Vehicle::new(p).unwrap(), &opts).unwrap_or_else(|f| panic!("{}", f.error));
+    finite(p, &r);
+    r
+}
+
+#[test]
+fn standstill_with_zero_throttle_stays_at_rest() {
+    // the EM with the throttle closed, and the ICEM with the engine stopped and throttle closed
+    let mut em = preset("paper-em", "dry").unwrap();
+    em.throttle = 0.0;
+    let mut icem = preset("paper-icem", "dry").unwrap();
+    icem.throttle = 0.0;
+    icem.initial_condition = InitialCondition::Rest;
+    icem.engine.initial_speed_rpm = 0.0;
+    for p in [em, icem] {
+        let r = run(&p, RunOptions::default());
+        assert_eq!(r.summary.distance_m, 0.0);
+        assert_eq!(r.summary.max_speed_km_per_h, 0.0);
+    }
+    // an idling ICEM with the throttle closed creeps on the converter's drag only briefly
+    let mut idle = preset("paper-icem", "dry").unwrap();
+    idle.throttle = 0.0;
+    idle.initial_condition = InitialCondition::Rest;
+    let r = run(&idle, RunOptions::default());
+    // ... powered only by the flywheel energy of the idling engine: ½·m·v² ≤ ½·J·ω0²
+    let j = idle.engine.inertia_kg_m2 + idle.torque_converter.impeller_inertia_kg_m2;
+    let w0 = motodyn::units::rpm_to_rad_s(idle.engine.initial_speed_rpm);
+    let v_bound = (j * w0 * w0 / idle.body.mass_kg).sqrt() * 3.6;
+    assert!(
+        r.summary.max_speed_km_per_h < v_bound,
+        "{} vs {v_bound}",
+        r.summary.max_speed_km_per_h
+    );
+    assert!(r.summary.max_speed_km_per_h > 0.0);
+}
+
+#[test]
+fn too_steep_a_grade_rolls_back() {
+    let mut p = preset("paper-em", "dry").unwrap();
+    p.body.grade_deg = 35.0;
+    p.throttle = 0.3;
+    p.layout = DriveLayout::Rear;
+    let r = run(&p, RunOptions::default());
+    assert!(
+        r.summary.final_speed_km_per_h < -1.0,
+        "{}",
+        r.summary.final_speed_km_per_h
+    );
+    assert!(r.summary.energy.relative_residual < 1e-5);
+}
+
+#[test]
+fn a_headwind_stronger_than_the_top_speed_pushes_back() {
+    let mut p = preset("paper-em", "wet").unwrap();
+    p.body.headwind_km_per_h = 250.0;
+    let r = run(&p, RunOptions::default());
+    assert!(
+        r.summary.final_speed_km_per_h < 0.0,
+        "{}",
+        r.summary.final_speed_km_per_h
+    );
+}
+
+#[test]
+fn a_wheelie_is_reported_and_survived() {
+    // a high CG over a short wheelbase with all the torque on the rear wheel
+    let mut p = preset("paper-icem", "dry").unwrap();
+    p.layout = DriveLayout::Rear;
+    p.body.cg_height_m = 1.6;
+    p.body.cg_to_rear_axle_m = 0.5;
+    p.body.cg_to_front_axle_m = 1.0;
+    let r = run(
+        &p,
+        RunOptions {
+            duration_s: 5.0,
+            ..Default::default()
+        },
+    );
+    assert!(
+        r.summary.lift_off.iter().any(|e| e.wheel == LiftOff::Front),
+        "{:?}",
+        r.summary.lift_off
+    );
+}
+
+#[test]
+fn one_hour_run_and_full_throttle_on_ice() {
+    let p = preset("paper-icem", "ice").unwrap();
+    let r = run(
+        &p,
+        RunOptions {
+            duration_s: 3600.0,
+            output_interval_s: 1.0,
+            ..Default::default()
+        },
+    );
+    assert_eq!(r.samples.len(), 3601);
+    assert!(r.summary.energy.relative_residual < 1e-5);
+}
+
+#[test]
+fn extreme_tolerances_inside_the_range_work_and_outside_are_rejected() {
+    let p = preset("paper-em", "dry").unwrap();
+    let loose = run(
+        &p,
+        RunOptions {
+            rtol: 1e-2,
+            ..Default::default()
+        },
+    );
+    let tight = run(
+        &p,
+        RunOptions {
+            rtol: 1e-11,
+            duration_s: 5.0,
+            ..Default::default()
+        },
+    );
+    assert!(loose.summary.final_speed_km_per_h > 60.0);
+    assert!(tight.summary.solver.steps > loose.summary.solver.steps);
+    for rtol in [1e-13, 0.1, f64::NAN, 0.0, -1e-6] {
+        let o = RunOptions {
+            rtol,
+            ..Default::default()
+        };
+        let e = o.check("run").finish().unwrap_err();
+        assert_eq!(e.0[0].key, "run.rtol");
+    }
+}
+
+#[test]
+fn a_solver_that_gives_up_keeps_the_rows_so_far() {
+    let p = preset("paper-icem", "wet").unwrap();
+    let f = simulate(
+        &Vehicle::new(&p).unwrap(),
+        &RunOptions {
+            max_steps: 50,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(f.error.time_s() > 0.0 && f.error.time_s() < 20.0);
+    assert!(!f.summary.complete);
+    assert!(!f.samples.is_empty());
+    assert!((f.summary.simulated_s - f.samples.last().unwrap().t).abs() < 1e-12);
+    assert!(f.samples.last().unwrap().t <= f.error.time_s());
+}
