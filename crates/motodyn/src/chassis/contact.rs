@@ -48,23 +48,33 @@ impl Contact {
     }
 }
 
-/// Evaluate the contact for speed `vx` and wheel speeds; `lagged` are the relaxed slips
-/// κ'f, κ'r the forces use when the relaxation length is on (spec §3.7–§3.8); `prefer` is the
-/// wheel that lifts when both could (see [`Body::solve_load_transfer`]).
+/// The motion the contact depends on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Vehicle speed, m/s.
+    pub vx: f64,
+    /// Front wheel speed, rad/s.
+    pub omega_front: f64,
+    /// Rear wheel speed, rad/s.
+    pub omega_rear: f64,
+    /// Relaxed slips κ'f, κ'r the forces use when the relaxation length is on.
+    pub lagged: Option<(f64, f64)>,
+}
+
+/// Evaluate the contact (spec §3.7–§3.8); `prefer` is the wheel that lifts when both cannot
+/// stay on the ground (see [`Body::solve_load_transfer`]).
 #[inline]
 pub fn contact(
     body: &Body,
     tire: &Tire,
     surface: &MagicFormula,
-    vx: f64,
-    wf: f64,
-    wr: f64,
-    lagged: Option<(f64, f64)>,
+    m: Motion,
     prefer: LiftOff,
 ) -> Contact {
+    let (vx, wf, wr) = (m.vx, m.omega_front, m.omega_rear);
     let kf = tire.slip_ratio(wf, vx);
     let kr = tire.slip_ratio(wr, vx);
-    let (kf_force, kr_force) = lagged.unwrap_or((kf, kr));
+    let (kf_force, kr_force) = m.lagged.unwrap_or((kf, kr));
     let drag = body.drag_force(vx);
     let lt = body.solve_load_transfer(
         surface.friction_coefficient(kf_force),

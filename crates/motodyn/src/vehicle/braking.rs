@@ -5,7 +5,7 @@
 use super::ModelParams;
 use crate::chassis::body::{Body, LiftOff};
 use crate::chassis::brakes::{Abs, Brakes};
-use crate::chassis::contact::contact;
+use crate::chassis::contact::{contact, Motion};
 use crate::chassis::tire::{MagicFormula, Tire};
 use crate::solver::{OdeSystem, MAX_STATES};
 
@@ -147,10 +147,12 @@ impl BrakingVehicle {
             &self.body,
             &self.tire,
             &self.surface,
-            vx,
-            wf,
-            wr,
-            lag,
+            Motion {
+                vx,
+                omega_front: wf,
+                omega_rear: wr,
+                lagged: lag,
+            },
             LiftOff::Rear,
         );
         let (mf, mr) = match self.abs {

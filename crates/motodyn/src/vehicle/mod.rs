@@ -12,7 +12,7 @@ pub use params::{InitialCondition, ModelParams, PowertrainKind};
 pub use state::StateIndex;
 
 use crate::chassis::body::{Body, LiftOff};
-use crate::chassis::contact::contact;
+use crate::chassis::contact::{contact, Motion};
 use crate::chassis::tire::{MagicFormula, Tire};
 use crate::error::ParamErrors;
 use crate::powertrain::battery::Battery;
@@ -281,10 +281,12 @@ impl Vehicle {
             &self.body,
             tire,
             &self.surface,
-            vx,
-            wf,
-            wr,
-            lag,
+            Motion {
+                vx,
+                omega_front: wf,
+                omega_rear: wr,
+                lagged: lag,
+            },
             LiftOff::Front,
         );
         let (lt, drag) = (c.lt, c.drag_n);
