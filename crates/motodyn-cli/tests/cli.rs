@@ -527,3 +527,63 @@ fn sweep_shards_concatenate_to_the_full_sweep() {
         assert!(!dir.path().join("x").exists());
     }
 }
+
+#[test]
+fn every_documented_error() {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/errors.md"))
+            .unwrap();
+    let mut n = 0;
+    for line in doc
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains("`"))
+    {
+        let cells: Vec<&str> = line.split(" | ").collect();
+        let (id, input, excerpt) = (
+            cells[0].trim_start_matches("| "),
+            cells[2],
+            cells[3].trim_end_matches(" |"),
+        );
+        let input = input.trim_matches('`');
+        let excerpt = &excerpt[1..excerpt.len() - 1]; // strip the outer backticks
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("afile"), "x").unwrap();
+        std::fs::create_dir(dir.path().join("nonempty")).unwrap();
+        std::fs::write(dir.path().join("nonempty/keep"), "x").unwrap();
+        std::fs::write(
+            dir.path().join("sweep.toml"),
+            "format = 1\n[axes]\nsurface = [\"dry\"]\n",
+        )
+        .unwrap();
+        let o = if let Some(content) = input.strip_prefix("file: ") {
+            std::fs::write(dir.path().join("case.toml"), content.replace("\\n", "\n")).unwrap();
+            motodyn(&["run", "case.toml", "--out", "o"], dir.path())
+        } else if let Some(args) = input.strip_prefix("args: ") {
+            motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
+        } else if input == "special: directory" {
+            std::fs::create_dir(dir.path().join("case.toml")).unwrap();
+            motodyn(&["run", "case.toml", "--out", "o"], dir.path())
+        } else if input == "special: binary" {
+            std::fs::write(dir.path().join("case.toml"), [0xff, 0xfe, 0x00, 0x41]).unwrap();
+            motodyn(&["run", "case.toml", "--out", "o"], dir.path())
+        } else {
+            panic!("row {id}: unknown input kind {input}");
+        };
+        let t = text(&o);
+        assert_eq!(o.status.code(), Some(2), "row {id}: {t}");
+        assert!(
+            t.contains(excerpt),
+            "row {id}: expected {excerpt:?} in\n{t}"
+        );
+        assert!(!dir.path().join("o").exists(), "row {id}: output created");
+        assert_eq!(
+            std::fs::read_dir(dir.path().join("nonempty"))
+                .unwrap()
+                .count(),
+            1,
+            "row {id}"
+        );
+        n += 1;
+    }
+    assert_eq!(n, 34, "rows of docs/errors.md");
+}

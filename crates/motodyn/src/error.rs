@@ -107,28 +107,32 @@ impl Check {
     /// Finite and > 0.
     pub fn positive(&mut self, name: &str, v: f64) {
         if !(v.is_finite() && v > 0.0) {
-            self.fail(name, v, "a finite number > 0");
+            self.fail(name, num(v), "a finite number > 0");
         }
     }
 
     /// Finite and ≥ 0.
     pub fn non_negative(&mut self, name: &str, v: f64) {
         if !(v.is_finite() && v >= 0.0) {
-            self.fail(name, v, "a finite number >= 0");
+            self.fail(name, num(v), "a finite number >= 0");
         }
     }
 
     /// Finite.
     pub fn finite(&mut self, name: &str, v: f64) {
         if !v.is_finite() {
-            self.fail(name, v, "a finite number");
+            self.fail(name, num(v), "a finite number");
         }
     }
 
     /// Finite and within `[lo, hi]`.
     pub fn within(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
         if !(v.is_finite() && v >= lo && v <= hi) {
-            self.fail(name, v, &format!("a number in [{}, {}]", num(lo), num(hi)));
+            self.fail(
+                name,
+                num(v),
+                &format!("a number in [{}, {}]", num(lo), num(hi)),
+            );
         }
     }
 

@@ -5,6 +5,8 @@ mod braking;
 mod common;
 mod components;
 mod fit;
+mod fuzz;
+mod properties;
 mod robustness;
 mod scenario;
 mod solver;
