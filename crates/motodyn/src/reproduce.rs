@@ -343,9 +343,12 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     let tire = Tire::new(&icem.tire);
     let mut numbers = Vec::new();
     let mut parts = Vec::new();
-    for (name, surface, v_kmh, kf, kr, model) in [
-        ("ICEM dry", "dry", 91.32, 0.035, 0.002, idry),
-        ("ICEM wet", "wet", 82.55, 0.157, 0.072, iwet),
+    let em_body = Body::new(&preset("paper-em", "dry").expect("preset").body);
+    for (name, surface, v_kmh, kf, kr, model, body) in [
+        ("ICEM dry", "dry", 91.32, 0.035, 0.002, idry, body),
+        ("ICEM wet", "wet", 82.55, 0.157, 0.072, iwet, body),
+        ("EM dry", "dry", 74.77, 0.058, 0.00167, edry, em_body),
+        ("EM wet", "wet", 64.96, 0.304, 0.2, by("EM wet"), em_body),
     ] {
         let mf = Surface::named(surface).expect("surface").coefficients;
         let v = km_h_to_m_s(v_kmh);

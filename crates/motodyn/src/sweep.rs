@@ -111,8 +111,9 @@ fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String
                         errors.push(err(&format!("{k}.step"), step, "a number > 0"));
                         return vec![];
                     }
-                    let n = ((to - from).abs() / step + 1e-9).floor() as usize + 1;
-                    if n > MAX_CASES {
+                    // count in floating point first: a huge range must not overflow the cast
+                    let n_f = ((to - from).abs() / step + 1e-9).floor() + 1.0;
+                    if n_f.is_nan() || n_f > MAX_CASES as f64 {
                         errors.push(err(
                             &format!("{k}.step"),
                             step,
@@ -120,6 +121,7 @@ fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String
                         ));
                         return vec![];
                     }
+                    let n = n_f as usize;
                     let dir = if to >= from { 1.0 } else { -1.0 };
                     (0..n)
                         .map(|i| format!("{:?}", from + dir * step * i as f64))
@@ -217,8 +219,14 @@ impl Sweep {
             Some(Value::Table(a)) => {
                 for (k, v) in &a {
                     let vals = axis_values(k, v, &mut errors);
-                    // each value alone must make a valid scenario
-                    for val in &vals {
+                    // each value alone must make a valid scenario; a range is checked at its ends
+                    // (every admissible set of a numeric key is an interval)
+                    let probe: Vec<&String> = if v.is_table() && vals.len() > 2 {
+                        vec![&vals[0], &vals[vals.len() - 1]]
+                    } else {
+                        vals.iter().collect()
+                    };
+                    for val in probe {
                         let mut o = base_overrides.clone();
                         o.push(format!("{k}={val}"));
                         if let Err(e) = scenario::parse(&base, &o) {
@@ -266,7 +274,10 @@ impl Sweep {
 
     /// Number of cases in the product.
     pub fn len(&self) -> usize {
-        self.axes.iter().map(|a| a.1.len()).product()
+        // saturating: a product beyond usize is rejected as too large, not wrapped
+        self.axes
+            .iter()
+            .fold(1usize, |n, a| n.saturating_mul(a.1.len()))
     }
 
     /// Whether the product is empty.

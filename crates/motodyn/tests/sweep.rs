@@ -91,6 +91,9 @@ fn bad_sweeps_name_the_key() {
             "readable scenario",
         ),
         ("format = 1\n[axes]\nsurface = []\n", "non-empty"),
+        ("format = 1\n[axes]\n\"body.mass_kg\" = { from = 60.0, to = 90.0, count = 3000 }\n\"tire.rolling_radius_m\" = { from = 0.2, to = 0.4, count = 3000 }\n\"gear.ratio\" = { from = 1.0, to = 3.0, count = 3000 }\n", "at most 1e7 cases"),
+        // found by the fuzzer: a range so long that counting its values overflowed
+        ("format = 1\n[axes]\n\"body.mass_kg\" = { from = 60.0, to = 9e21, step = 10.0 }\n", "at most 1e7 values"),
     ] {
         let e = Sweep::parse(text, no_files).unwrap_err().to_string();
         assert!(e.contains(needle), "{text}: {e}");
