@@ -470,6 +470,47 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             ("EM peak front slip time, ground (s)".into(), rows[1].2),
         ],
     });
+
+    // 6. EM wet peaks: the paper's wheelspin needs more torque than the model's EM has
+    let ewet = by("EM wet");
+    let (_, mu_wet) = Surface::named("wet").expect("surface").coefficients.peak();
+    let use_of_grip = |s: &Sample| {
+        let f = if s.obs.fz_front_n > 0.0 {
+            s.obs.fx_front_n.abs() / (mu_wet * s.obs.fz_front_n)
+        } else {
+            0.0
+        };
+        let r = if s.obs.fz_rear_n > 0.0 {
+            s.obs.fx_rear_n.abs() / (mu_wet * s.obs.fz_rear_n)
+        } else {
+            0.0
+        };
+        f.max(r)
+    };
+    let (t_max, grip_max) = ewet
+        .samples
+        .iter()
+        .map(|s| (s.t, use_of_grip(s)))
+        .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    out.push(Finding {
+        title: "EM wet: the paper's wheelspin (front 3.93, rear 0.64 at 1.23 s)".into(),
+        text: format!(
+            "Slips of 3.93 and 0.64 mean spinning wheels, i.e. tire forces at the friction limit. In the model the EM on the \
+             wet road uses at most {:.0} % of the available grip (largest |Fx|/(μpeak·Fz) of either wheel, at t = {t_max:.2} s), \
+             so its slips stay at {:.3} (front) and {:.3} (rear): the motor's torque through the gearbox, the series damper \
+             and the differential cannot spin a wheel on wet tarmac. The paper's values need a motor with more than {:.1} \
+             times that torque at the wheels; with its printed k = 7.2e-5 V/rpm it would have far less.",
+            100.0 * grip_max,
+            ewet.summary.peak_slip_front,
+            ewet.summary.peak_slip_rear,
+            1.0 / grip_max.max(1e-9)
+        ),
+        numbers: vec![
+            ("EM wet: largest share of the wet grip used".into(), grip_max),
+            ("EM wet: time of that largest share (s)".into(), t_max),
+        ],
+    });
+
     out
 }
 

@@ -165,9 +165,17 @@ fn fuzz_scenario_parser_for_a_bounded_time() {
     let start = Instant::now();
     let mut n = 0u64;
     let mut accepted = 0u64;
-    // silence the default panic printout while we catch panics on purpose
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
+    // silence the panic printout of this thread while we catch panics on purpose; other
+    // tests running in parallel keep theirs
+    let hook: std::sync::Arc<dyn Fn(&std::panic::PanicHookInfo<'_>) + Send + Sync> =
+        std::panic::take_hook().into();
+    let me = std::thread::current().id();
+    let others = hook.clone();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().id() != me {
+            others(info)
+        }
+    }));
     let mut crash = None;
     while start.elapsed() < Duration::from_secs(seconds) {
         let base = &corpus[rng.below(corpus.len())];
@@ -181,7 +189,7 @@ fn fuzz_scenario_parser_for_a_bounded_time() {
         }
         n += 1;
     }
-    std::panic::set_hook(hook);
+    std::panic::set_hook(Box::new(move |info| hook(info)));
     if let Some((input, msg)) = crash {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fuzz-crashes");
         std::fs::create_dir_all(&dir).unwrap();
