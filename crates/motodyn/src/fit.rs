@@ -6,7 +6,7 @@
 
 use crate::error::{ParamError, ParamErrors};
 use crate::scenario::{self, Scenario};
-use crate::simulate::{simulate, Summary};
+use crate::simulate::{simulate, Summary, SCALAR_FIELDS};
 use crate::units::m_s_to_km_h;
 use crate::vehicle::Vehicle;
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
@@ -165,21 +165,7 @@ impl Target {
 
 /// Summary fields that can be targets.
 pub fn scalar_fields() -> Vec<String> {
-    [
-        "final_speed_km_per_h",
-        "max_speed_km_per_h",
-        "time_to_50_km_per_h_s",
-        "time_to_100_km_per_h_s",
-        "distance_m",
-        "final_slip_front",
-        "final_slip_rear",
-        "peak_slip_front",
-        "peak_slip_rear",
-        "energy_drawn_j",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    SCALAR_FIELDS.iter().map(|s| s.to_string()).collect()
 }
 
 /// One residual of the fitted model.
@@ -321,16 +307,12 @@ impl FitProblem {
         }
         let v = Vehicle::new(&sc.params).ok()?;
         let r = simulate(&v, &run).ok()?;
-        let summary = serde_json::to_value(&r.summary).ok()?;
         let mut out = Vec::new();
         for t in &self.targets {
             match t {
                 Target::Scalar { field, value } => {
                     // a field that is null (e.g. never reached 100 km/h) counts as far off
-                    let m = summary
-                        .get(field)
-                        .and_then(|v| v.as_f64())
-                        .unwrap_or(f64::INFINITY);
+                    let m = r.summary.scalar(field).unwrap_or(f64::INFINITY);
                     out.push(Residual {
                         name: field.clone(),
                         model: m,

@@ -158,6 +158,40 @@ pub struct Summary {
     pub solver: SolverStats,
 }
 
+/// The numeric summary fields, by their stable names (fit targets, sweep columns).
+pub const SCALAR_FIELDS: [&str; 10] = [
+    "final_speed_km_per_h",
+    "max_speed_km_per_h",
+    "time_to_50_km_per_h_s",
+    "time_to_100_km_per_h_s",
+    "distance_m",
+    "final_slip_front",
+    "final_slip_rear",
+    "peak_slip_front",
+    "peak_slip_rear",
+    "energy_drawn_j",
+];
+
+impl Summary {
+    /// A numeric field of [`SCALAR_FIELDS`] by name; `None` for an unknown name or a time
+    /// never reached.
+    pub fn scalar(&self, name: &str) -> Option<f64> {
+        Some(match name {
+            "final_speed_km_per_h" => self.final_speed_km_per_h,
+            "max_speed_km_per_h" => self.max_speed_km_per_h,
+            "time_to_50_km_per_h_s" => return self.time_to_50_km_per_h_s,
+            "time_to_100_km_per_h_s" => return self.time_to_100_km_per_h_s,
+            "distance_m" => self.distance_m,
+            "final_slip_front" => self.final_slip_front,
+            "final_slip_rear" => self.final_slip_rear,
+            "peak_slip_front" => self.peak_slip_front,
+            "peak_slip_rear" => self.peak_slip_rear,
+            "energy_drawn_j" => self.energy_drawn_j,
+            _ => return None,
+        })
+    }
+}
+
 /// Builds a [`Summary`] from the stream of samples.
 #[derive(Debug, Default)]
 struct SummaryBuilder {

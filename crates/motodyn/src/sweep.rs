@@ -16,7 +16,7 @@
 
 use crate::error::{ParamError, ParamErrors};
 use crate::scenario::{self, FORMAT_VERSION};
-use crate::simulate::{simulate_streaming, Sample, Summary};
+use crate::simulate::{simulate_streaming, Sample, Summary, SCALAR_FIELDS};
 use crate::vehicle::Vehicle;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -335,29 +335,28 @@ impl Sweep {
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["case".to_string()];
         h.extend(self.axes.iter().map(|a| a.0.clone()));
-        h.extend(SUMMARY_COLUMNS.iter().map(|s| s.to_string()));
+        h.extend(summary_columns().iter().map(|s| s.to_string()));
         h.push("status".into());
         h
     }
 }
 
-/// Summary columns of a sweep row.
-pub const SUMMARY_COLUMNS: [&str; 14] = [
-    "final_speed_km_per_h",
-    "max_speed_km_per_h",
-    "time_to_50_km_per_h_s",
-    "time_to_100_km_per_h_s",
-    "distance_m",
-    "final_slip_front",
-    "final_slip_rear",
-    "peak_slip_front",
-    "peak_slip_rear",
-    "energy_drawn_j",
+/// Columns of a sweep row after the axes: the summary's scalar fields, then these.
+pub const EXTRA_COLUMNS: [&str; 4] = [
     "energy_relative_residual",
     "lift_off_events",
     "solver_steps",
     "solver_rhs_evaluations",
 ];
+
+/// Every summary column of a sweep row.
+pub fn summary_columns() -> Vec<&'static str> {
+    SCALAR_FIELDS
+        .iter()
+        .chain(EXTRA_COLUMNS.iter())
+        .copied()
+        .collect()
+}
 
 /// The CSV fields of a row.
 pub fn row(r: &CaseResult) -> Vec<String> {
@@ -365,18 +364,12 @@ pub fn row(r: &CaseResult) -> Vec<String> {
     v.extend(r.case.values.iter().cloned());
     match &r.outcome {
         Ok(s) => {
-            let o = |x: Option<f64>| x.map_or(String::new(), |t| format!("{t}"));
+            v.extend(
+                SCALAR_FIELDS
+                    .iter()
+                    .map(|f| s.scalar(f).map_or(String::new(), |x| format!("{x}"))),
+            );
             v.extend([
-                format!("{}", s.final_speed_km_per_h),
-                format!("{}", s.max_speed_km_per_h),
-                o(s.time_to_50_km_per_h_s),
-                o(s.time_to_100_km_per_h_s),
-                format!("{}", s.distance_m),
-                format!("{}", s.final_slip_front),
-                format!("{}", s.final_slip_rear),
-                format!("{}", s.peak_slip_front),
-                format!("{}", s.peak_slip_rear),
-                format!("{}", s.energy_drawn_j),
                 format!("{:e}", s.energy.relative_residual),
                 s.lift_off.len().to_string(),
                 s.solver.steps.to_string(),
@@ -385,7 +378,10 @@ pub fn row(r: &CaseResult) -> Vec<String> {
             v.push("ok".into());
         }
         Err(e) => {
-            v.extend(std::iter::repeat_n(String::new(), SUMMARY_COLUMNS.len()));
+            v.extend(std::iter::repeat_n(
+                String::new(),
+                SCALAR_FIELDS.len() + EXTRA_COLUMNS.len(),
+            ));
             v.push(e.clone());
         }
     }

@@ -157,3 +157,16 @@ fn reproduction_report_values_are_fresh_runs() {
         "docs/reproduction.md is stale: run `motodyn reproduce --out docs --force`"
     );
 }
+
+#[test]
+fn scalar_fields_are_the_summary_json_fields() {
+    let p = motodyn::presets::preset("paper-icem", "dry").unwrap();
+    let s = simulate(&Vehicle::new(&p).unwrap(), &Default::default())
+        .unwrap()
+        .summary;
+    let js = serde_json::to_value(&s).unwrap();
+    for f in motodyn::simulate::SCALAR_FIELDS {
+        assert_eq!(s.scalar(f), js[f].as_f64(), "{f}");
+    }
+    assert_eq!(s.scalar("nope"), None);
+}

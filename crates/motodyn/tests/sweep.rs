@@ -2,7 +2,7 @@
 
 use motodyn::presets::preset;
 use motodyn::simulate::simulate;
-use motodyn::sweep::{Sweep, SUMMARY_COLUMNS};
+use motodyn::sweep::{summary_columns, Sweep};
 use motodyn::vehicle::Vehicle;
 
 const FILE: &str = r#"
@@ -41,7 +41,7 @@ fn rows_equal_single_runs_and_heavier_is_slower() {
     let idx: Vec<usize> = (0..s.len()).collect();
     let res = s.run(&idx, |_| {});
     assert_eq!(res.len(), 18);
-    assert_eq!(s.header().len(), 1 + 3 + SUMMARY_COLUMNS.len() + 1);
+    assert_eq!(s.header().len(), 1 + 3 + summary_columns().len() + 1);
     // case 2: dry, 80 kg, gearbox 8 — the same as a single run with those values
     let mut p = preset("paper-em", "dry").unwrap();
     p.body.mass_kg = 80.0;
