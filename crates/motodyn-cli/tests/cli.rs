@@ -336,11 +336,30 @@ fn fit_reports_values_and_fails_cleanly() {
     );
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
-    assert!(
-        t.contains("motor.motor_constant_v_s_per_rad = 0.0186"),
-        "{t}"
-    );
     assert!(t.contains("simulations"), "{t}");
+    // the oracle is the target itself: a run with the printed k reaches 74.77 km/h at 20 s
+    let k = t
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("motor.motor_constant_v_s_per_rad = "))
+        .expect("fitted value printed");
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-em",
+            "--set",
+            &format!("motor.motor_constant_v_s_per_rad={k}"),
+            "--out",
+            "check",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let v = summary(&dir.path().join("check"))["final_speed_km_per_h"]
+        .as_f64()
+        .unwrap();
+    assert!((v - 74.77).abs() < 0.01, "fitted k = {k} gives {v} km/h");
     std::fs::write(dir.path().join("bad.csv"), "time,speed\n0,1\n").unwrap();
     for (args, needle) in [
         (
