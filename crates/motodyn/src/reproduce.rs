@@ -517,8 +517,10 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
 fn fmt_value(v: f64) -> String {
     if v.abs() >= 10.0 {
         format!("{v:.2}")
-    } else {
+    } else if v.abs() >= 0.01 {
         format!("{v:.4}")
+    } else {
+        format!("{v:.5}")
     }
 }
 
