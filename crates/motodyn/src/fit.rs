@@ -6,7 +6,7 @@
 
 use crate::error::{ParamError, ParamErrors};
 use crate::scenario::{self, Scenario};
-use crate::simulate::{simulate, Summary, SCALAR_FIELDS};
+use crate::simulate::{simulate, SCALAR_FIELDS};
 use crate::units::m_s_to_km_h;
 use crate::vehicle::Vehicle;
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
@@ -448,11 +448,4 @@ impl CostFunction for Cost<'_> {
             None => 1e12,
         })
     }
-}
-
-/// Convenience: the summary of a scenario at the fitted values.
-pub fn summary_at(problem: &FitProblem, x: &[f64]) -> Option<Summary> {
-    let sc = problem.scenario_at(x).ok()?;
-    let v = Vehicle::new(&sc.params).ok()?;
-    simulate(&v, &sc.run).ok().map(|r| r.summary)
 }

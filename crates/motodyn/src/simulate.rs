@@ -2,7 +2,7 @@
 //! build the time series and the summary of spec §5.
 
 use crate::chassis::body::LiftOff;
-use crate::error::{Check, ParamErrors, SimError};
+use crate::error::{Check, SimError};
 use crate::solver::{OdeSystem, Rodas4, SolverOptions, SolverStats, MAX_STATES};
 use crate::units::m_s_to_km_h;
 use crate::vehicle::{Observables, Vehicle, ENERGY_NAMES};
@@ -421,9 +421,4 @@ pub fn simulate(vehicle: &Vehicle, opts: &RunOptions) -> Result<RunResult, Box<R
             }))
         }
     }
-}
-
-/// Check run options; convenience for callers that hold them separately.
-pub fn check_options(opts: &RunOptions) -> Result<(), ParamErrors> {
-    opts.check("run").finish()
 }
