@@ -234,7 +234,7 @@ impl FitProblem {
                 "at least one --target FIELD=VALUE or a --trace FILE",
             ));
         }
-        let reference = toml::Value::Table(scenario::reference_table());
+        let reference = toml::Value::Table(scenario::reference_table().clone());
         for p in &self.params {
             let mut cur = Some(&reference);
             for part in p.key.split('.') {

@@ -76,6 +76,19 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(86, 180, 233),
 ];
 
+/// Padded range of one coordinate over all points of all curves.
+fn axis_range<S, P: Copy>(
+    series: &[S],
+    points: impl Fn(&S) -> &[P],
+    coord: impl Fn(P) -> f64,
+) -> (f64, f64) {
+    range(
+        series
+            .iter()
+            .flat_map(|s| points(s).iter().map(|&p| coord(p))),
+    )
+}
+
 fn range(points: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in points.filter(|v| v.is_finite()) {
@@ -168,20 +181,12 @@ impl Figure for LineChart<'_> {
         path: &Path,
     ) -> Result<(), PlotError> {
         let e = draw_err(path);
-        let (x0, x1) = self.x_range.unwrap_or_else(|| {
-            range(
-                self.series
-                    .iter()
-                    .flat_map(|s| s.points.iter().map(|p| p.0)),
-            )
-        });
-        let (y0, y1) = self.y_range.unwrap_or_else(|| {
-            range(
-                self.series
-                    .iter()
-                    .flat_map(|s| s.points.iter().map(|p| p.1)),
-            )
-        });
+        let (x0, x1) = self
+            .x_range
+            .unwrap_or_else(|| axis_range(self.series, |s| &s.points, |p| p.0));
+        let (y0, y1) = self
+            .y_range
+            .unwrap_or_else(|| axis_range(self.series, |s| &s.points, |p| p.1));
         let mut chart = ChartBuilder::on(area)
             .caption(self.title, ("sans-serif", 30))
             .margin(20)
@@ -262,23 +267,11 @@ impl Figure for Curve3Chart<'_> {
         path: &Path,
     ) -> Result<(), PlotError> {
         let e = draw_err(path);
-        let xs = range(
-            self.series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0)),
-        );
-        let ys = range(
-            self.series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1)),
-        );
-        let zs = self.z_range.unwrap_or_else(|| {
-            range(
-                self.series
-                    .iter()
-                    .flat_map(|s| s.points.iter().map(|p| p.2)),
-            )
-        });
+        let xs = axis_range(self.series, |s| &s.points, |p| p.0);
+        let ys = axis_range(self.series, |s| &s.points, |p| p.1);
+        let zs = self
+            .z_range
+            .unwrap_or_else(|| axis_range(self.series, |s| &s.points, |p| p.2));
         let mut chart = ChartBuilder::on(area)
             .caption(self.title, ("sans-serif", 30))
             .margin(20)

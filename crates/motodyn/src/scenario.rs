@@ -7,6 +7,7 @@ use crate::error::{ParamError, ParamErrors};
 use crate::road::{Surface, SURFACE_NAMES};
 use crate::simulate::RunOptions;
 use crate::vehicle::ModelParams;
+use std::sync::OnceLock;
 use toml::{Table, Value};
 
 /// The scenario format this build reads.
@@ -115,26 +116,33 @@ fn suggestion(key: &str, name: &str, siblings: &Table, all: &[String]) -> String
 }
 
 /// The reference tree of every accepted key: the full parameter set plus the run options.
-pub fn reference_table() -> Table {
-    let mut t = match Value::try_from(ModelParams::paper_icem()).expect("params serialise") {
-        Value::Table(t) => t,
-        _ => unreachable!("a struct serialises to a table"),
-    };
-    t.insert("format".into(), Value::Integer(FORMAT_VERSION));
-    t.insert("preset".into(), Value::String("paper-icem".into()));
-    t.insert(
-        "run".into(),
-        Value::try_from(RunOptions::default()).expect("options serialise"),
-    );
-    t
+/// Built once and shared (every parse of a fit or sweep case uses it).
+pub fn reference_table() -> &'static Table {
+    static REFERENCE: OnceLock<Table> = OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let mut t = match Value::try_from(ModelParams::paper_icem()).expect("params serialise") {
+            Value::Table(t) => t,
+            _ => unreachable!("a struct serialises to a table"),
+        };
+        t.insert("format".into(), Value::Integer(FORMAT_VERSION));
+        t.insert("preset".into(), Value::String("paper-icem".into()));
+        t.insert(
+            "run".into(),
+            Value::try_from(RunOptions::default()).expect("options serialise"),
+        );
+        t
+    })
 }
 
-/// Every accepted dotted key (what `docs/scenario-format.md` documents).
-pub fn all_keys() -> Vec<String> {
-    let mut v = Vec::new();
-    leaf_keys(&reference_table(), "", &mut v);
-    v.sort();
-    v
+/// Every accepted dotted key (what `docs/scenario-format.md` documents), sorted.
+pub fn all_keys() -> &'static [String] {
+    static KEYS: OnceLock<Vec<String>> = OnceLock::new();
+    KEYS.get_or_init(|| {
+        let mut v = Vec::new();
+        leaf_keys(reference_table(), "", &mut v);
+        v.sort();
+        v
+    })
 }
 
 /// Check the user's table against the reference: unknown keys, wrong types, enum names.
@@ -425,9 +433,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         },
     };
     let surface_value = user.remove("surface");
-    let reference = reference_table();
-    let all = all_keys();
-    check_tree(&mut user, &reference, "", &all, &mut errors);
+    check_tree(&mut user, reference_table(), "", all_keys(), &mut errors);
     let surface = match &surface_value {
         Some(v) => resolve_surface(v, &base.surface, &mut errors),
         None => Some(base.surface.clone()),
@@ -477,10 +483,21 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
     }
 }
 
-/// Parameters of a shipped preset (parsed from its embedded file).
+/// Parameters of a shipped preset (parsed from its embedded file once, then shared).
 pub fn preset_params(name: &str) -> Result<ModelParams, ParamError> {
-    match PRESET_FILES.iter().find(|p| p.0 == name) {
-        Some((_, _, text)) => parse(text, &[]).map(|s| s.params).map_err(|e| {
+    static PARSED: OnceLock<Vec<Result<ModelParams, String>>> = OnceLock::new();
+    let parsed = PARSED.get_or_init(|| {
+        PRESET_FILES
+            .iter()
+            .map(|(_, _, text)| {
+                parse(text, &[])
+                    .map(|s| s.params)
+                    .map_err(|e| e.to_string())
+            })
+            .collect()
+    });
+    match PRESET_FILES.iter().position(|p| p.0 == name) {
+        Some(i) => parsed[i].clone().map_err(|e| {
             err(
                 "preset",
                 format!("\"{name}\""),

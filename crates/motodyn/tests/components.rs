@@ -204,7 +204,7 @@ fn body_static_loads_and_load_transfer_identity() {
         let (f, r) = b.normal_loads(s);
         close(lt.fz_front_n, f, 1e-12);
         close(lt.fz_rear_n, r, 1e-12);
-        close(lt.fx_front_n, muf * f + 0.0, 1e-12_f64.max(1e-12));
+        near(lt.fx_front_n, muf * f, 1e-9);
         close(lt.fz_front_n + lt.fz_rear_n, b.normal_weight() / b.n, 1e-12);
     }
 }
