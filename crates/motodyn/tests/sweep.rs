@@ -52,17 +52,29 @@ fn rows_equal_single_runs_and_heavier_is_slower() {
     };
     let single = simulate(&Vehicle::new(&p).unwrap(), &opts).unwrap().summary;
     assert_eq!(res[2].outcome.as_ref().unwrap(), &single);
-    // heavier → slower at 5 s, on every surface and ratio
-    for r in res.windows(2) {
-        if r[0].case.values[0] == r[1].case.values[0] && r[0].case.values[2] == r[1].case.values[2]
+    // heavier → slower at 5 s on dry and wet (power-limited there; on ice more weight is more
+    // grip, docs/decisions.md). The mass axis has stride 2 (the gearbox axis varies fastest).
+    let mut compared = 0;
+    for i in 0..res.len() - 2 {
+        let (x, y) = (&res[i], &res[i + 2]);
+        if x.case.values[0] == y.case.values[0]
+            && x.case.values[0] != "ice"
+            && x.case.values[2] == y.case.values[2]
         {
-            let (a, b) = (
-                r[0].outcome.as_ref().unwrap(),
-                r[1].outcome.as_ref().unwrap(),
+            let (a, b) = (x.outcome.as_ref().unwrap(), y.outcome.as_ref().unwrap());
+            assert!(
+                b.final_speed_km_per_h < a.final_speed_km_per_h,
+                "{:?} → {:?}: {} vs {} km/h",
+                x.case.values,
+                y.case.values,
+                a.final_speed_km_per_h,
+                b.final_speed_km_per_h
             );
-            assert!(b.final_speed_km_per_h < a.final_speed_km_per_h);
+            compared += 1;
         }
     }
+    // 2 surfaces × 2 ratios × 2 mass steps
+    assert_eq!(compared, 8);
 }
 
 #[test]
