@@ -6,6 +6,7 @@ mod common;
 mod components;
 mod fit;
 mod fuzz;
+mod golden;
 mod properties;
 mod robustness;
 mod scenario;
