@@ -5,7 +5,7 @@ use motodyn::presets::preset;
 use motodyn::simulate::{simulate_streaming, RunOptions};
 use motodyn::solver::OdeSystem;
 use motodyn::sweep::Sweep;
-use motodyn::vehicle::Vehicle;
+use motodyn::vehicle::{Running, Vehicle};
 use std::hint::black_box;
 
 fn vehicle(name: &str) -> Vehicle {
@@ -50,8 +50,12 @@ fn kernels(c: &mut Criterion) {
         let mut y = v.initial_state();
         y[v.idx.vx] = 10.0;
         let mut dy = vec![0.0; y.len()];
+        let sys = Running {
+            vehicle: &v,
+            mode: v.initial_mode(0.0, &y),
+        };
         c.bench_function(&format!("{name} right-hand side"), |b| {
-            b.iter(|| v.rhs(0.0, black_box(&y), &mut dy))
+            b.iter(|| sys.rhs(0.0, black_box(&y), &mut dy))
         });
     }
 }

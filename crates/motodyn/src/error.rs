@@ -50,6 +50,9 @@ pub enum SimError {
     /// The Newton matrix was singular.
     #[error("singular iteration matrix at t = {time_s} s")]
     Singular { time_s: f64 },
+    /// Events kept occurring without time advancing (a mode that cannot settle).
+    #[error("{count} events at t = {time_s} s without time advancing (the model chatters between modes)")]
+    EventLoop { time_s: f64, count: usize },
 }
 
 impl SimError {
@@ -59,7 +62,8 @@ impl SimError {
             SimError::StepSizeTooSmall { time_s, .. }
             | SimError::NonFinite { time_s }
             | SimError::TooManySteps { time_s, .. }
-            | SimError::Singular { time_s } => time_s,
+            | SimError::Singular { time_s }
+            | SimError::EventLoop { time_s, .. } => time_s,
         }
     }
 }

@@ -30,6 +30,7 @@ pub mod plot;
 pub mod powertrain;
 pub mod presets;
 pub mod reproduce;
+pub mod rider;
 pub mod road;
 pub mod scenario;
 pub mod simulate;

@@ -6,6 +6,7 @@ use crate::chassis::tire::Tire;
 use crate::fit::{FitParam, FitProblem, Target};
 use crate::plot::{self, Curve3Chart, LineChart, PlotError, Row, Series, Series3, Stack, PALETTE};
 use crate::presets::preset;
+use crate::road::Environment;
 use crate::road::{Surface, SURFACE_NAMES};
 use crate::scenario::FORMAT_VERSION;
 use crate::simulate::{simulate, Sample, Summary};
@@ -339,11 +340,12 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     }
 
     // 3. final slips: an open differential splits the torque equally
-    let body = Body::new(&icem.body);
+    let body = Body::new(&icem.body, &Environment::of(&icem.body));
     let tire = Tire::new(&icem.tire);
     let mut numbers = Vec::new();
     let mut parts = Vec::new();
-    let em_body = Body::new(&preset("paper-em", "dry").expect("preset").body);
+    let em_params = preset("paper-em", "dry").expect("preset").body;
+    let em_body = Body::new(&em_params, &Environment::of(&em_params));
     for (name, surface, v_kmh, kf, kr, model, body) in [
         ("ICEM dry", "dry", 91.32, 0.035, 0.002, idry, body),
         ("ICEM wet", "wet", 82.55, 0.157, 0.072, iwet, body),
@@ -358,7 +360,8 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             mf.friction_coefficient(kf),
             mf.friction_coefficient(kr),
             fd,
-            LiftOff::Front,
+            0.0,
+            LiftOff::None,
         );
         let ratio = lt.fx_front_n / lt.fx_rear_n;
         let accel = lt.accel_m_s2;

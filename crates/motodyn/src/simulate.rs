@@ -3,9 +3,10 @@
 
 use crate::chassis::body::LiftOff;
 use crate::error::{Check, SimError};
-use crate::solver::{OdeSystem, Rodas4, SolverOptions, SolverStats, MAX_STATES};
+use crate::solver::rodas4::Failure;
+use crate::solver::{End, Rodas4, SolverOptions, SolverStats, Step, MAX_STATES};
 use crate::units::m_s_to_km_h;
-use crate::vehicle::{Observables, Vehicle, ENERGY_NAMES};
+use crate::vehicle::{Entry, Mode, Observables, Running, Transition, Vehicle};
 use serde::Serialize;
 
 /// Smallest and largest admissible relative tolerance.
@@ -69,8 +70,16 @@ pub struct Sample {
     pub t: f64,
     /// Everything observable.
     pub obs: Observables,
-    /// Energy accumulators, J, in the order of [`ENERGY_NAMES`].
-    pub energy: [f64; ENERGY_NAMES.len()],
+    /// Energy ledger, J, by [`Entry::slot`] (0 for an entry the vehicle does not have).
+    pub energy: [f64; Entry::ALL.len()],
+}
+
+impl Sample {
+    /// The ledger entry `e`, J.
+    #[inline]
+    pub fn energy(&self, e: Entry) -> f64 {
+        self.energy[e.slot()]
+    }
 }
 
 /// A lift-off episode.
@@ -107,10 +116,43 @@ pub struct EnergyBalance {
     pub rolling_resistance_j: f64,
     /// Resistive (battery, bridge, armature) and motor friction losses, J.
     pub electrical_and_friction_j: f64,
+    /// Friction-brake losses, J.
+    pub brakes_j: f64,
     /// source − (stored change + all losses), J.
     pub residual_j: f64,
     /// |residual| / source.
     pub relative_residual: f64,
+}
+
+impl EnergyBalance {
+    /// The balance from sample `first` to sample `last`: every ledger entry by name, the
+    /// change of stored energy, and the residual `source − Δstored − Σ losses`.
+    pub fn between(first: &Sample, last: &Sample) -> Self {
+        let e = |x: Entry| last.energy(x) - first.energy(x);
+        let stored = last.obs.stored_energy_j - first.obs.stored_energy_j;
+        let losses: f64 = Entry::ALL[1..].iter().map(|&x| e(x)).sum();
+        let source = e(Entry::Source);
+        let residual = source - stored - losses;
+        Self {
+            source_j: source,
+            stored_change_j: stored,
+            drag_j: e(Entry::Drag),
+            grade_j: e(Entry::Grade),
+            tire_slip_j: e(Entry::TireSlip),
+            converter_j: e(Entry::Converter),
+            damper_j: e(Entry::Damper),
+            gear_j: e(Entry::Gear),
+            rolling_resistance_j: e(Entry::RollingResistance),
+            electrical_and_friction_j: e(Entry::ElectricalAndFriction),
+            brakes_j: e(Entry::Brakes),
+            residual_j: residual,
+            relative_residual: if source != 0.0 {
+                (residual / source).abs()
+            } else {
+                residual.abs()
+            },
+        }
+    }
 }
 
 /// The summary of a run (spec §5). Names are stable: scripts read them.
@@ -276,31 +318,11 @@ impl SummaryBuilder {
         let first = self.first.unwrap_or(Sample {
             t: 0.0,
             obs: Observables::default(),
-            energy: [0.0; ENERGY_NAMES.len()],
+            energy: [0.0; Entry::ALL.len()],
         });
         let last = self.last.unwrap_or(first);
-        let e = &last.energy;
-        let stored = last.obs.stored_energy_j - first.obs.stored_energy_j;
-        let losses: f64 = e[1..].iter().sum();
-        let residual = e[0] - stored - losses;
-        let energy = EnergyBalance {
-            source_j: e[0],
-            stored_change_j: stored,
-            drag_j: e[1],
-            grade_j: e[2],
-            tire_slip_j: e[3],
-            converter_j: e[4],
-            damper_j: e[5],
-            gear_j: e[6],
-            rolling_resistance_j: e[7],
-            electrical_and_friction_j: e[8],
-            residual_j: residual,
-            relative_residual: if e[0] != 0.0 {
-                (residual / e[0]).abs()
-            } else {
-                residual.abs()
-            },
-        };
+        let energy = EnergyBalance::between(&first, &last);
+        let e0 = last.energy(Entry::Source);
         Summary {
             final_speed_km_per_h: m_s_to_km_h(last.obs.vx_m_s),
             max_speed_km_per_h: m_s_to_km_h(self.max_speed),
@@ -315,7 +337,7 @@ impl SummaryBuilder {
             peak_slip_rear_time_s: self.peak_r.1,
             slip_settle_time_front_s: self.settle_time(|s| s.1),
             slip_settle_time_rear_s: self.settle_time(|s| s.2),
-            energy_drawn_j: e[0],
+            energy_drawn_j: e0,
             energy,
             lift_off: self.lift,
             duration_s,
@@ -346,11 +368,113 @@ pub struct RunFailure {
     pub summary: Summary,
 }
 
-fn sample(vehicle: &Vehicle, t: f64, y: &[f64]) -> Sample {
-    let obs = vehicle.evaluate(y, None);
-    let mut energy = [0.0; ENERGY_NAMES.len()];
-    energy.copy_from_slice(&y[vehicle.idx.energy..vehicle.idx.energy + ENERGY_NAMES.len()]);
+/// The row of `vehicle` at `(t, y)` in `mode`.
+pub fn sample(vehicle: &Vehicle, t: f64, y: &[f64], mode: &Mode) -> Sample {
+    let obs = vehicle.evaluate(t, y, mode, None);
+    let mut energy = [0.0; Entry::ALL.len()];
+    let ledger = vehicle.ledger();
+    for &e in ledger.entries() {
+        energy[e.slot()] = y[ledger.state(e).expect("entry present")];
+    }
     Sample { t, obs, energy }
+}
+
+/// Where a drive ended.
+#[derive(Debug, Clone, Copy)]
+pub struct DriveEnd {
+    /// Work done over every phase.
+    pub stats: SolverStats,
+    /// Time reached, s.
+    pub t: f64,
+    /// State there.
+    pub y: [f64; MAX_STATES],
+    /// Mode there.
+    pub mode: Mode,
+    /// Whether a terminal event (the rider's stop speed) ended it before `t_end`.
+    pub terminated: bool,
+}
+
+/// Integrate `vehicle` from `(t0, y0)` to `t_end` through every rider phase and every
+/// event: the solver stops at each event (located on its dense output), the vehicle's
+/// mode changes, and the integration restarts there — no step crosses a discontinuity.
+/// `on_step` sees each accepted (possibly cut) step with the mode it was taken in; return
+/// `false` to stop.
+pub fn drive(
+    vehicle: &Vehicle,
+    t0: f64,
+    y0: &[f64],
+    t_end: f64,
+    options: SolverOptions,
+    mut on_step: impl FnMut(&Step, &Mode) -> bool,
+) -> Result<DriveEnd, Box<Failure>> {
+    let n = vehicle.idx.dim;
+    let mut y = [0.0; MAX_STATES];
+    y[..n].copy_from_slice(y0);
+    let mut mode = vehicle.initial_mode(t0, y0);
+    let mut t = t0;
+    let mut stats = SolverStats::default();
+    let mut h = options.initial_step_s;
+    let mut stalled = 0usize;
+    loop {
+        let t_stop = vehicle
+            .next_time_trigger(&mode)
+            .map_or(t_end, |tp| tp.min(t_end));
+        let spent = stats.steps + stats.rejected_steps;
+        let solver = Rodas4::new(SolverOptions {
+            initial_step_s: h.max(1e-9).min(options.max_step_s),
+            max_steps: options.max_steps.saturating_sub(spent).max(1),
+            ..options
+        });
+        let sys = Running { vehicle, mode };
+        let out = match solver.integrate(&sys, t, &y[..n], t_stop, |s| on_step(s, &mode)) {
+            Ok(o) => o,
+            Err(mut f) => {
+                f.stats += stats;
+                if let crate::error::SimError::TooManySteps { max_steps, .. } = &mut f.error {
+                    *max_steps = options.max_steps;
+                }
+                return Err(Box::new(f));
+            }
+        };
+        stats += out.stats;
+        stalled = if out.t > t { 0 } else { stalled + 1 };
+        t = out.t;
+        y[..n].copy_from_slice(out.y());
+        h = out.last_step_s;
+        if stalled > 100 {
+            return Err(Box::new(Failure {
+                error: crate::error::SimError::EventLoop {
+                    time_s: t,
+                    count: stalled,
+                },
+                stats,
+            }));
+        }
+        let end = |stats, y, mode, terminated| DriveEnd {
+            stats,
+            t,
+            y,
+            mode,
+            terminated,
+        };
+        match out.end {
+            End::Stopped => return Ok(end(stats, y, mode, false)),
+            End::Reached => {
+                if t_stop >= t_end {
+                    return Ok(end(stats, y, mode, false));
+                }
+                stats.events += 1;
+                mode = vehicle.enter_next_phase(mode, t, &mut y[..n]);
+            }
+            End::Event { index } => {
+                stats.events += 1;
+                match vehicle.transition(mode, index, t, &mut y[..n]) {
+                    Transition::Continue(m) => mode = m,
+                    Transition::Terminate => return Ok(end(stats, y, mode, true)),
+                }
+            }
+        }
+    }
 }
 
 /// Run `vehicle` and stream every output row to `sink`; returns the summary.
@@ -364,18 +488,19 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     let n_out = (opts.duration_s / opts.output_interval_s).round().max(1.0) as u64;
     let dt = opts.duration_s / n_out as f64;
     let mut builder = SummaryBuilder::default();
-    let first = sample(vehicle, 0.0, &y0);
+    let mode0 = vehicle.initial_mode(0.0, &y0);
+    let first = sample(vehicle, 0.0, &y0, &mode0);
     builder.push(&first);
     sink(&first);
     let mut k: u64 = 1;
     let mut buf = [0.0; MAX_STATES];
-    let n = vehicle.dim();
-    let solver = Rodas4::new(SolverOptions {
+    let n = vehicle.idx.dim;
+    let options = SolverOptions {
         rtol: opts.rtol,
         max_steps: opts.max_steps as usize,
         ..SolverOptions::default()
-    });
-    let res = solver.integrate(vehicle, 0.0, &y0, opts.duration_s, |step| {
+    };
+    let res = drive(vehicle, 0.0, &y0, opts.duration_s, options, |step, mode| {
         let t1 = step.t1();
         while k <= n_out {
             let tk = if k == n_out {
@@ -391,7 +516,7 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
             } else {
                 step.interpolate(tk, &mut buf[..n]);
             }
-            let s = sample(vehicle, tk, &buf[..n]);
+            let s = sample(vehicle, tk, &buf[..n], mode);
             builder.push(&s);
             sink(&s);
             k += 1;
@@ -399,7 +524,7 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
         true
     });
     match res {
-        Ok(stats) => Ok(builder.finish(opts.duration_s, true, stats)),
+        Ok(end) => Ok(builder.finish(opts.duration_s, true, end.stats)),
         Err(f) => Err(Box::new((
             f.error,
             builder.finish(opts.duration_s, false, f.stats),

@@ -1,13 +1,17 @@
-//! Emergency stops (spec §7): reaction, braking with or without ABS, stopping distance, and
-//! the largest speed from which the motorcycle stops within a sight distance.
+//! Emergency stops (`docs/model.md` §Emergency stop): reaction, braking with or without ABS,
+//! stopping distance, and the largest speed from which the motorcycle stops within a sight
+//! distance. A stop is a rider manoeuvre of the one vehicle assembly: cruise through the
+//! reaction time (at constant speed, covered in closed form), then disconnect the drive and
+//! brake; the run ends at the stop-speed event.
 
 use crate::chassis::body::LiftOff;
+use crate::chassis::tire::TireLaw;
 use crate::error::SimError;
-use crate::simulate::LiftOffEvent;
-use crate::solver::{OdeSystem, Rodas4, SolverOptions, SolverStats, MAX_STATES};
+use crate::rider::Rider;
+use crate::simulate::{drive, sample, EnergyBalance, LiftOffEvent};
+use crate::solver::{SolverOptions, SolverStats, MAX_STATES};
 use crate::units::km_h_to_m_s;
-use crate::vehicle::braking::BrakingVehicle;
-use crate::vehicle::ModelParams;
+use crate::vehicle::{ModelParams, Observables, Setup, Vehicle};
 use serde::Serialize;
 
 /// Speed below which the motorcycle counts as stopped, m/s (the distance still to go from
@@ -71,7 +75,7 @@ struct Tracker {
 }
 
 impl Tracker {
-    fn push(&mut self, t: f64, o: &crate::vehicle::braking::StopObservables) {
+    fn push(&mut self, t: f64, o: &Observables) {
         self.peak_decel = self.peak_decel.max(-o.accel_m_s2);
         for (w, (name, k)) in [("front", o.slip_front), ("rear", o.slip_rear)]
             .into_iter()
@@ -114,6 +118,24 @@ impl Tracker {
     }
 }
 
+/// The stopping vehicle of `p`: the emergency-stop rider of `p.manoeuvre`, ABS on or off.
+pub fn stop_vehicle(p: &ModelParams, abs: bool) -> Result<Vehicle, SimError> {
+    Vehicle::build(
+        p,
+        Setup {
+            rider: Rider::emergency_stop(
+                p.manoeuvre.brake_level,
+                p.manoeuvre.lever_ramp_s,
+                STOP_SPEED_M_S,
+            ),
+            route: None,
+            abs,
+            tire_law: TireLaw::Surface,
+        },
+    )
+    .map_err(|_| SimError::NonFinite { time_s: 0.0 })
+}
+
 /// Simulate an emergency stop from `speed_km_per_h` (reaction time from `p.manoeuvre`).
 pub fn simulate_stop(
     p: &ModelParams,
@@ -121,18 +143,30 @@ pub fn simulate_stop(
     abs: bool,
     rtol: f64,
 ) -> Result<StopResult, SimError> {
+    let veh = stop_vehicle(p, abs)?;
+    simulate_stop_of(&veh, speed_km_per_h, p.manoeuvre.reaction_time_s, rtol)
+}
+
+/// Simulate the stop of a stopping vehicle (see [`stop_vehicle`]) from `speed_km_per_h`
+/// after a reaction time `reaction_s` at constant speed.
+pub fn simulate_stop_of(
+    veh: &Vehicle,
+    speed_km_per_h: f64,
+    reaction_s: f64,
+    rtol: f64,
+) -> Result<StopResult, SimError> {
     let v0 = km_h_to_m_s(speed_km_per_h);
-    let veh = BrakingVehicle::new(p, abs);
-    let y0 = veh.initial_state(v0);
-    let o0 = veh.evaluate(0.0, &y0, None);
-    let g = p.body.gravity_m_s2;
+    let y0 = veh.cruise_state(v0);
+    let mode0 = veh.initial_mode(0.0, &y0);
+    let s0 = sample(veh, 0.0, &y0, &mode0);
+    let g = veh.env.gravity_m_s2;
     let t_max = 5.0 + v0 / (0.02 * g);
-    let solver = Rodas4::new(SolverOptions {
+    let options = SolverOptions {
         rtol,
         max_step_s: 0.05,
         ..SolverOptions::default()
-    });
-    let n = veh.dim();
+    };
+    let n = veh.idx.dim;
     let mut tr = Tracker {
         lock: [None, None],
         locks: Vec::new(),
@@ -140,67 +174,36 @@ pub fn simulate_stop(
         lift_state: LiftOff::None,
         peak_decel: 0.0,
     };
-    tr.push(0.0, &o0);
+    tr.push(0.0, &s0.obs);
     let mut next_sample = SAMPLE_S;
-    let mut stop: Option<(f64, [f64; MAX_STATES])> = None;
     let mut buf = [0.0; MAX_STATES];
-    let stats = if v0 <= STOP_SPEED_M_S {
-        stop = Some((0.0, {
-            let mut b = [0.0; MAX_STATES];
-            b[..n].copy_from_slice(&y0);
-            b
-        }));
-        SolverStats::default()
+    let (stats, stopped, t_stop, y_stop, mode_stop) = if v0 <= STOP_SPEED_M_S {
+        let mut b = [0.0; MAX_STATES];
+        b[..n].copy_from_slice(&y0);
+        (SolverStats::default(), true, 0.0, b, mode0)
     } else {
-        solver
-            .integrate(&veh, 0.0, &y0, t_max, |step| {
-                while next_sample <= step.t1() {
-                    step.interpolate(next_sample, &mut buf[..n]);
-                    let o = veh.evaluate(next_sample, &buf[..n], None);
-                    tr.push(next_sample, &o);
-                    next_sample += SAMPLE_S;
-                }
-                let v_end = step.end_state()[crate::vehicle::braking::idx::VX];
-                if v_end > STOP_SPEED_M_S {
-                    return true;
-                }
-                // bisect the crossing of the stop speed on the dense output
-                let (mut lo, mut hi) = (step.t0, step.t1());
-                for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    step.interpolate(mid, &mut buf[..n]);
-                    if buf[crate::vehicle::braking::idx::VX] > STOP_SPEED_M_S {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                step.interpolate(hi, &mut buf[..n]);
-                stop = Some((hi, buf));
-                false
-            })
-            .map_err(|f| f.error)?
+        let end = drive(veh, 0.0, &y0, t_max, options, |step, mode| {
+            while next_sample <= step.t1() {
+                step.interpolate(next_sample, &mut buf[..n]);
+                let o = veh.evaluate(next_sample, &buf[..n], mode, None);
+                tr.push(next_sample, &o);
+                next_sample += SAMPLE_S;
+            }
+            true
+        })
+        .map_err(|f| f.error)?;
+        (end.stats, end.terminated, end.t, end.y, end.mode)
     };
-    let reaction_distance_m = v0 * p.manoeuvre.reaction_time_s;
-    let (stopped, t_stop, y_stop) = match stop {
-        Some((t, y)) => (true, t, y),
-        None => {
-            let mut y = [0.0; MAX_STATES];
-            y[..n].copy_from_slice(&y0);
-            (false, t_max, y)
-        }
-    };
-    let o = veh.evaluate(t_stop, &y_stop[..n], None);
-    let losses: f64 = veh.energies(&y_stop[..n]).iter().sum();
-    let residual = (o0.kinetic_j - o.kinetic_j - losses).abs() / o0.kinetic_j.max(1e-12);
-    for l in tr.locks.iter_mut().filter(|l| l.end_s.is_none()) {
-        l.end_s = None;
-    }
-    let braking_distance_m = if stopped { o.x_m } else { f64::INFINITY };
+    let last = sample(veh, t_stop, &y_stop[..n], &mode_stop);
+    let balance = EnergyBalance::between(&s0, &last);
+    let residual = balance.residual_j.abs() / s0.obs.stored_energy_j.max(1e-12);
+    let reaction_distance_m = v0 * reaction_s;
+    let braking_distance_m = if stopped { last.obs.x_m } else { f64::INFINITY };
+    let t_stop = if stopped { t_stop } else { t_max };
     Ok(StopResult {
         speed_km_per_h,
-        abs,
-        reaction_time_s: p.manoeuvre.reaction_time_s,
+        abs: veh.abs.is_some(),
+        reaction_time_s: reaction_s,
         reaction_distance_m,
         braking_distance_m,
         total_distance_m: reaction_distance_m + braking_distance_m,

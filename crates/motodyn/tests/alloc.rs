@@ -2,9 +2,10 @@
 //! solver step. A counting global allocator (per thread) sees every allocation of this binary.
 
 use motodyn::presets::preset;
-use motodyn::solver::{OdeSystem, Rodas4, SolverOptions};
-use motodyn::vehicle::braking::BrakingVehicle;
-use motodyn::vehicle::Vehicle;
+use motodyn::simulate::drive;
+use motodyn::solver::{OdeSystem, SolverOptions};
+use motodyn::stopping::stop_vehicle;
+use motodyn::vehicle::{Running, Vehicle};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -39,20 +40,25 @@ fn rhs_and_solver_steps_do_not_allocate() {
         let v = Vehicle::new(&preset(name, "wet").unwrap()).unwrap();
         let y0 = v.initial_state();
         let mut dy = vec![0.0; y0.len()];
+        let sys = Running {
+            vehicle: &v,
+            mode: v.initial_mode(0.0, &y0),
+        };
+        let mut g = [0.0; 16];
         let before = allocations();
         for _ in 0..1000 {
-            v.rhs(0.0, &y0, &mut dy);
+            sys.rhs(0.0, &y0, &mut dy);
+            sys.rhs_events(0.0, &y0, &mut dy, &mut g);
         }
         assert_eq!(allocations(), before, "{name}: rhs allocated");
-        let solver = Rodas4::new(SolverOptions::default());
         let mut steps = 0;
         let before = allocations();
-        let stats = solver
-            .integrate(&v, 0.0, &y0, 20.0, |_| {
-                steps += 1;
-                true
-            })
-            .unwrap();
+        let stats = drive(&v, 0.0, &y0, 20.0, SolverOptions::default(), |_, _| {
+            steps += 1;
+            true
+        })
+        .unwrap()
+        .stats;
         assert_eq!(
             allocations(),
             before,
@@ -62,11 +68,10 @@ fn rhs_and_solver_steps_do_not_allocate() {
         assert!(steps > 50);
     }
     let p = preset("scooter-125", "dry").unwrap();
-    let b = BrakingVehicle::new(&p, true);
-    let y0 = b.initial_state(25.0);
+    let b = stop_vehicle(&p, true).unwrap();
+    let y0 = b.cruise_state(25.0);
     let before = allocations();
-    Rodas4::new(SolverOptions::default())
-        .integrate(&b, 0.0, &y0, 1.0, |_| true)
-        .unwrap();
+    let end = drive(&b, 0.0, &y0, 1.0, SolverOptions::default(), |_, _| true).unwrap();
     assert_eq!(allocations(), before, "braking with ABS allocated");
+    assert!(end.stats.steps > 10);
 }

@@ -2,11 +2,13 @@
 
 use motodyn::chassis::body::LiftOff;
 use motodyn::presets::preset;
+use motodyn::rider::Rider;
 use motodyn::road::SURFACE_NAMES;
-use motodyn::solver::{Rodas4, SolverOptions};
+use motodyn::simulate::drive;
+use motodyn::solver::SolverOptions;
 use motodyn::stopping::{safe_speed_km_per_h, simulate_stop};
-use motodyn::vehicle::braking::{idx, BrakingVehicle};
 use motodyn::vehicle::ModelParams;
+use motodyn::vehicle::{Setup, Vehicle};
 
 const PRESETS: [&str; 3] = ["paper-icem", "paper-em", "scooter-125"];
 
@@ -164,17 +166,28 @@ fn a_stoppie_is_reported_when_the_deceleration_asks_for_it() {
 fn brakes_hold_a_stopped_motorcycle_on_a_slope_without_chattering() {
     let mut p = preset("scooter-125", "dry").unwrap();
     p.body.grade_deg = -10.0;
-    let veh = BrakingVehicle::new(&p, false);
-    let mut y0 = veh.initial_state(0.0);
-    y0[idx::ACTUATION] = 1.0;
-    let solver = Rodas4::new(SolverOptions::default());
+    let veh = Vehicle::build(
+        &p,
+        Setup {
+            rider: Rider::emergency_stop(1.0, 0.0, -1.0),
+            route: None,
+            abs: false,
+            tire_law: motodyn::chassis::tire::TireLaw::Surface,
+        },
+    )
+    .unwrap();
+    let mut y0 = veh.cruise_state(0.0);
+    let (bf, br) = veh.idx.brake.unwrap();
+    y0[bf] = 1.0;
+    y0[br] = 1.0;
+    let vx = veh.idx.vx;
     let mut worst: f64 = 0.0;
-    let stats = solver
-        .integrate(&veh, 0.0, &y0, 5.0, |s| {
-            worst = worst.max(s.end_state()[idx::VX].abs());
-            true
-        })
-        .unwrap();
+    let stats = drive(&veh, 0.0, &y0, 5.0, SolverOptions::default(), |s, _| {
+        worst = worst.max(s.end_state()[vx].abs());
+        true
+    })
+    .unwrap()
+    .stats;
     // it creeps at most a few mm/s (regularised friction) and the solver is not fighting a
     // sign switch: few steps, no rejections
     assert!(worst < 5e-3, "speed {worst} m/s");

@@ -12,6 +12,7 @@ use motodyn::powertrain::gear::{Gear, GearParams};
 use motodyn::powertrain::h_bridge::{HBridge, HBridgeParams};
 use motodyn::powertrain::pwm::{Pwm, PwmParams};
 use motodyn::powertrain::torque_converter::{TorqueConverter, TorqueConverterParams};
+use motodyn::road::Environment;
 use motodyn::road::Surface;
 use motodyn::units::rpm_to_rad_s;
 
@@ -164,8 +165,12 @@ fn differential_eq_16() {
     close(d.side_torque(10.0), 20.0, 1e-15);
 }
 
+fn body_of(p: &BodyParams) -> Body {
+    Body::new(p, &Environment::of(p))
+}
+
 fn body() -> Body {
-    Body::new(&BodyParams::default())
+    body_of(&BodyParams::default())
 }
 
 #[test]
@@ -173,7 +178,7 @@ fn body_drag_with_half_and_headwind_sign() {
     let b = body();
     // ½·0.4·1.18·3·20² = 283.2 N
     close(b.drag_force(20.0), 283.2, 1e-12);
-    let b = Body::new(&BodyParams {
+    let b = body_of(&BodyParams {
         headwind_km_per_h: 36.0,
         ..Default::default()
     });
@@ -187,7 +192,7 @@ fn body_drag_with_half_and_headwind_sign() {
 fn body_static_loads_and_load_transfer_identity() {
     let b = body();
     // at rest: Fzf = b·m·g/(a+b) = 1.6·1618.65/3, Fzr = 1.4·1618.65/3
-    let (f, r) = b.normal_loads(0.0);
+    let (f, r) = b.normal_loads(0.0, 0.0);
     close(f, 863.28, 1e-12);
     close(r, 755.37, 1e-12);
     for &(muf, mur, fd) in &[
@@ -196,33 +201,61 @@ fn body_static_loads_and_load_transfer_identity() {
         (0.9, -0.2, 300.0),
         (0.0, 0.0, 10.0),
     ] {
-        let lt = b.solve_load_transfer(muf, mur, fd, LiftOff::Front);
+        let lt = b.solve_load_transfer(muf, mur, fd, 0.0, LiftOff::None);
         assert_eq!(lt.lift_off, LiftOff::None);
+        assert_eq!(Body::lift_from_loads(&lt), LiftOff::None);
+        assert!(b.lift_event(LiftOff::None, &lt, 0.0) < 0.0);
         // the loop closes: S from the forces reproduces the loads, and m·dv/dt balances
-        let s = fd + b.grade_force() + b.mass_kg * lt.accel_m_s2;
+        let s = fd + b.grade_force(0.0) + b.mass_kg * lt.accel_m_s2;
         close(b.n * (lt.fx_front_n + lt.fx_rear_n), s, 1e-12);
-        let (f, r) = b.normal_loads(s);
+        let (f, r) = b.normal_loads(s, 0.0);
         close(lt.fz_front_n, f, 1e-12);
         close(lt.fz_rear_n, r, 1e-12);
         near(lt.fx_front_n, muf * f, 1e-9);
-        close(lt.fz_front_n + lt.fz_rear_n, b.normal_weight() / b.n, 1e-12);
+        close(
+            lt.fz_front_n + lt.fz_rear_n,
+            b.normal_weight(0.0) / b.n,
+            1e-12,
+        );
     }
 }
 
 #[test]
 fn body_wheelie_and_stoppie() {
-    let b = Body::new(&BodyParams {
+    let b = body_of(&BodyParams {
         cg_height_m: 2.0,
         ..Default::default()
     });
-    // μr = 1, μf = 0: S = 1.4·W → Fzf = (−2·1.4 + 1.6)·W/3 < 0: wheelie, rear carries W
-    let lt = b.solve_load_transfer(0.0, 1.0, 0.0, LiftOff::Front);
+    // μr = 0.9, μf = 0: S = 0.9·1.4·W/(3 − 1.8) = 1.05·W → Fzf = (−2·1.05 + 1.6)·W/3 < 0:
+    // the both-wheels solution has a negative front load, so the front lifts
+    let both = b.solve_load_transfer(0.0, 0.9, 0.0, 0.0, LiftOff::None);
+    close(
+        both.fz_front_n,
+        (-2.0 * 1.05 + 1.6) * b.normal_weight(0.0) / 3.0,
+        1e-12,
+    );
+    assert_eq!(Body::lift_from_loads(&both), LiftOff::Front);
+    // μr = 1 lies past the lift point (S = 1.4·W > b·W/h = 0.8·W): the resultant is held at
+    // 1.5·b·W/h there, so trial stages beyond the event stay bounded
+    let both = b.solve_load_transfer(0.0, 1.0, 0.0, 0.0, LiftOff::None);
+    let (f_held, _) = b.normal_loads(1.5 * 1.6 * b.normal_weight(0.0) / 2.0, 0.0);
+    close(both.fz_front_n, f_held, 1e-12);
+    assert_eq!(Body::lift_from_loads(&both), LiftOff::Front);
+    assert!(b.lift_event(LiftOff::None, &both, 0.0) > 0.0);
+    let lt = b.solve_load_transfer(0.0, 1.0, 0.0, 0.0, LiftOff::Front);
     assert_eq!(lt.lift_off, LiftOff::Front);
     assert_eq!(lt.fz_front_n, 0.0);
-    close(lt.fz_rear_n, b.normal_weight(), 1e-12);
+    close(lt.fz_rear_n, b.normal_weight(0.0), 1e-12);
     close(lt.accel_m_s2, 9.81, 1e-12);
-    // hard front braking μf = −1: stoppie, front carries W and decelerates at g
-    let lt = b.solve_load_transfer(-1.0, 0.0, 0.0, LiftOff::Rear);
+    // front up stays up while b·W − h·S < 0: S = W here, 1.6·W − 2·W < 0
+    assert!(b.lift_event(LiftOff::Front, &lt, 0.0) < 0.0);
+    // with μr = 0.5 the front comes down: 1.6·W − 2·0.5·W > 0
+    let lt = b.solve_load_transfer(0.0, 0.5, 0.0, 0.0, LiftOff::Front);
+    assert!(b.lift_event(LiftOff::Front, &lt, 0.0) > 0.0);
+    // hard front braking μf = −1: the rear load goes negative, stoppie, front carries W
+    let both = b.solve_load_transfer(-1.0, 0.0, 0.0, 0.0, LiftOff::None);
+    assert_eq!(Body::lift_from_loads(&both), LiftOff::Rear);
+    let lt = b.solve_load_transfer(-1.0, 0.0, 0.0, 0.0, LiftOff::Rear);
     assert_eq!(lt.lift_off, LiftOff::Rear);
     close(lt.accel_m_s2, -9.81, 1e-12);
 }

@@ -63,23 +63,31 @@ fn paper_runs_match_their_goldens() {
     for name in ["paper-icem", "paper-em"] {
         for surface in ["dry", "wet", "snow", "ice"] {
             let tight = speeds(&format!("{name}-{surface}-rtol1e-11.csv"));
-            // every step, pure relative error but for the start from rest (speed 0 at t = 0)
-            let w11 = worst(&trace(name, surface, 1e-11), &tight, 1e-6);
+            // every step, relative to the speed with a floor of 1e-4 of the top speed (a few
+            // mm/s): below it the difference is under the solver's absolute tolerance
+            // (rtol·1 m/s) and a relative error measures rounding (docs/decisions.md)
+            let w11 = worst(&trace(name, surface, 1e-11), &tight, 1e-4);
             let default = speeds(&format!("{name}-{surface}-default.csv"));
             let run6 = trace(name, surface, 1e-6);
-            // the default-tolerance run may move only within the documented accuracy
-            let w6 = worst(&run6, &default, 0.01);
+            // the default-tolerance run may move only within the documented accuracy: its
+            // error against the tight golden (1 % floor, docs/performance.md) is at most
+            // 1e-6, or what main had before the refactor where main already missed 1e-6
+            // (ICEM wet 1.5e-6, EM ice 2.5e-6: docs/decisions.md), with 10 % for a different
+            // step sequence
+            let before = 1.1 * worst(&default, &tight, 0.01);
             let acc = worst(&run6, &tight, 0.01);
+            let moved = worst(&run6, &default, 0.01);
             report.push(format!(
-                "{name} {surface}: rtol 1e-11 vs golden {w11:.1e}; default vs golden {w6:.1e}, vs tight {acc:.1e}"
+                "{name} {surface}: rtol 1e-11 vs golden {w11:.1e}; default vs tight {acc:.1e} (main before: {before:.1e}), moved {moved:.1e}"
             ));
             assert!(
                 w11 <= 1e-8,
                 "{name} {surface}: rtol 1e-11 off its golden by {w11:e}"
             );
             assert!(
-                w6 <= 1e-6,
-                "{name} {surface}: default tolerance moved by {w6:e}"
+                acc <= before.max(1e-6),
+                "{name} {surface}: default tolerance error {acc:e} > {:e}",
+                before.max(1e-6)
             );
         }
     }

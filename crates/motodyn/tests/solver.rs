@@ -48,7 +48,7 @@ fn max_dense_error(lambda: f64, rtol: f64) -> (f64, f64, usize) {
             true
         })
         .unwrap();
-    (err_y, err_z, stats.steps)
+    (err_y, err_z, stats.stats.steps)
 }
 
 #[test]
@@ -95,7 +95,8 @@ impl OdeSystem for Coast {
 
 #[test]
 fn coasting_body_follows_closed_form() {
-    let body = Body::new(&BodyParams::default());
+    let bp = BodyParams::default();
+    let body = Body::new(&bp, &motodyn::road::Environment::of(&bp));
     let k = body.drag_factor_kg_m / body.mass_kg;
     let v0 = 30.0;
     let solver = Rodas4::new(SolverOptions {

@@ -2,7 +2,6 @@
 //! spec §3.7, paper eqs. (17)–(22).
 
 use crate::error::Check;
-use crate::units::km_h_to_m_s;
 use serde::{Deserialize, Serialize};
 
 /// Body parameters as written in scenario files.
@@ -128,9 +127,12 @@ pub struct LoadTransfer {
     pub accel_m_s2: f64,
     /// Lift-off state.
     pub lift_off: LiftOff,
+    /// Resultant ground force `S = n·(Fxf + Fxr)`, N.
+    pub resultant_n: f64,
 }
 
-/// A validated body (SI).
+/// A validated body (SI). Gravity, air density, wind and grade belong to the road
+/// ([`crate::road::Environment`], [`crate::road::Segment`]) and are passed in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Body {
     /// Mass, kg.
@@ -143,33 +145,39 @@ pub struct Body {
     pub b_m: f64,
     /// Wheels per axle.
     pub n: f64,
-    /// ½·Cd·ρ·A, kg/m.
+    /// ½·Cd·ρ·A, kg/m (the environment's air density included).
     pub drag_factor_kg_m: f64,
-    /// g, m/s².
+    /// g, m/s² (the environment's).
     pub g_m_s2: f64,
-    /// Grade, rad.
-    pub grade_rad: f64,
-    /// Headwind, m/s.
+    /// Headwind, m/s (the environment's).
     pub headwind_m_s: f64,
 }
 
+/// Resultant `S = Fd + m·g·sin β + m·dvx/dt = n·(Fxf + Fxr)` and the loads it gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Resultant {
+    s: f64,
+    fz_front: f64,
+    fz_rear: f64,
+}
+
 impl Body {
-    /// Build from checked parameters.
-    pub fn new(p: &BodyParams) -> Self {
+    /// Build from checked parameters and the environment.
+    pub fn new(p: &BodyParams, env: &crate::road::Environment) -> Self {
         Self {
             mass_kg: p.mass_kg,
             h_m: p.cg_height_m,
             a_m: p.cg_to_front_axle_m,
             b_m: p.cg_to_rear_axle_m,
             n: p.wheels_per_axle as f64,
-            drag_factor_kg_m: 0.5 * p.drag_coefficient * p.air_density_kg_m3 * p.frontal_area_m2,
-            g_m_s2: p.gravity_m_s2,
-            grade_rad: p.grade_deg.to_radians(),
-            headwind_m_s: km_h_to_m_s(p.headwind_km_per_h),
+            drag_factor_kg_m: 0.5 * p.drag_coefficient * env.air_density_kg_m3 * p.frontal_area_m2,
+            g_m_s2: env.gravity_m_s2,
+            headwind_m_s: env.headwind_m_s,
         }
     }
 
-    /// Aerodynamic drag `Fd = ½·Cd·ρ·A·(vx + vw)²·sgn(vx + vw)` — eq. (19) as corrected in spec §3.7.
+    /// Aerodynamic drag `Fd = ½·Cd·ρ·A·(vx + vw)²·sgn(vx + vw)` — paper eq. (19) with the ½
+    /// and the headwind sign (`docs/model.md` §Body).
     #[inline]
     pub fn drag_force(&self, vx: f64) -> f64 {
         let va = vx + self.headwind_m_s;
@@ -178,21 +186,21 @@ impl Body {
 
     /// Grade resistance `m·g·sin β`, N.
     #[inline]
-    pub fn grade_force(&self) -> f64 {
-        self.mass_kg * self.g_m_s2 * self.grade_rad.sin()
+    pub fn grade_force(&self, grade_rad: f64) -> f64 {
+        self.mass_kg * self.g_m_s2 * grade_rad.sin()
     }
 
     /// Weight component normal to the road `W = m·g·cos β`, N.
     #[inline]
-    pub fn normal_weight(&self) -> f64 {
-        self.mass_kg * self.g_m_s2 * self.grade_rad.cos()
+    pub fn normal_weight(&self, grade_rad: f64) -> f64 {
+        self.mass_kg * self.g_m_s2 * grade_rad.cos()
     }
 
-    /// Normal loads per wheel from `S = Fd + m·g·sin β + m·dvx/dt` — eqs. (20)–(21) as
-    /// corrected in spec §3.7 (`a` in the rear numerator), before any lift-off check.
+    /// Normal loads per wheel from `S = Fd + m·g·sin β + m·dvx/dt` — paper eqs. (20)–(21)
+    /// with `a` in the rear numerator (`docs/model.md` §Load transfer), before any lift-off.
     #[inline]
-    pub fn normal_loads(&self, s: f64) -> (f64, f64) {
-        let w = self.normal_weight();
+    pub fn normal_loads(&self, s: f64, grade_rad: f64) -> (f64, f64) {
+        let w = self.normal_weight(grade_rad);
         let den = self.n * (self.a_m + self.b_m);
         (
             (-self.h_m * s + self.b_m * w) / den,
@@ -200,58 +208,198 @@ impl Body {
         )
     }
 
+    /// The lift-off event function of `mode` for a resultant `s` (`docs/model.md`
+    /// §Lift-off): it rises through zero when a wheel leaves the ground (both on the ground:
+    /// `−min(Fzf, Fzr)`) or when the lifted wheel would carry load again (front up:
+    /// `b·W − h·S`; rear up: `a·W + h·S`).
+    #[inline]
+    pub fn lift_event(&self, mode: LiftOff, lt: &LoadTransfer, grade_rad: f64) -> f64 {
+        let w = self.normal_weight(grade_rad);
+        match mode {
+            LiftOff::None => -lt.fz_front_n.min(lt.fz_rear_n),
+            LiftOff::Front => self.b_m * w - self.h_m * lt.resultant_n,
+            LiftOff::Rear => self.a_m * w + self.h_m * lt.resultant_n,
+        }
+    }
+
+    /// Which wheel lifts first from the loads of the both-wheels solution: the one whose
+    /// load is negative (sign of the load transfer); `None` when both carry load.
+    pub fn lift_from_loads(lt: &LoadTransfer) -> LiftOff {
+        if lt.fz_front_n < 0.0 && lt.fz_front_n <= lt.fz_rear_n {
+            LiftOff::Front
+        } else if lt.fz_rear_n < 0.0 {
+            LiftOff::Rear
+        } else {
+            LiftOff::None
+        }
+    }
+
+    fn finish(
+        &self,
+        r: Resultant,
+        fxf: f64,
+        fxr: f64,
+        drag_n: f64,
+        grade_rad: f64,
+        mode: LiftOff,
+    ) -> LoadTransfer {
+        let accel = (self.n * (fxf + fxr) - drag_n - self.grade_force(grade_rad)) / self.mass_kg;
+        LoadTransfer {
+            fz_front_n: r.fz_front,
+            fz_rear_n: r.fz_rear,
+            fx_front_n: fxf,
+            fx_rear_n: fxr,
+            accel_m_s2: accel,
+            lift_off: mode,
+            resultant_n: self.n * (fxf + fxr),
+        }
+    }
+
     /// Solve the load-transfer loop exactly for load-independent friction coefficients
-    /// `μf = Fxf/Fzf`, `μr = Fxr/Fzr` (spec §3.7 closed form
-    /// `S = W·(μf·b + μr·a)/(a + b + h·(μf − μr))`), with wheel lift-off, and return the
-    /// loads, forces and the acceleration from eq. (17)–(18). `lift` (`Front` when driving,
-    /// `Rear` when braking) is the wheel that lifts when both cannot stay on the ground.
+    /// `μf = Fxf/Fzf`, `μr = Fxr/Fzr` in lift-off `mode` (`docs/model.md` §Load transfer):
+    /// both wheels down, `S = W·(μf·b + μr·a)/(a + b + h·(μf − μr))`; one wheel up, the other
+    /// carries `W/n`. Returns the loads, forces and the acceleration of paper eqs. (17)–(18).
+    /// Which mode holds is decided by events on [`Body::lift_event`], not here, so the
+    /// right-hand side is smooth between events.
     #[inline]
     pub fn solve_load_transfer(
         &self,
         mu_front: f64,
         mu_rear: f64,
         drag_n: f64,
-        prefer: LiftOff,
+        grade_rad: f64,
+        mode: LiftOff,
     ) -> LoadTransfer {
-        let w = self.normal_weight();
+        let w = self.normal_weight(grade_rad);
         let (a, b, h) = (self.a_m, self.b_m, self.h_m);
-        let den = a + b + h * (mu_front - mu_rear);
-        let mut lift = LiftOff::None;
-        let (mut fzf, mut fzr) = (0.0, 0.0);
-        let on_ground = den > 0.0 && {
-            let s = w * (mu_front * b + mu_rear * a) / den;
-            (fzf, fzr) = self.normal_loads(s);
-            fzf >= 0.0 && fzr >= 0.0
+        let r = match mode {
+            LiftOff::None => {
+                let den = a + b + h * (mu_front - mu_rear);
+                let num = mu_front * b + mu_rear * a;
+                // Both loads are ≥ 0 for S in [−a·W/h, b·W/h]; beyond, a wheel has lifted and
+                // the lift event (located before) changes the mode. The closed form has a
+                // pole at den = 0 past that point, which only trial stages that overshoot
+                // the event reach: S is kept within 1.5 × the range there (and for den ≤ 0,
+                // where no both-wheels solution exists) so that they stay bounded and the
+                // solver can step up to the event.
+                let (s_lo, s_hi) = if h > 0.0 {
+                    (-1.5 * a * w / h, 1.5 * b * w / h)
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                };
+                let s = if den > 0.0 {
+                    (w * num / den).clamp(s_lo, s_hi)
+                } else if num >= 0.0 {
+                    s_hi
+                } else {
+                    s_lo
+                };
+                let (fzf, fzr) = self.normal_loads(s, grade_rad);
+                Resultant {
+                    s,
+                    fz_front: fzf,
+                    fz_rear: fzr,
+                }
+            }
+            LiftOff::Front => Resultant {
+                s: 0.0,
+                fz_front: 0.0,
+                fz_rear: w / self.n,
+            },
+            LiftOff::Rear => Resultant {
+                s: 0.0,
+                fz_front: w / self.n,
+                fz_rear: 0.0,
+            },
         };
-        if !on_ground {
-            // one wheel carries W. Which one is the assembly's `lift`: a driving motorcycle (no
-            // brakes) can only lift its front, a braking one (no drive) only its rear. Choosing
-            // from the slips instead is ill-posed: a wheel in the air keeps a kinematic slip, so
-            // both one-wheel states can be consistent at once and the choice would flip back
-            // and forth (no pitch dynamics in the quasi-static model of spec §3.7 to settle it).
-            lift = prefer;
-        }
-        match lift {
+        let fxf = if mode == LiftOff::Front {
+            0.0
+        } else {
+            r.fz_front * mu_front
+        };
+        let fxr = if mode == LiftOff::Rear {
+            0.0
+        } else {
+            r.fz_rear * mu_rear
+        };
+        self.finish(r, fxf, fxr, drag_n, grade_rad, mode)
+    }
+
+    /// Solve the load-transfer loop for load-dependent tire forces `Fx = F(Fz)` given per
+    /// wheel with their load derivatives (`force(Fz) → (Fx, dFx/dFz)`), by Newton's method
+    /// on `S − n·(Fxf(Fzf(S)) + Fxr(Fzr(S))) = 0` from the closed form at the static-load
+    /// friction (`docs/model.md` §Load transfer, general tire). For a load-independent law it
+    /// reproduces [`Body::solve_load_transfer`] to rounding.
+    pub fn solve_load_transfer_general(
+        &self,
+        front: impl Fn(f64) -> (f64, f64),
+        rear: impl Fn(f64) -> (f64, f64),
+        drag_n: f64,
+        grade_rad: f64,
+        mode: LiftOff,
+    ) -> LoadTransfer {
+        let w = self.normal_weight(grade_rad);
+        let n = self.n;
+        match mode {
             LiftOff::Front => {
-                fzf = 0.0;
-                fzr = w / self.n;
+                let fzr = w / n;
+                let r = Resultant {
+                    s: 0.0,
+                    fz_front: 0.0,
+                    fz_rear: fzr,
+                };
+                return self.finish(r, 0.0, front_or(&rear, fzr), drag_n, grade_rad, mode);
             }
             LiftOff::Rear => {
-                fzf = w / self.n;
-                fzr = 0.0;
+                let fzf = w / n;
+                let r = Resultant {
+                    s: 0.0,
+                    fz_front: fzf,
+                    fz_rear: 0.0,
+                };
+                return self.finish(r, front_or(&front, fzf), 0.0, drag_n, grade_rad, mode);
             }
             LiftOff::None => {}
         }
-        let fxf = if fzf > 0.0 { fzf * mu_front } else { 0.0 };
-        let fxr = if fzr > 0.0 { fzr * mu_rear } else { 0.0 };
-        let accel = (self.n * (fxf + fxr) - drag_n - self.grade_force()) / self.mass_kg;
-        LoadTransfer {
-            fz_front_n: fzf,
-            fz_rear_n: fzr,
-            fx_front_n: fxf,
-            fx_rear_n: fxr,
-            accel_m_s2: accel,
-            lift_off: lift,
+        let (f0, r0) = self.normal_loads(0.0, grade_rad);
+        let mu = |f: &dyn Fn(f64) -> (f64, f64), fz: f64| if fz > 0.0 { f(fz).0 / fz } else { 0.0 };
+        let start =
+            self.solve_load_transfer(mu(&front, f0), mu(&rear, r0), drag_n, grade_rad, mode);
+        let mut s = start.resultant_n;
+        let k = self.h_m / (n * (self.a_m + self.b_m)); // dFzr/dS = −dFzf/dS
+        let scale = w.abs().max(1.0);
+        for _ in 0..50 {
+            let (fzf, fzr) = self.normal_loads(s, grade_rad);
+            let (xf, dxf) = front(fzf);
+            let (xr, dxr) = rear(fzr);
+            let res = s - n * (xf + xr);
+            let slope = 1.0 - n * (-dxf * k + dxr * k);
+            if !(slope.is_finite() && slope != 0.0) {
+                break;
+            }
+            let ds = res / slope;
+            s -= ds;
+            if ds.abs() <= 1e-15 * scale {
+                break;
+            }
         }
+        let (fzf, fzr) = self.normal_loads(s, grade_rad);
+        let (xf, xr) = (front(fzf).0, rear(fzr).0);
+        self.finish(
+            Resultant {
+                s,
+                fz_front: fzf,
+                fz_rear: fzr,
+            },
+            xf,
+            xr,
+            drag_n,
+            grade_rad,
+            mode,
+        )
     }
+}
+
+fn front_or(f: &impl Fn(f64) -> (f64, f64), fz: f64) -> f64 {
+    f(fz).0
 }

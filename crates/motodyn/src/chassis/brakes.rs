@@ -170,7 +170,12 @@ impl Abs {
     /// ABS tuned to `surface` (peak found from the Magic Formula, not per surface by hand).
     /// The Magic Formula is odd in κ, so the braking peak is at −κ*.
     pub fn new(p: &AbsParams, surface: &MagicFormula) -> Self {
-        let (k_peak, _) = surface.peak();
+        Self::from_peak(p, surface.peak().0)
+    }
+
+    /// ABS for a surface whose peak-friction slip is `k_peak` (found once per route segment).
+    #[inline]
+    pub fn from_peak(p: &AbsParams, k_peak: f64) -> Self {
         Self {
             target_slip: -p.target_slip_fraction * k_peak,
             peak_slip: k_peak,

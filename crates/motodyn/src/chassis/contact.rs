@@ -2,7 +2,8 @@
 //! drag and rolling resistance — the part of the balance equations every assembly shares.
 
 use super::body::{Body, LiftOff, LoadTransfer};
-use super::tire::{MagicFormula, Tire};
+use super::tire::{Tire, TireLaw};
+use crate::road::RoadCondition;
 
 /// Everything the ground does to the motorcycle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,27 +62,47 @@ pub struct Motion {
     pub lagged: Option<(f64, f64)>,
 }
 
-/// Evaluate the contact (spec §3.7–§3.8); `prefer` is the wheel that lifts when both cannot
-/// stay on the ground (see [`Body::solve_load_transfer`]).
+/// Where the wheels touch the road at one instant: the condition under each wheel, the
+/// grade the body stands on, and which wheel (if any) is in the air.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ground<'a> {
+    /// Road condition under the front wheel.
+    pub front: &'a RoadCondition,
+    /// Road condition under the rear wheel.
+    pub rear: &'a RoadCondition,
+    /// Grade under the centre of gravity, rad.
+    pub grade_rad: f64,
+    /// Lift-off mode (decided by events).
+    pub lift: LiftOff,
+}
+
+/// Evaluate the contact (`docs/model.md` §Load transfer, §Tire): slips, the tire law on the
+/// road under each wheel, the load-transfer loop (closed form for load-independent laws,
+/// Newton otherwise), drag and rolling resistance.
 #[inline]
-pub fn contact(
-    body: &Body,
-    tire: &Tire,
-    surface: &MagicFormula,
-    m: Motion,
-    prefer: LiftOff,
-) -> Contact {
+pub fn contact(body: &Body, tire: &Tire, law: &TireLaw, ground: Ground<'_>, m: Motion) -> Contact {
     let (vx, wf, wr) = (m.vx, m.omega_front, m.omega_rear);
     let kf = tire.slip_ratio(wf, vx);
     let kr = tire.slip_ratio(wr, vx);
     let (kf_force, kr_force) = m.lagged.unwrap_or((kf, kr));
     let drag = body.drag_force(vx);
-    let lt = body.solve_load_transfer(
-        surface.friction_coefficient(kf_force),
-        surface.friction_coefficient(kr_force),
-        drag,
-        prefer,
-    );
+    let lt = if law.load_independent() {
+        body.solve_load_transfer(
+            law.friction(kf_force, ground.front),
+            law.friction(kr_force, ground.rear),
+            drag,
+            ground.grade_rad,
+            ground.lift,
+        )
+    } else {
+        body.solve_load_transfer_general(
+            |fz| law.force(kf_force, fz, ground.front),
+            |fz| law.force(kr_force, fz, ground.rear),
+            drag,
+            ground.grade_rad,
+            ground.lift,
+        )
+    };
     Contact {
         slip_front: kf,
         slip_rear: kr,

@@ -71,6 +71,61 @@ pub fn longitudinal_force(mf: &MagicFormula, normal_load_n: f64, kappa: f64) -> 
     }
 }
 
+/// The tire's force law: the seam between a tire model and the road (`docs/model.md`
+/// §Tire force law). It takes the slip, the normal load and the road condition under the
+/// wheel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TireLaw {
+    /// The study's law: `Fx = Fz·λμ·μ_road(κ)` with the surface's own Magic-Formula set
+    /// (load-independent, so the load transfer has a closed form).
+    Surface,
+    /// A load-dependent test law: peak friction falling linearly with load,
+    /// `Fx = Fz·λμ·μ_road(κ)·(1 − s·(Fz − Fz0)/Fz0)`. With `s = 0` it is [`TireLaw::Surface`].
+    LinearLoadSensitivity {
+        /// Nominal load Fz0, N.
+        nominal_load_n: f64,
+        /// Sensitivity s (dimensionless, 0 ≤ s < 1).
+        sensitivity: f64,
+    },
+}
+
+impl TireLaw {
+    /// Whether `Fx/Fz` is independent of `Fz` (then the closed-form load transfer holds).
+    #[inline]
+    pub fn load_independent(&self) -> bool {
+        match *self {
+            TireLaw::Surface => true,
+            TireLaw::LinearLoadSensitivity { sensitivity, .. } => sensitivity == 0.0,
+        }
+    }
+
+    /// Friction coefficient `Fx/Fz` of a load-independent law at slip `κ`.
+    #[inline]
+    pub fn friction(&self, kappa: f64, road: &crate::road::RoadCondition) -> f64 {
+        road.friction_scale * road.mf.friction_coefficient(kappa)
+    }
+
+    /// Force `Fx` at slip `κ` and normal load `Fz`, and `∂Fx/∂Fz`; zero for a wheel off
+    /// the ground (`Fz ≤ 0`).
+    #[inline]
+    pub fn force(&self, kappa: f64, fz: f64, road: &crate::road::RoadCondition) -> (f64, f64) {
+        if fz <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let mu = self.friction(kappa, road);
+        match *self {
+            TireLaw::Surface => (fz * mu, mu),
+            TireLaw::LinearLoadSensitivity {
+                nominal_load_n: f0,
+                sensitivity: k,
+            } => (
+                fz * mu * (1.0 - k * (fz - f0) / f0),
+                mu * (1.0 - k * (2.0 * fz - f0) / f0),
+            ),
+        }
+    }
+}
+
 /// Tire and wheel parameters as written in scenario files.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

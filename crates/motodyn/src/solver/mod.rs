@@ -6,12 +6,14 @@
 pub mod linalg;
 pub mod rodas4;
 
-pub use rodas4::{Rodas4, SolverOptions};
+pub use rodas4::{End, Outcome, Rodas4, SolverOptions, Step};
 
 /// Largest number of states a system may have (dynamic + quadrature).
-pub const MAX_STATES: usize = 24;
+pub const MAX_STATES: usize = 28;
 /// Largest number of dynamic states (those in the Jacobian / linear solves).
-pub const MAX_DYN: usize = 12;
+pub const MAX_DYN: usize = 14;
+/// Largest number of event functions of a system.
+pub const MAX_EVENTS: usize = 12;
 
 /// A system `dy/dt = f(t, y)` whose first [`OdeSystem::dyn_dim`] components are dynamic
 /// states and whose remaining components are quadratures: states that no derivative depends
@@ -31,11 +33,28 @@ pub trait OdeSystem {
     /// Typical magnitude of each state: absolute tolerance is `rtol·scale`, and the
     /// finite-difference Jacobian perturbs by at least `√ε·scale`.
     fn scale(&self, i: usize) -> f64;
+    /// Number of event functions (≤ [`MAX_EVENTS`]).
+    fn event_count(&self) -> usize {
+        0
+    }
+    /// Event functions `g_i(t, y)`: event `i` occurs where `g_i` rises through zero (from
+    /// `≤ 0` to `> 0`). Between events the right-hand side must be smooth; the solver
+    /// locates the earliest event on the dense output and stops there (no step crosses it).
+    fn events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// `rhs` and `events` at the same point; systems whose events share work with the
+    /// right-hand side override it (the solver calls it once per accepted step).
+    fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
+        self.rhs(t, y, dy);
+        self.events(t, y, g);
+    }
 }
 
 /// Work statistics of one integration.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct SolverStats {
+    /// Events located (the integration restarted at each).
+    #[serde(default)]
+    pub events: usize,
     /// Accepted steps.
     pub steps: usize,
     /// Rejected steps.
@@ -46,4 +65,15 @@ pub struct SolverStats {
     pub jacobians: usize,
     /// LU factorisations.
     pub factorisations: usize,
+}
+
+impl std::ops::AddAssign for SolverStats {
+    fn add_assign(&mut self, o: Self) {
+        self.events += o.events;
+        self.steps += o.steps;
+        self.rejected_steps += o.rejected_steps;
+        self.rhs_evaluations += o.rhs_evaluations;
+        self.jacobians += o.jacobians;
+        self.factorisations += o.factorisations;
+    }
 }

@@ -3,7 +3,7 @@
 //! continuous extension.
 
 use super::linalg::Lu;
-use super::{OdeSystem, SolverStats, MAX_DYN, MAX_STATES};
+use super::{OdeSystem, SolverStats, MAX_DYN, MAX_EVENTS, MAX_STATES};
 use crate::error::SimError;
 
 const GAMMA: f64 = 0.25;
@@ -86,17 +86,24 @@ pub struct Step {
     y1: [f64; MAX_STATES],
     d1: [f64; MAX_STATES],
     d2: [f64; MAX_STATES],
+    /// Where the step ends when an event cut it short (its state in `y_cut`).
+    t_cut: Option<f64>,
+    y_cut: [f64; MAX_STATES],
 }
 
 impl Step {
-    /// End of the step, s.
+    /// End of the step, s (the event time when an event cut it short).
     pub fn t1(&self) -> f64 {
-        self.t0 + self.h
+        self.t_cut.unwrap_or(self.t0 + self.h)
     }
 
     /// State at the end of the step.
     pub fn end_state(&self) -> &[f64] {
-        &self.y1[..self.n]
+        if self.t_cut.is_some() {
+            &self.y_cut[..self.n]
+        } else {
+            &self.y1[..self.n]
+        }
     }
 
     /// State at the start of the step.
@@ -111,6 +118,43 @@ impl Step {
         for i in 0..self.n {
             out[i] = th1 * self.y0[i] + th * (self.y1[i] + th1 * (self.d1[i] + th * self.d2[i]));
         }
+    }
+}
+
+/// How an integration ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum End {
+    /// At the requested end time.
+    Reached,
+    /// The step callback asked to stop.
+    Stopped,
+    /// Event `index` occurred at `t` (the state there is [`Outcome::y`]).
+    Event {
+        /// Which event function rose through zero.
+        index: usize,
+    },
+}
+
+/// Result of an integration: the work, where it ended, the state there, and the last
+/// step size (a good first step to continue with).
+#[derive(Debug, Clone, Copy)]
+pub struct Outcome {
+    /// Work done.
+    pub stats: SolverStats,
+    /// Why it ended.
+    pub end: End,
+    /// Time at the end, s.
+    pub t: f64,
+    y: [f64; MAX_STATES],
+    n: usize,
+    /// Last accepted step size, s.
+    pub last_step_s: f64,
+}
+
+impl Outcome {
+    /// State at the end.
+    pub fn y(&self) -> &[f64] {
+        &self.y[..self.n]
     }
 }
 
@@ -142,7 +186,8 @@ impl Rodas4 {
     }
 
     /// Integrate `sys` from `(t0, y0)` to `t_end`, calling `on_step` after every accepted
-    /// step (return `false` from it to stop early).
+    /// step (return `false` from it to stop early). Stops at the first event of `sys`
+    /// (the step that contains it is cut at the event time before `on_step` sees it).
     pub fn integrate<S: OdeSystem, F: FnMut(&Step) -> bool>(
         &self,
         sys: &S,
@@ -150,10 +195,11 @@ impl Rodas4 {
         y0: &[f64],
         t_end: f64,
         mut on_step: F,
-    ) -> Result<SolverStats, Failure> {
+    ) -> Result<Outcome, Failure> {
         let n = sys.dim();
         let nd = sys.dyn_dim();
-        assert!(n <= MAX_STATES && nd <= MAX_DYN && nd <= n && y0.len() == n);
+        let ne = sys.event_count();
+        assert!(n <= MAX_STATES && nd <= MAX_DYN && nd <= n && y0.len() == n && ne <= MAX_EVENTS);
         let rtol = self.options.rtol;
         let mut scale = [0.0; MAX_STATES];
         for (i, s) in scale.iter_mut().enumerate().take(n) {
@@ -180,8 +226,28 @@ impl Rodas4 {
         let mut last_rejected = false;
         let mut last_accepted: Option<(f64, f64)> = None;
         let eps_sqrt = f64::EPSILON.sqrt();
+        let mut g0 = [0.0; MAX_EVENTS];
+        let mut g1 = [0.0; MAX_EVENTS];
+        let mut f0_ready = false;
+        let done = |stats: SolverStats, end: End, t: f64, y: &[f64], h: f64| {
+            let mut yy = [0.0; MAX_STATES];
+            yy[..n].copy_from_slice(&y[..n]);
+            Outcome {
+                stats,
+                end,
+                t,
+                y: yy,
+                n,
+                last_step_s: h,
+            }
+        };
         if t_end <= t0 {
-            return Ok(stats);
+            return Ok(done(stats, End::Reached, t0, y0, h));
+        }
+        if ne > 0 {
+            sys.rhs_events(t, &y[..n], &mut f0[..n], &mut g0[..ne]);
+            stats.rhs_evaluations += 1;
+            f0_ready = true;
         }
         loop {
             if stats.steps + stats.rejected_steps >= self.options.max_steps {
@@ -204,8 +270,11 @@ impl Rodas4 {
                 });
             }
             if need_jac {
-                sys.rhs(t, &y[..n], &mut f0[..n]);
-                stats.rhs_evaluations += 1;
+                if !f0_ready {
+                    sys.rhs(t, &y[..n], &mut f0[..n]);
+                    stats.rhs_evaluations += 1;
+                }
+                f0_ready = false;
                 if !all_finite(&f0[..n]) {
                     return Err(Failure {
                         error: SimError::NonFinite { time_s: t },
@@ -359,6 +428,8 @@ impl Rodas4 {
                     y1: ynew,
                     d1: [0.0; MAX_STATES],
                     d2: [0.0; MAX_STATES],
+                    t_cut: None,
+                    y_cut: [0.0; MAX_STATES],
                 };
                 for i in 0..n {
                     step.d1[i] = H21 * k[0][i]
@@ -373,12 +444,32 @@ impl Rodas4 {
                         + H35 * k[4][i];
                 }
                 stats.steps += 1;
+                need_jac = true;
+                let mut event = None;
+                if ne > 0 {
+                    // f at the step's end is the next step's f0: one evaluation serves both
+                    sys.rhs_events(t + h, &ynew[..n], &mut f0[..n], &mut g1[..ne]);
+                    stats.rhs_evaluations += 1;
+                    f0_ready = true;
+                    event = locate_event(sys, &step, &g0[..ne], &g1[..ne], &mut tmp);
+                }
+                if let Some((index, te)) = event {
+                    step.t_cut = Some(te);
+                    let mut cut = [0.0; MAX_STATES];
+                    step.interpolate(te, &mut cut[..n]);
+                    step.y_cut = cut;
+                    on_step(&step);
+                    return Ok(done(stats, End::Event { index }, te, &step.y_cut, h));
+                }
                 t += h;
                 y = ynew;
-                need_jac = true;
+                g0 = g1;
                 let go_on = on_step(&step);
-                if !go_on || t >= t_end {
-                    return Ok(stats);
+                if !go_on {
+                    return Ok(done(stats, End::Stopped, t, &y, h));
+                }
+                if t >= t_end {
+                    return Ok(done(stats, End::Reached, t, &y, h));
                 }
                 // predictive (Gustafsson) control as in Hairer's RODAS: also use the error
                 // trend over the last two accepted steps, which cuts rejections
@@ -401,4 +492,49 @@ impl Rodas4 {
             }
         }
     }
+}
+
+/// The earliest event in `step`: every `g_i` that rose through zero (from `≤ 0` at the start
+/// to `> 0` at the end) is bracketed on the dense output and bisected to the last bit of
+/// time; returns the index and the first time at or after the crossing.
+fn locate_event<S: OdeSystem>(
+    sys: &S,
+    step: &Step,
+    g0: &[f64],
+    g1: &[f64],
+    buf: &mut [f64; MAX_STATES],
+) -> Option<(usize, f64)> {
+    let ne = g0.len();
+    let mut g = [0.0; MAX_EVENTS];
+    let mut best: Option<(usize, f64)> = None;
+    for i in 0..ne {
+        if !(g0[i] <= 0.0 && g1[i] > 0.0) {
+            continue;
+        }
+        let (mut lo, mut hi) = (step.t0, step.t0 + step.h);
+        if let Some((_, tb)) = best {
+            // only an earlier crossing matters
+            step.interpolate(tb, &mut buf[..step.n]);
+            sys.events(tb, &buf[..step.n], &mut g[..ne]);
+            if g[i] <= 0.0 {
+                continue;
+            }
+            hi = tb;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            step.interpolate(mid, &mut buf[..step.n]);
+            sys.events(mid, &buf[..step.n], &mut g[..ne]);
+            if g[i] > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        best = Some((i, hi));
+    }
+    best
 }

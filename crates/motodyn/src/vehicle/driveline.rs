@@ -174,4 +174,39 @@ impl Driveline {
             }
         }
     }
+
+    /// Solve the driveline with the drive disconnected between the prime-mover shaft and
+    /// the gear stage (`docs/model.md` §Drive disconnect): the shaft runs free under
+    /// `prime_torque`; downstream the gear is massless and transmits nothing, so a series
+    /// damper (its gear side free) carries no torque, and a damper to ground still acts on
+    /// the final-drive shaft `ωD`.
+    #[inline]
+    pub fn respond_open(
+        &self,
+        prime_torque: f64,
+        omega_f: f64,
+        omega_r: f64,
+        load_f: f64,
+        load_r: f64,
+    ) -> DrivelineResponse {
+        let n_jw = self.n * self.wheel_inertia_kg_m2;
+        let wd = self.final_drive_speed(omega_f, omega_r);
+        let td = match self.damper.placement {
+            DamperPlacement::Series => 0.0,
+            DamperPlacement::Ground => self.damper.torque(wd),
+        };
+        // the final drive carries −TD (gear side free): T_fd + TD = 0
+        let t_fd = -td;
+        DrivelineResponse {
+            prime_accel: prime_torque / self.prime_inertia_kg_m2,
+            front_accel: (self.cf * t_fd - self.n * load_f) / n_jw,
+            rear_accel: (self.cr * t_fd - self.n * load_r) / n_jw,
+            gear_input_torque_n_m: 0.0,
+            final_drive_torque_n_m: t_fd,
+            damper_torque_n_m: td,
+            damper_loss_w: td * wd,
+            gear_loss_w: 0.0,
+            final_drive_speed: wd,
+        }
+    }
 }

@@ -1,20 +1,28 @@
-//! The assemblies of spec §4: the ICE motorcycle (ICEM) and the electric motorcycle (EM).
-//! The assembly owns the state vector and writes the balance equations; the components it
-//! calls are pure constitutive laws.
+//! The vehicle assembly (`docs/model.md` §Assembly): one motorcycle — an ICE or electric
+//! powertrain, the driveline, brakes on both wheels, the body and tires — driven by a
+//! [`Rider`] on a [`Route`]. The assembly owns the state vector and writes the balance
+//! equations `dy/dt = f(t, y, inputs)` in one function, [`Vehicle::evaluate`], which serves
+//! the right-hand side, the event functions and the outputs; the components it calls are
+//! pure constitutive laws, the same functions their unit tests check.
+//!
+//! Discrete state (the rider's phase, the segment under each contact point, which wheel is
+//! in the air) lives in a [`Mode`], changed only at events located by the solver.
 
-pub mod braking;
 pub mod driveline;
+pub mod ledger;
 mod params;
 mod state;
 
 pub use driveline::{DriveLayout, Driveline};
+pub use ledger::{Entry, Ledger};
 pub use params::{InitialCondition, ModelParams, PowertrainKind};
-pub use state::StateIndex;
+pub use state::{Components, StateIndex};
 
 use crate::chassis::body::{Body, LiftOff};
-use crate::chassis::contact::{contact, Motion};
-use crate::chassis::tire::{MagicFormula, Tire};
-use crate::error::ParamErrors;
+use crate::chassis::brakes::{Abs, AbsParams, Brakes};
+use crate::chassis::contact::{contact, Contact, Ground, Motion};
+use crate::chassis::tire::{Tire, TireLaw};
+use crate::error::{ParamError, ParamErrors};
 use crate::powertrain::battery::Battery;
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::dc_motor::DcMotor;
@@ -23,7 +31,9 @@ use crate::powertrain::gear::Gear;
 use crate::powertrain::h_bridge::HBridge;
 use crate::powertrain::pwm::Pwm;
 use crate::powertrain::torque_converter::TorqueConverter;
-use crate::solver::OdeSystem;
+use crate::rider::{Inputs, Rider, Trigger};
+use crate::road::{Environment, RoadCondition, Route};
+use crate::solver::{OdeSystem, MAX_STATES};
 use crate::units::rpm_to_rad_s;
 
 /// The prime mover and what feeds it.
@@ -114,23 +124,68 @@ pub struct Observables {
     pub lift_off: LiftOff,
     /// Kinetic energy of the body and every rotating inertia (+ ½La·i² for the EM), J.
     pub stored_energy_j: f64,
+    /// Brake friction torque per front wheel, N·m.
+    pub brake_front_n_m: f64,
+    /// Brake friction torque per rear wheel, N·m.
+    pub brake_rear_n_m: f64,
+    /// The rider's commands.
+    pub inputs: Inputs,
+    /// Route segment under the front contact point, the centre of gravity, the rear contact point.
+    pub segment: [usize; 3],
 }
 
-/// Energy accumulators (quadrature states), in this order after the position.
-pub const ENERGY_NAMES: [&str; 9] = [
-    "source",
-    "drag",
-    "grade",
-    "tire_slip",
-    "converter",
-    "damper",
-    "gear",
-    "rolling_resistance",
-    "electrical_and_friction",
-];
-
-/// A validated, ready-to-integrate motorcycle.
+/// The discrete state between events.
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mode {
+    /// Which wheel is in the air.
+    pub lift: LiftOff,
+    /// Route segment under the front contact point, the centre of gravity, the rear contact.
+    pub seg: [usize; 3],
+    /// The rider's phase.
+    pub phase: usize,
+    /// When that phase began, s.
+    pub phase_start_s: f64,
+}
+
+/// How the vehicle is set up beyond its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// The rider.
+    pub rider: Rider,
+    /// The route (`None`: the uniform road of the parameters' surface and grade).
+    pub route: Option<Route>,
+    /// ABS on the brakes.
+    pub abs: bool,
+    /// The tire's force law.
+    pub tire_law: TireLaw,
+}
+
+/// Event functions, by index (see [`Vehicle::events`]).
+pub mod event {
+    /// Front contact point reaches the next segment (forward), or its own segment's start
+    /// (backward): indices 0, 1; centre of gravity 2, 3; rear contact point 4, 5.
+    pub const ROUTE: usize = 0;
+    /// A wheel leaves or touches the ground.
+    pub const LIFT: usize = 6;
+    /// The next phase's distance trigger is reached.
+    pub const DISTANCE: usize = 7;
+    /// The speed falls below the rider's stop speed (ends the run).
+    pub const STOP: usize = 8;
+    /// Number of event functions.
+    pub const COUNT: usize = 9;
+}
+
+/// What follows an event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transition {
+    /// Go on in this mode (the state may have been adjusted in place).
+    Continue(Mode),
+    /// The run ends here.
+    Terminate,
+}
+
+/// A validated, ready-to-integrate motorcycle with its rider and route.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Vehicle {
     /// Prime mover.
     pub powertrain: Powertrain,
@@ -138,26 +193,50 @@ pub struct Vehicle {
     pub driveline: Driveline,
     /// Body.
     pub body: Body,
-    /// Tire (both wheels).
+    /// Gravity, air and wind.
+    pub env: Environment,
+    /// Tire and wheel (both wheels).
     pub tire: Tire,
-    /// Road surface.
-    pub surface: MagicFormula,
+    /// The tire's force law.
+    pub tire_law: TireLaw,
+    /// Brakes.
+    pub brakes: Brakes,
+    /// ABS tuning (`None`: without ABS); the target slip comes from each segment's surface.
+    pub abs: Option<AbsParams>,
+    /// The road.
+    pub route: Route,
+    /// The rider.
+    pub rider: Rider,
     /// Layout.
     pub layout: DriveLayout,
     /// Initial condition.
     pub initial_condition: InitialCondition,
-    /// Throttle command (constant).
-    pub throttle_command: f64,
     /// State indices.
     pub idx: StateIndex,
 }
 
 impl Vehicle {
-    /// Validate `p` and build the vehicle; all problems are reported at once.
+    /// Validate `p` and build the study's vehicle: the rider holds `p.throttle` from t = 0
+    /// on the uniform road of `p.surface` and `p.body.grade_deg`; all problems are
+    /// reported at once.
     pub fn new(p: &ModelParams) -> Result<Self, ParamErrors> {
+        Self::build(
+            p,
+            Setup {
+                rider: Rider::full_throttle(p.throttle),
+                route: None,
+                abs: false,
+                tire_law: TireLaw::Surface,
+            },
+        )
+    }
+
+    /// Validate `p` and build a vehicle with its rider, route, ABS and tire law.
+    pub fn build(p: &ModelParams, setup: Setup) -> Result<Self, ParamErrors> {
         p.check().finish()?;
+        let env = Environment::of(&p.body);
         let tire = Tire::new(&p.tire);
-        let body = Body::new(&p.body);
+        let body = Body::new(&p.body, &env);
         let damper = Damper::new(&p.damper);
         let gd = p.differential.ratio;
         let (cf, cr) = match p.layout {
@@ -203,28 +282,76 @@ impl Vehicle {
             wheel_inertia_kg_m2: tire.inertia_kg_m2,
             n: body.n,
         };
+        let series = damper.placement == DamperPlacement::Series;
+        if !series && setup.rider.reconnects() {
+            return Err(ParamErrors(vec![ParamError::new(
+                "damper.placement",
+                "\"ground\"",
+                "placement = \"series\" for a rider who reconnects the drive (a rigid shaft cannot be reconnected at unequal speeds without a clutch model)",
+            )]));
+        }
+        if let TireLaw::LinearLoadSensitivity {
+            nominal_load_n,
+            sensitivity,
+        } = setup.tire_law
+        {
+            if !(nominal_load_n.is_finite() && nominal_load_n > 0.0) {
+                return Err(ParamErrors(vec![ParamError::new(
+                    "tire_law.nominal_load_n",
+                    nominal_load_n,
+                    "a finite number > 0",
+                )]));
+            }
+            if !(sensitivity.is_finite() && (0.0..1.0).contains(&sensitivity)) {
+                return Err(ParamErrors(vec![ParamError::new(
+                    "tire_law.sensitivity",
+                    sensitivity,
+                    "a number in [0, 1)",
+                )]));
+            }
+        }
         let has_throttle_state =
             matches!(powertrain, Powertrain::Icem { engine, .. } if engine.tau_s > 0.0);
-        let idx = StateIndex::new(
-            p.powertrain,
-            has_throttle_state,
-            damper.placement == DamperPlacement::Series,
-            tire.relaxation_m.is_some(),
-        );
+        let brakes_used = setup.rider.uses_brakes();
+        let idx = StateIndex::new(Components {
+            kind: p.powertrain,
+            throttle_state: has_throttle_state,
+            prime_state: series || setup.rider.disconnects(),
+            relaxation: tire.relaxation_m.is_some(),
+            brakes: brakes_used,
+            abs: setup.abs,
+        });
+        let route = match setup.route {
+            Some(r) => r,
+            None => Route::uniform(p.body.grade_deg.to_radians(), RoadCondition::of(&p.surface)),
+        };
         Ok(Self {
             powertrain,
             driveline,
             body,
+            env,
             tire,
-            surface: p.surface.coefficients,
+            tire_law: setup.tire_law,
+            brakes: Brakes::new(&p.brakes),
+            abs: setup.abs.then(|| p.abs.clone()),
+            route,
+            rider: setup.rider,
             layout: p.layout,
             initial_condition: p.initial_condition,
-            throttle_command: p.throttle,
             idx,
         })
     }
 
-    /// Initial state vector (spec §4 initial conditions); energies start at zero.
+    /// The energy ledger.
+    pub fn ledger(&self) -> &Ledger {
+        &self.idx.ledger
+    }
+
+    fn series(&self) -> bool {
+        self.driveline.damper.placement == DamperPlacement::Series
+    }
+
+    /// Initial state vector (`docs/model.md` §Initial conditions); energies start at zero.
     pub fn initial_state(&self) -> Vec<f64> {
         let ix = &self.idx;
         let mut y = vec![0.0; ix.dim];
@@ -261,38 +388,173 @@ impl Vehicle {
                 y[ix.charge.unwrap()] = initial_soc * battery.capacity_c;
             }
         }
+        self.init_auxiliary(&mut y);
         y
     }
 
-    /// Evaluate the model at state `y`: fill `dy` (if given) and return every observable.
-    #[inline]
-    pub fn evaluate(&self, y: &[f64], dy: Option<&mut [f64]>) -> Observables {
+    /// State at brake onset of a stop: cruising at `v` m/s, wheels free-rolling, the
+    /// prime mover turning with the wheels, brakes released, energies zero.
+    pub fn cruise_state(&self, v: f64) -> Vec<f64> {
         let ix = &self.idx;
-        let dl = &self.driveline;
-        let vx = y[ix.vx];
-        let wf = y[ix.omega_front];
-        let wr = y[ix.omega_rear];
-        let tire = &self.tire;
+        let mut y = vec![0.0; ix.dim];
+        let w = v / self.tire.radius_m;
+        y[ix.omega_front] = w;
+        y[ix.omega_rear] = w;
+        y[ix.vx] = v;
+        let rigid = self.driveline.rigid_prime_speed(w, w);
+        if let Some(i) = ix.prime {
+            y[i] = rigid;
+        }
+        match self.powertrain {
+            Powertrain::Icem { .. } => y[ix.engine.unwrap()] = rigid,
+            Powertrain::Em {
+                battery,
+                initial_soc,
+                ..
+            } => y[ix.charge.unwrap()] = initial_soc * battery.capacity_c,
+        }
+        self.init_auxiliary(&mut y);
+        y
+    }
+
+    fn init_auxiliary(&self, y: &mut [f64]) {
+        let ix = &self.idx;
+        if let Some((f, r)) = ix.abs {
+            y[f] = 1.0;
+            y[r] = 1.0;
+        }
+        if !self.series() {
+            if let Some(i) = ix.prime {
+                y[i] = self
+                    .driveline
+                    .rigid_prime_speed(y[ix.omega_front], y[ix.omega_rear]);
+            }
+        }
+    }
+
+    /// The mode at the start of a run at `(t, y)`: first phase, the segments under each
+    /// point, the lift-off the loads give.
+    pub fn initial_mode(&self, t: f64, y: &[f64]) -> Mode {
+        let x = y[self.idx.x];
+        let b = &self.body;
+        let mode = Mode {
+            lift: LiftOff::None,
+            seg: [
+                self.route.index_at(x + b.a_m),
+                self.route.index_at(x),
+                self.route.index_at(x - b.b_m),
+            ],
+            phase: 0,
+            phase_start_s: t,
+        };
+        self.settle(mode, t, y)
+    }
+
+    /// Make the lift-off mode consistent with the loads at `(t, y)` (after a start or any
+    /// other transition; at most a switch each way).
+    pub fn settle(&self, mut mode: Mode, t: f64, y: &[f64]) -> Mode {
+        for _ in 0..3 {
+            let (c, _) = self.contact_at(t, y, &mode);
+            let g = self.body.lift_event(mode.lift, &c.lt, self.grade(&mode));
+            if g <= 0.0 {
+                break;
+            }
+            mode.lift = match mode.lift {
+                LiftOff::None => match Body::lift_from_loads(&c.lt) {
+                    LiftOff::None if c.lt.resultant_n >= 0.0 => LiftOff::Front,
+                    LiftOff::None => LiftOff::Rear,
+                    l => l,
+                },
+                _ => LiftOff::None,
+            };
+        }
+        mode
+    }
+
+    #[inline]
+    fn grade(&self, mode: &Mode) -> f64 {
+        self.route.segment(mode.seg[1]).grade_rad
+    }
+
+    #[inline]
+    fn contact_at(&self, t: f64, y: &[f64], mode: &Mode) -> (Contact, Inputs) {
+        let ix = &self.idx;
         let lag = match (ix.lag_front, ix.lag_rear) {
             (Some(a), Some(b)) => Some((y[a], y[b])),
             _ => None,
         };
         let c = contact(
             &self.body,
-            tire,
-            &self.surface,
+            &self.tire,
+            &self.tire_law,
+            Ground {
+                front: &self.route.segment(mode.seg[0]).road,
+                rear: &self.route.segment(mode.seg[2]).road,
+                grade_rad: self.grade(mode),
+                lift: mode.lift,
+            },
             Motion {
-                vx,
-                omega_front: wf,
-                omega_rear: wr,
+                vx: y[ix.vx],
+                omega_front: y[ix.omega_front],
+                omega_rear: y[ix.omega_rear],
                 lagged: lag,
             },
-            LiftOff::Front,
         );
-        let (lt, drag) = (c.lt, c.drag_n);
+        (c, self.rider.inputs(mode.phase, mode.phase_start_s, t))
+    }
+
+    /// Evaluate the model at `(t, y)` in `mode`: fill `dy` (if given) and return every
+    /// observable.
+    #[inline]
+    pub fn evaluate(&self, t: f64, y: &[f64], mode: &Mode, dy: Option<&mut [f64]>) -> Observables {
+        self.evaluate_with_events(t, y, mode, dy, None)
+    }
+
+    /// [`Vehicle::evaluate`], also filling the event functions `g` (if given).
+    #[inline]
+    pub fn evaluate_with_events(
+        &self,
+        t: f64,
+        y: &[f64],
+        mode: &Mode,
+        dy: Option<&mut [f64]>,
+        g: Option<&mut [f64]>,
+    ) -> Observables {
+        let ix = &self.idx;
+        let dl = &self.driveline;
+        let vx = y[ix.vx];
+        let wf = y[ix.omega_front];
+        let wr = y[ix.omega_rear];
+        let tire = &self.tire;
+        let (c, inputs) = self.contact_at(t, y, mode);
+        let lt = c.lt;
+        let drag = c.drag_n;
         let (kf, kr) = (c.slip_front, c.slip_rear);
-        let load_f = c.load_front(tire);
-        let load_r = c.load_rear(tire);
+        let connected = inputs.drive_connected;
+
+        // brakes: actuation level × ABS modulation × capacity, regularised Coulomb friction
+        let (mut tbf, mut tbr) = (0.0, 0.0);
+        let mut dbrake = [0.0; 4];
+        if let Some((bf, br)) = ix.brake {
+            let (pf, pr) = (y[bf], y[br]);
+            let (mf, mr) = ix.abs.map_or((1.0, 1.0), |(a, b)| (y[a], y[b]));
+            tbf = self
+                .brakes
+                .friction_torque(pf * mf * self.brakes.front_max_n_m, wf);
+            tbr = self
+                .brakes
+                .friction_torque(pr * mr * self.brakes.rear_max_n_m, wr);
+            dbrake[0] = self.brakes.actuation_rate(pf, inputs.brake_front);
+            dbrake[1] = self.brakes.actuation_rate(pr, inputs.brake_rear);
+            if let (Some(abs), Some(_)) = (&self.abs, ix.abs) {
+                let af = Abs::from_peak(abs, self.route.segment(mode.seg[0]).peak_slip);
+                let ar = Abs::from_peak(abs, self.route.segment(mode.seg[2]).peak_slip);
+                dbrake[2] = af.modulation_rate(mf, kf, vx);
+                dbrake[3] = ar.modulation_rate(mr, kr, vx);
+            }
+        }
+        let load_f = c.load_front(tire) + tbf;
+        let load_r = c.load_rear(tire) + tbr;
 
         let mut obs = Observables {
             x_m: y[ix.x],
@@ -308,12 +570,33 @@ impl Vehicle {
             fx_rear_n: lt.fx_rear_n,
             drag_n: drag,
             lift_off: lt.lift_off,
+            brake_front_n_m: tbf,
+            brake_rear_n_m: tbr,
+            inputs,
+            segment: mode.seg,
             ..Default::default()
         };
         let n = self.body.n;
-        let mut d = [0.0; crate::solver::MAX_STATES];
+        let mut d = [0.0; MAX_STATES];
         let omega_p_rigid = dl.rigid_prime_speed(wf, wr);
-        let omega_p = ix.prime.map_or(omega_p_rigid, |i| y[i]);
+        let omega_p = match ix.prime {
+            Some(i) if connected => {
+                if self.series() {
+                    y[i]
+                } else {
+                    omega_p_rigid
+                }
+            }
+            Some(i) => y[i],
+            None => omega_p_rigid,
+        };
+        let respond = |t_prime: f64| {
+            if connected {
+                dl.respond(t_prime, omega_p, wf, wr, load_f, load_r)
+            } else {
+                dl.respond_open(t_prime, wf, wr, load_f, load_r)
+            }
+        };
         let mut ke = 0.5 * self.body.mass_kg * vx * vx
             + 0.5 * n * tire.inertia_kg_m2 * (wf * wf + wr * wr)
             + 0.5 * dl.prime_inertia_kg_m2 * omega_p * omega_p;
@@ -321,13 +604,13 @@ impl Vehicle {
             Powertrain::Icem {
                 engine, converter, ..
             } => {
-                let u = ix.throttle.map_or(self.throttle_command, |i| y[i]);
+                let u = ix.throttle.map_or(inputs.throttle, |i| y[i]);
                 let we = y[ix.engine.unwrap()];
                 let te = engine.torque(we, u);
                 let ct = converter.torques(we, omega_p);
-                let resp = dl.respond(ct.turbine_n_m, omega_p, wf, wr, load_f, load_r);
+                let resp = respond(ct.turbine_n_m);
                 if let Some(i) = ix.throttle {
-                    d[i] = engine.throttle_rate(u, self.throttle_command);
+                    d[i] = engine.throttle_rate(u, inputs.throttle);
                 }
                 let j_engine = engine.inertia_kg_m2 + converter.impeller_inertia_kg_m2;
                 d[ix.engine.unwrap()] = (te - ct.impeller_n_m) / j_engine;
@@ -354,13 +637,13 @@ impl Vehicle {
             } => {
                 let i = y[ix.current.unwrap()];
                 let soc = battery.soc(y[ix.charge.unwrap()]);
-                let duty = pwm.duty(pwm.reference_voltage(self.throttle_command));
+                let duty = pwm.duty(pwm.reference_voltage(inputs.throttle));
                 let ib = bridge.input_current(duty, i);
                 let v_oc = battery.open_circuit_voltage(soc);
                 let v_term = battery.terminal_voltage(soc, ib);
                 let v_out = bridge.output_voltage(duty, v_term, i);
                 let t_shaft = motor.shaft_torque(i, omega_p);
-                let resp = dl.respond(t_shaft, omega_p, wf, wr, load_f, load_r);
+                let resp = respond(t_shaft);
                 d[ix.current.unwrap()] = motor.current_rate(v_out, i, omega_p);
                 d[ix.charge.unwrap()] = -ib;
                 ke += 0.5 * motor.la_h * i * i;
@@ -381,6 +664,7 @@ impl Vehicle {
         obs.stored_energy_j = ke;
         obs.final_drive_power_w = resp.final_drive_torque_n_m * resp.final_drive_speed;
         obs.traction_power_w = n * (lt.fx_front_n + lt.fx_rear_n) * vx;
+        obs.source_power_w = p_source;
         if let Some(dy) = dy {
             if let Some(i) = ix.prime {
                 d[i] = resp.prime_accel;
@@ -392,39 +676,211 @@ impl Vehicle {
                 d[a] = tire.lagged_slip_rate(y[a], wf, vx);
                 d[b] = tire.lagged_slip_rate(y[b], wr, vx);
             }
+            if let Some((bf, br)) = ix.brake {
+                d[bf] = dbrake[0];
+                d[br] = dbrake[1];
+            }
+            if let Some((af, ar)) = ix.abs {
+                d[af] = dbrake[2];
+                d[ar] = dbrake[3];
+            }
             d[ix.x] = vx;
-            let e = ix.energy;
-            d[e] = p_source;
-            d[e + 1] = drag * vx;
-            d[e + 2] = self.body.grade_force() * vx;
-            d[e + 3] = c.slip_power(&self.body, tire, wf, wr, vx);
-            d[e + 4] = p_conv_loss;
-            d[e + 5] = resp.damper_loss_w;
-            d[e + 6] = resp.gear_loss_w;
-            d[e + 7] = c.rolling_power(&self.body, wf, wr);
-            d[e + 8] = p_elec;
+            let power = |e: Entry| match e {
+                Entry::Source => p_source,
+                Entry::Drag => drag * vx,
+                Entry::Grade => self.body.grade_force(self.grade(mode)) * vx,
+                Entry::TireSlip => c.slip_power(&self.body, tire, wf, wr, vx),
+                Entry::Converter => p_conv_loss,
+                Entry::Damper => resp.damper_loss_w,
+                Entry::Gear => resp.gear_loss_w,
+                Entry::RollingResistance => c.rolling_power(&self.body, wf, wr),
+                Entry::ElectricalAndFriction => p_elec,
+                Entry::Brakes => n * (tbf * wf + tbr * wr),
+            };
+            let ledger = &ix.ledger;
+            for (k, &e) in ledger.entries().iter().enumerate() {
+                d[ix.x + 1 + k] = power(e);
+            }
             dy.copy_from_slice(&d[..ix.dim]);
         }
-        obs.source_power_w = p_source;
+        if let Some(g) = g {
+            self.fill_events(y, mode, &lt, g);
+        }
         obs
+    }
+
+    fn fill_events(
+        &self,
+        y: &[f64],
+        mode: &Mode,
+        lt: &crate::chassis::body::LoadTransfer,
+        g: &mut [f64],
+    ) {
+        let x = y[self.idx.x];
+        let b = &self.body;
+        for (k, p) in [x + b.a_m, x, x - b.b_m].into_iter().enumerate() {
+            let i = mode.seg[k];
+            let next = self.route.next_start(i);
+            g[event::ROUTE + 2 * k] = if next.is_finite() { p - next } else { -1.0 };
+            g[event::ROUTE + 2 * k + 1] = if i > 0 {
+                self.route.segment(i).start_m - p
+            } else {
+                -1.0
+            };
+        }
+        g[event::LIFT] = b.lift_event(mode.lift, lt, self.grade(mode));
+        g[event::DISTANCE] = match self.rider.next(mode.phase).map(|p| p.start) {
+            Some(Trigger::Distance(d)) => x - d,
+            _ => -1.0,
+        };
+        g[event::STOP] = match self.rider.stop_below_m_s {
+            Some(v) => v - y[self.idx.vx],
+            None => -1.0,
+        };
+    }
+
+    /// Event functions at `(t, y)` in `mode` (all rise through zero when they occur).
+    pub fn events(&self, t: f64, y: &[f64], mode: &Mode, g: &mut [f64]) {
+        let (c, _) = self.contact_at(t, y, mode);
+        self.fill_events(y, mode, &c.lt, g);
+    }
+
+    /// Time of the next phase's time trigger, if the next phase starts at a time.
+    pub fn next_time_trigger(&self, mode: &Mode) -> Option<f64> {
+        match self.rider.next(mode.phase).map(|p| p.start) {
+            Some(Trigger::Time(t)) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Enter the next rider phase at `(t, y)`.
+    pub fn enter_next_phase(&self, mut mode: Mode, t: f64, y: &mut [f64]) -> Mode {
+        let was = self
+            .rider
+            .inputs(mode.phase, mode.phase_start_s, t)
+            .drive_connected;
+        mode.phase += 1;
+        mode.phase_start_s = t;
+        let now = self.rider.inputs(mode.phase, t, t).drive_connected;
+        if was && !now && !self.series() {
+            // the shaft leaves the wheels at the speed it had with them (removes drift)
+            if let Some(i) = self.idx.prime {
+                y[i] = self
+                    .driveline
+                    .rigid_prime_speed(y[self.idx.omega_front], y[self.idx.omega_rear]);
+            }
+        }
+        self.settle(mode, t, y)
+    }
+
+    /// A lifted wheel touches down (`docs/model.md` §Lift-off): the ground spins it up to
+    /// the rolling speed at once (an impulsive slip phase), with the impulse `P` conserving
+    /// momentum between the wheel and the body: `n·Jw·(ω' − ω) = r·P`, `m·(v' − v) = −P`,
+    /// `r·ω' = v'`. The kinetic energy it dissipates is booked to the tire-slip entry, so
+    /// the ledger stays closed. (A wheel in the air keeps its speed; without this a wheel
+    /// lifted at launch would land locked and the quasi-static loop would flip to a stoppie.)
+    fn touch_down(&self, wheel: LiftOff, t: f64, y: &mut [f64], mode: &Mode) {
+        let ix = &self.idx;
+        let (w_i, lag_i) = match wheel {
+            LiftOff::Front => (ix.omega_front, ix.lag_front),
+            LiftOff::Rear => (ix.omega_rear, ix.lag_rear),
+            LiftOff::None => return,
+        };
+        let before = self.evaluate(t, y, mode, None).stored_energy_j;
+        let r = self.tire.radius_m;
+        let nj = self.body.n * self.tire.inertia_kg_m2;
+        let m = self.body.mass_kg;
+        let v = y[ix.vx];
+        let v1 = (r * m * v + nj * y[w_i]) / (r * m + nj / r);
+        y[ix.vx] = v1;
+        y[w_i] = v1 / r;
+        if let Some(i) = lag_i {
+            y[i] = 0.0;
+        }
+        let after = self.evaluate(t, y, mode, None).stored_energy_j;
+        if let Some(i) = ix.ledger.state(Entry::TireSlip) {
+            y[i] += before - after;
+        }
+    }
+
+    /// Apply event `index` that occurred at `(t, y)` in `mode`.
+    pub fn transition(&self, mode: Mode, index: usize, t: f64, y: &mut [f64]) -> Transition {
+        let mut m = mode;
+        match index {
+            i if i < event::LIFT => {
+                let k = i / 2;
+                if i % 2 == 0 {
+                    m.seg[k] += 1;
+                } else {
+                    m.seg[k] -= 1;
+                }
+            }
+            event::LIFT => {
+                let (c, _) = self.contact_at(t, y, &mode);
+                m.lift = match mode.lift {
+                    LiftOff::None => match Body::lift_from_loads(&c.lt) {
+                        LiftOff::None if c.lt.resultant_n >= 0.0 => LiftOff::Front,
+                        LiftOff::None => LiftOff::Rear,
+                        l => l,
+                    },
+                    up => {
+                        self.touch_down(up, t, y, &mode);
+                        LiftOff::None
+                    }
+                };
+            }
+            event::DISTANCE => return Transition::Continue(self.enter_next_phase(mode, t, y)),
+            _ => return Transition::Terminate,
+        }
+        Transition::Continue(self.settle(m, t, y))
     }
 }
 
-impl OdeSystem for Vehicle {
+/// The vehicle in one mode, as the solver sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct Running<'a> {
+    /// The vehicle.
+    pub vehicle: &'a Vehicle,
+    /// Its mode until the next event.
+    pub mode: Mode,
+}
+
+impl OdeSystem for Running<'_> {
     fn dyn_dim(&self) -> usize {
-        self.idx.dyn_dim
+        self.vehicle.idx.dyn_dim
     }
 
     fn dim(&self) -> usize {
-        self.idx.dim
+        self.vehicle.idx.dim
     }
 
     #[inline]
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        self.evaluate(y, Some(dy));
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.vehicle.evaluate(t, y, &self.mode, Some(dy));
+    }
+
+    fn autonomous(&self) -> bool {
+        // time enters only through a brake ramp
+        !self.vehicle.rider.phases()[self.mode.phase]
+            .brake_ramp_s
+            .is_normal()
     }
 
     fn scale(&self, i: usize) -> f64 {
-        self.idx.scale[i]
+        self.vehicle.idx.scale[i]
+    }
+
+    fn event_count(&self) -> usize {
+        event::COUNT
+    }
+
+    fn events(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.vehicle.events(t, y, &self.mode, g);
+    }
+
+    #[inline]
+    fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
+        self.vehicle
+            .evaluate_with_events(t, y, &self.mode, Some(dy), Some(g));
     }
 }

@@ -1,9 +1,27 @@
-//! Layout of the state vector. Dynamic states come first (they enter the Jacobian);
-//! the position and the energy accumulators are quadratures (nothing depends on them).
+//! Layout of the state vector, built from the components present. Dynamic states come
+//! first (they enter the Jacobian); the position and the energy ledger are quadratures
+//! (nothing depends on them between events).
 
+use super::ledger::{Entry, Ledger};
 use super::params::PowertrainKind;
-use super::ENERGY_NAMES;
 use crate::solver::MAX_STATES;
+
+/// What the vehicle has, which decides its states.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Components {
+    /// ICEM or EM.
+    pub kind: PowertrainKind,
+    /// Throttle lag (ICEM with τe > 0).
+    pub throttle_state: bool,
+    /// A prime-mover shaft of its own: series damper, or a drive that can be disconnected.
+    pub prime_state: bool,
+    /// Relaxation length on.
+    pub relaxation: bool,
+    /// Brakes used by the rider (actuation states, brake ledger entry).
+    pub brakes: bool,
+    /// ABS (modulation states).
+    pub abs: bool,
+}
 
 /// Indices of each state in the state vector, and its typical magnitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,7 +35,7 @@ pub struct StateIndex {
     /// Battery charge q (EM).
     pub charge: Option<usize>,
     /// Prime-mover shaft speed (turbine ωT or motor ωm); `None` when the damper is to ground
-    /// and the shaft is rigidly tied to the wheels.
+    /// and the drive never disconnects (the shaft is rigidly tied to the wheels).
     pub prime: Option<usize>,
     /// Front wheel speed ωf.
     pub omega_front: usize,
@@ -29,10 +47,14 @@ pub struct StateIndex {
     pub lag_front: Option<usize>,
     /// Lagged rear slip κ'r.
     pub lag_rear: Option<usize>,
-    /// Position x (first quadrature).
+    /// Brake actuation levels (front, rear).
+    pub brake: Option<(usize, usize)>,
+    /// ABS modulations (front, rear).
+    pub abs: Option<(usize, usize)>,
+    /// Position x of the centre of gravity (first quadrature).
     pub x: usize,
-    /// First energy accumulator; [`ENERGY_NAMES`] gives the order.
-    pub energy: usize,
+    /// The energy ledger (its entries follow the position).
+    pub ledger: Ledger,
     /// Number of dynamic states.
     pub dyn_dim: usize,
     /// Total number of states.
@@ -42,13 +64,8 @@ pub struct StateIndex {
 }
 
 impl StateIndex {
-    /// Lay out the states for a configuration.
-    pub fn new(
-        kind: PowertrainKind,
-        throttle_state: bool,
-        series_damper: bool,
-        relaxation: bool,
-    ) -> Self {
+    /// Lay out the states for the components present.
+    pub fn new(c: Components) -> Self {
         let mut scale = [1.0; MAX_STATES];
         let mut count = 0usize;
         let mut take = |s: f64| {
@@ -58,9 +75,9 @@ impl StateIndex {
             i
         };
         let (mut throttle, mut engine, mut current, mut charge) = (None, None, None, None);
-        match kind {
+        match c.kind {
             PowertrainKind::Icem => {
-                if throttle_state {
+                if c.throttle_state {
                     throttle = Some(take(1.0));
                 }
                 engine = Some(take(10.0));
@@ -70,21 +87,31 @@ impl StateIndex {
                 charge = Some(take(100.0));
             }
         }
-        let prime = series_damper.then(|| take(10.0));
+        let prime = c.prime_state.then(|| take(10.0));
         let omega_front = take(1.0);
         let omega_rear = take(1.0);
         let vx = take(1.0);
-        let (lag_front, lag_rear) = if relaxation {
+        let (lag_front, lag_rear) = if c.relaxation {
             (Some(take(0.1)), Some(take(0.1)))
         } else {
             (None, None)
         };
+        let brake = c.brakes.then(|| (take(0.1), take(0.1)));
+        let abs = (c.brakes && c.abs).then(|| (take(0.1), take(0.1)));
         let x = take(1.0);
         let dyn_dim = x;
-        let energy = x + 1;
-        let mut last = x;
-        for _ in ENERGY_NAMES {
-            last = take(10.0);
+        let mut present = vec![Entry::Source, Entry::Drag, Entry::Grade, Entry::TireSlip];
+        match c.kind {
+            PowertrainKind::Icem => present.push(Entry::Converter),
+            PowertrainKind::Em => present.push(Entry::ElectricalAndFriction),
+        }
+        present.extend([Entry::Damper, Entry::Gear, Entry::RollingResistance]);
+        if c.brakes {
+            present.push(Entry::Brakes);
+        }
+        let ledger = Ledger::new(&present, x + 1);
+        for _ in 0..ledger.len() {
+            take(10.0);
         }
         Self {
             throttle,
@@ -97,10 +124,12 @@ impl StateIndex {
             vx,
             lag_front,
             lag_rear,
+            brake,
+            abs,
             x,
-            energy,
+            ledger,
             dyn_dim,
-            dim: last + 1,
+            dim: count,
             scale,
         }
     }

@@ -1,4 +1,4 @@
-//! Road surfaces: the Magic Formula coefficients of spec §2.
+//! Road surfaces: the Magic-Formula coefficient sets of the study (`docs/model.md` §Surfaces).
 
 use crate::chassis::tire::MagicFormula;
 use crate::error::Check;

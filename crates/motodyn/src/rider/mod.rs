@@ -1,0 +1,211 @@
+//! The rider: produces the commands (throttle, front and rear brake, drive connection) the
+//! vehicle is evaluated with, `f(t, y, inputs)` (`docs/model.md` §Rider).
+//!
+//! A rider here is an open-loop schedule: phases that begin at a time or at a distance. Each
+//! phase holds a throttle command, a brake level per wheel reached over a ramp, and whether
+//! the drive is connected (clutch out) or not. The study's full-throttle run is one phase;
+//! the emergency stop is one phase (drive disconnected, both brakes ramped to the lever
+//! level) entered after the reaction time. Closed-loop riders (speed followers) will produce
+//! the same [`Inputs`].
+
+/// What starts a phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Trigger {
+    /// At this time, s.
+    Time(f64),
+    /// When the centre of gravity reaches this distance, m.
+    Distance(f64),
+}
+
+/// One phase of a schedule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    /// When it begins (the first phase begins at the start of the run, whatever this says).
+    pub start: Trigger,
+    /// Throttle command ∈ [0, 1] (ICEM throttle, EM PWM reference).
+    pub throttle: f64,
+    /// Front brake level ∈ [0, 1] (fraction of the brake's capacity).
+    pub brake_front: f64,
+    /// Rear brake level ∈ [0, 1].
+    pub brake_rear: f64,
+    /// Time over which the brake levels rise linearly from 0 to their values, s (0: at once).
+    pub brake_ramp_s: f64,
+    /// Whether the drive is connected to the wheels.
+    pub drive_connected: bool,
+}
+
+impl Phase {
+    /// Throttle `u` held, brakes released, drive connected.
+    pub fn throttle(start: Trigger, u: f64) -> Self {
+        Self {
+            start,
+            throttle: u,
+            brake_front: 0.0,
+            brake_rear: 0.0,
+            brake_ramp_s: 0.0,
+            drive_connected: true,
+        }
+    }
+
+    /// Throttle closed, drive disconnected, both brakes to `level` over `ramp_s`.
+    pub fn brake(start: Trigger, level: f64, ramp_s: f64) -> Self {
+        Self {
+            start,
+            throttle: 0.0,
+            brake_front: level,
+            brake_rear: level,
+            brake_ramp_s: ramp_s,
+            drive_connected: false,
+        }
+    }
+}
+
+/// The commands at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// Throttle command ∈ [0, 1].
+    pub throttle: f64,
+    /// Front brake command ∈ [0, 1].
+    pub brake_front: f64,
+    /// Rear brake command ∈ [0, 1].
+    pub brake_rear: f64,
+    /// Drive connected.
+    pub drive_connected: bool,
+}
+
+/// An open-loop rider: a schedule of phases, and optionally the speed at which the run ends
+/// (a stop).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rider {
+    phases: Vec<Phase>,
+    /// End the run when the speed falls to this value, m/s (`None`: run to the end time).
+    pub stop_below_m_s: Option<f64>,
+}
+
+/// Why a schedule is not valid.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RiderError(pub String);
+
+impl std::fmt::Display for RiderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Rider {
+    /// The study's rider: throttle `u` from t = 0, for the whole run.
+    pub fn full_throttle(u: f64) -> Self {
+        Self {
+            phases: vec![Phase::throttle(Trigger::Time(0.0), u)],
+            stop_below_m_s: None,
+        }
+    }
+
+    /// The emergency stop from brake onset (t = 0 here; the reaction time is covered at
+    /// constant speed before it): throttle closed, drive disconnected, both brakes to
+    /// `level` over `ramp_s`, the run ending when the speed falls below `stop_m_s`.
+    pub fn emergency_stop(level: f64, ramp_s: f64, stop_m_s: f64) -> Self {
+        Self {
+            phases: vec![Phase::brake(Trigger::Time(0.0), level, ramp_s)],
+            stop_below_m_s: Some(stop_m_s),
+        }
+    }
+
+    /// A schedule. Triggers after the first must increase (times among times, distances
+    /// among distances); every level lies in [0, 1].
+    pub fn schedule(phases: Vec<Phase>) -> Result<Self, RiderError> {
+        if phases.is_empty() {
+            return Err(RiderError(
+                "a rider schedule needs at least one phase".into(),
+            ));
+        }
+        let (mut last_t, mut last_x) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for (i, p) in phases.iter().enumerate() {
+            for (name, v) in [
+                ("throttle", p.throttle),
+                ("brake_front", p.brake_front),
+                ("brake_rear", p.brake_rear),
+            ] {
+                if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                    return Err(RiderError(format!(
+                        "phase {i}: {name} = {v}: expected a number in [0, 1]"
+                    )));
+                }
+            }
+            if !(p.brake_ramp_s.is_finite() && p.brake_ramp_s >= 0.0) {
+                return Err(RiderError(format!(
+                    "phase {i}: brake_ramp_s = {}: expected a number >= 0",
+                    p.brake_ramp_s
+                )));
+            }
+            if i == 0 {
+                continue;
+            }
+            match p.start {
+                Trigger::Time(t) if t.is_finite() && t > last_t => last_t = t,
+                Trigger::Distance(x) if x.is_finite() && x > last_x => last_x = x,
+                Trigger::Time(t) => {
+                    return Err(RiderError(format!(
+                        "phase {i}: start time {t} s: expected a finite time after the previous phase's"
+                    )))
+                }
+                Trigger::Distance(x) => {
+                    return Err(RiderError(format!(
+                        "phase {i}: start distance {x} m: expected a finite distance after the previous phase's"
+                    )))
+                }
+            }
+        }
+        Ok(Self {
+            phases,
+            stop_below_m_s: None,
+        })
+    }
+
+    /// The phases.
+    pub fn phases(&self) -> &[Phase] {
+        &self.phases
+    }
+
+    /// Whether any phase applies a brake (the brake states exist only then).
+    pub fn uses_brakes(&self) -> bool {
+        self.phases
+            .iter()
+            .any(|p| p.brake_front > 0.0 || p.brake_rear > 0.0)
+    }
+
+    /// Whether any phase disconnects the drive.
+    pub fn disconnects(&self) -> bool {
+        self.phases.iter().any(|p| !p.drive_connected)
+    }
+
+    /// Whether the drive is connected again after being disconnected.
+    pub fn reconnects(&self) -> bool {
+        self.phases
+            .windows(2)
+            .any(|w| !w[0].drive_connected && w[1].drive_connected)
+    }
+
+    /// The commands of phase `i`, entered at `since_s`, at time `t`.
+    #[inline]
+    pub fn inputs(&self, i: usize, since_s: f64, t: f64) -> Inputs {
+        let p = &self.phases[i];
+        let ramp = if p.brake_ramp_s <= 0.0 {
+            1.0
+        } else {
+            ((t - since_s) / p.brake_ramp_s).clamp(0.0, 1.0)
+        };
+        Inputs {
+            throttle: p.throttle,
+            brake_front: p.brake_front * ramp,
+            brake_rear: p.brake_rear * ramp,
+            drive_connected: p.drive_connected,
+        }
+    }
+
+    /// The phase after `i`, if any.
+    #[inline]
+    pub fn next(&self, i: usize) -> Option<&Phase> {
+        self.phases.get(i + 1)
+    }
+}

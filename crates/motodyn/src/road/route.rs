@@ -1,0 +1,114 @@
+//! A route: consecutive segments, each with a grade and a road condition, from a start
+//! distance on. The position `x` of the motorcycle is the distance of its centre of gravity
+//! along the route; the front contact point is at `x + a`, the rear one at `x − b`
+//! (`docs/model.md` §Road). A uniform road is the one-segment route.
+//!
+//! Within a segment nothing depends on the position, so the position stays a quadrature of
+//! the solver; crossing a boundary is an event that the solver locates and restarts at.
+
+use super::RoadCondition;
+
+/// One stretch of road, from `start_m` to the next segment's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// Start distance, m (the first segment also covers everything before it).
+    pub start_m: f64,
+    /// Grade β, rad (uphill positive).
+    pub grade_rad: f64,
+    /// Road condition.
+    pub road: RoadCondition,
+    /// Peak-friction slip κ* of the condition's μ(κ) (for the ABS target), found once.
+    pub peak_slip: f64,
+}
+
+/// Segments in increasing order of start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    segments: Vec<Segment>,
+}
+
+/// Why a route cannot be built.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RouteError(pub String);
+
+impl Route {
+    /// A uniform road.
+    pub fn uniform(grade_rad: f64, road: RoadCondition) -> Self {
+        Self::new(vec![(f64::NEG_INFINITY, grade_rad, road)]).expect("one segment is a route")
+    }
+
+    /// A route from `(start_m, grade_rad, condition)` triples; starts must increase strictly
+    /// and be finite except the first, and every grade must lie within ±45°.
+    pub fn new(parts: Vec<(f64, f64, RoadCondition)>) -> Result<Self, RouteError> {
+        if parts.is_empty() {
+            return Err(RouteError("a route needs at least one segment".into()));
+        }
+        let mut segments = Vec::with_capacity(parts.len());
+        for (i, (start, grade, road)) in parts.into_iter().enumerate() {
+            if i > 0 && !start.is_finite() {
+                return Err(RouteError(format!(
+                    "segment {i}: start_m = {start}: expected a finite distance"
+                )));
+            }
+            if let Some(prev) = segments.last().map(|s: &Segment| s.start_m) {
+                if start <= prev {
+                    return Err(RouteError(format!(
+                        "segment {i}: start_m = {start}: expected a distance > {prev} (the previous segment's start)"
+                    )));
+                }
+            }
+            if !(grade.is_finite() && grade.abs() <= std::f64::consts::FRAC_PI_4) {
+                return Err(RouteError(format!(
+                    "segment {i}: grade = {grade} rad: expected a grade within ±45°"
+                )));
+            }
+            segments.push(Segment {
+                start_m: start,
+                grade_rad: grade,
+                road,
+                peak_slip: road.mf.peak().0,
+            });
+        }
+        Ok(Self { segments })
+    }
+
+    /// The segments.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Number of segments.
+    pub fn len(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Whether the route has no segment (never: [`Route::new`] refuses it).
+    pub fn is_empty(&self) -> bool {
+        self.segments.is_empty()
+    }
+
+    /// Index of the segment under distance `s`: the last one whose start is ≤ `s`
+    /// (segment 0 for anything before the second start).
+    pub fn index_at(&self, s: f64) -> usize {
+        // segments are few: a linear scan from the end is both simple and fast
+        let mut i = self.segments.len() - 1;
+        while i > 0 && self.segments[i].start_m > s {
+            i -= 1;
+        }
+        i
+    }
+
+    /// Segment `i`.
+    #[inline]
+    pub fn segment(&self, i: usize) -> &Segment {
+        &self.segments[i]
+    }
+
+    /// Start of the segment after `i` (`+∞` for the last).
+    #[inline]
+    pub fn next_start(&self, i: usize) -> f64 {
+        self.segments
+            .get(i + 1)
+            .map_or(f64::INFINITY, |s| s.start_m)
+    }
+}

@@ -1,0 +1,132 @@
+//! The energy ledger: one named table of the energy entries (`docs/model.md` §Energy
+//! ledger). A vehicle's ledger holds the entries of the components it has, each integrated
+//! as a quadrature state, so the balance `source = Δstored + Σ losses` is closed by
+//! construction and checked by the tests.
+
+/// One entry of the ledger.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Entry {
+    /// Energy delivered by the source: engine shaft work or battery chemical energy.
+    Source,
+    /// Aerodynamic drag work.
+    Drag,
+    /// Work against the grade (potential energy gained).
+    Grade,
+    /// Tire slip losses `∫ n·Fx·(r·ω − vx) dt`.
+    TireSlip,
+    /// Torque-converter losses.
+    Converter,
+    /// Damper losses.
+    Damper,
+    /// Gear-efficiency losses.
+    Gear,
+    /// Rolling-resistance losses.
+    RollingResistance,
+    /// Resistive (battery, bridge, armature) and motor friction losses.
+    ElectricalAndFriction,
+    /// Friction-brake losses.
+    Brakes,
+}
+
+impl Entry {
+    /// Every entry, in ledger order.
+    pub const ALL: [Entry; 10] = [
+        Entry::Source,
+        Entry::Drag,
+        Entry::Grade,
+        Entry::TireSlip,
+        Entry::Converter,
+        Entry::Damper,
+        Entry::Gear,
+        Entry::RollingResistance,
+        Entry::ElectricalAndFriction,
+        Entry::Brakes,
+    ];
+
+    /// Stable name (summary keys are `<name>_j`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Entry::Source => "source",
+            Entry::Drag => "drag",
+            Entry::Grade => "grade",
+            Entry::TireSlip => "tire_slip",
+            Entry::Converter => "converter",
+            Entry::Damper => "damper",
+            Entry::Gear => "gear",
+            Entry::RollingResistance => "rolling_resistance",
+            Entry::ElectricalAndFriction => "electrical_and_friction",
+            Entry::Brakes => "brakes",
+        }
+    }
+
+    /// What it means, for generated documentation.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Entry::Source => "energy delivered by the source (engine shaft work, or battery chemical energy V(x)·ib)",
+            Entry::Drag => "aerodynamic drag work ∫Fd·vx dt",
+            Entry::Grade => "work against the grade ∫m·g·sin β·vx dt (potential energy gained)",
+            Entry::TireSlip => "tire slip losses ∫n·Σ Fx·(r·ω − vx) dt",
+            Entry::Converter => "torque-converter losses ∫(TI·ωe − TT·ωT) dt",
+            Entry::Damper => "damper losses ∫TD·Δω dt",
+            Entry::Gear => "gear-efficiency losses",
+            Entry::RollingResistance => "rolling-resistance losses ∫n·Σ Tr·ω dt",
+            Entry::ElectricalAndFriction => "battery, H-bridge and armature resistance and motor viscous friction losses",
+            Entry::Brakes => "friction-brake losses ∫n·Σ Tb·ω dt",
+        }
+    }
+
+    /// Position in [`Entry::ALL`].
+    #[inline]
+    pub const fn slot(self) -> usize {
+        self as usize
+    }
+}
+
+/// The entries a vehicle has, in ledger order, with their quadrature state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ledger {
+    entries: [Entry; Entry::ALL.len()],
+    len: usize,
+    /// State index of each entry (by [`Entry::slot`]), if present.
+    state: [Option<usize>; Entry::ALL.len()],
+}
+
+impl Ledger {
+    /// A ledger of `present` entries (kept in ledger order) whose states start at `first`.
+    pub fn new(present: &[Entry], first: usize) -> Self {
+        let mut l = Self {
+            entries: [Entry::Source; Entry::ALL.len()],
+            len: 0,
+            state: [None; Entry::ALL.len()],
+        };
+        for e in Entry::ALL {
+            if present.contains(&e) {
+                l.entries[l.len] = e;
+                l.state[e.slot()] = Some(first + l.len);
+                l.len += 1;
+            }
+        }
+        l
+    }
+
+    /// The entries present.
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries[..self.len]
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether it has no entry.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// State index of `e`, if present.
+    #[inline]
+    pub fn state(&self, e: Entry) -> Option<usize> {
+        self.state[e.slot()]
+    }
+}
