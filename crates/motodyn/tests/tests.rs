@@ -12,3 +12,4 @@ mod robustness;
 mod scenario;
 mod solver;
 mod sweep;
+mod vehicle;

@@ -1,0 +1,358 @@
+//! The one vehicle assembly (issue 10): routes looked up per contact point with located
+//! events, a rider schedule through throttle, brake and throttle again with the energy
+//! ledger closed, and the tire-law seam with its general load-transfer solve.
+
+use crate::common::close;
+use motodyn::chassis::body::{Body, BodyParams, LiftOff};
+use motodyn::chassis::tire::TireLaw;
+use motodyn::presets::preset;
+use motodyn::rider::{Phase, Rider, Trigger};
+use motodyn::road::{Environment, RoadCondition, Route, Surface};
+use motodyn::simulate::{drive, simulate, RunOptions, RunResult};
+use motodyn::solver::SolverOptions;
+use motodyn::vehicle::{ModelParams, Setup, Vehicle};
+
+fn road(name: &str) -> RoadCondition {
+    RoadCondition::of(&Surface::named(name).unwrap())
+}
+
+fn vehicle(p: &ModelParams, rider: Rider, route: Option<Route>, law: TireLaw) -> Vehicle {
+    Vehicle::build(
+        p,
+        Setup {
+            rider,
+            route,
+            abs: false,
+            tire_law: law,
+        },
+    )
+    .unwrap()
+}
+
+fn run(v: &Vehicle, rtol: f64) -> RunResult {
+    simulate(
+        v,
+        &RunOptions {
+            rtol,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Worst |a − b| / max(|b|, 1e-4·max|b|) of the speeds.
+fn speed_diff(a: &RunResult, b: &RunResult) -> f64 {
+    let vmax = b
+        .samples
+        .iter()
+        .map(|s| s.obs.vx_m_s.abs())
+        .fold(0.0, f64::max);
+    a.samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(x, y)| (x.obs.vx_m_s - y.obs.vx_m_s).abs() / y.obs.vx_m_s.abs().max(1e-4 * vmax))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_route_of_two_identical_segments_is_no_route() {
+    for name in ["paper-icem", "paper-em"] {
+        let p = preset(name, "dry").unwrap();
+        let plain = run(&Vehicle::new(&p).unwrap(), 1e-11);
+        // the boundary at 50 m is crossed by all three points within the run: 3 restarts
+        let route = Route::new(vec![
+            (f64::NEG_INFINITY, 0.0, road("dry")),
+            (50.0, 0.0, road("dry")),
+        ])
+        .unwrap();
+        let split = run(
+            &vehicle(&p, Rider::full_throttle(1.0), Some(route), TireLaw::Surface),
+            1e-11,
+        );
+        assert_eq!(
+            split.summary.solver.events, 3,
+            "{name}: {:?}",
+            split.summary.solver
+        );
+        let d = speed_diff(&split, &plain);
+        eprintln!("{name}: two identical segments vs no route: {d:.1e}");
+        assert!(
+            d <= 1e-9,
+            "{name}: two identical segments differ from no route by {d:e}"
+        );
+    }
+}
+
+/// Times (and CG positions) at which each point of the motorcycle enters segment 1.
+fn crossings(v: &Vehicle, rtol: f64) -> [(f64, f64); 3] {
+    let mut out = [(f64::NAN, f64::NAN); 3];
+    let y0 = v.initial_state();
+    let x = v.idx.x;
+    let opts = SolverOptions {
+        rtol,
+        ..Default::default()
+    };
+    drive(v, 0.0, &y0, 20.0, opts, |step, mode| {
+        for k in 0..3 {
+            if mode.seg[k] == 1 && out[k].0.is_nan() {
+                // the first step taken in the new mode starts at the located event
+                out[k] = (step.t0, step.start_state()[x]);
+            }
+        }
+        true
+    })
+    .unwrap();
+    out
+}
+
+#[test]
+fn each_wheel_meets_the_wet_road_when_its_contact_point_crosses_it() {
+    let p = preset("paper-icem", "dry").unwrap();
+    let route = || {
+        Route::new(vec![
+            (f64::NEG_INFINITY, 0.0, road("dry")),
+            (100.0, 0.0, road("wet")),
+        ])
+        .unwrap()
+    };
+    let v = vehicle(
+        &p,
+        Rider::full_throttle(1.0),
+        Some(route()),
+        TireLaw::Surface,
+    );
+    let (a, b) = (p.body.cg_to_front_axle_m, p.body.cg_to_rear_axle_m);
+    let c = crossings(&v, 1e-11);
+    let reference = crossings(&v, 1e-12);
+    // front first, then the CG, then the rear; at each, that point is at 100 m
+    assert!(c[0].0 < c[1].0 && c[1].0 < c[2].0, "{c:?}");
+    close(c[0].1 + a, 100.0, 1e-12);
+    close(c[1].1, 100.0, 1e-12);
+    close(c[2].1 - b, 100.0, 1e-12);
+    // the rear crosses a wheelbase of travel after the front
+    close(c[2].1 - c[0].1, a + b, 1e-12);
+    eprintln!("crossings at rtol 1e-11 {c:?}, at 1e-12 {reference:?}");
+    for k in 0..3 {
+        let dt = (c[k].0 - reference[k].0).abs();
+        assert!(
+            dt <= 1e-6,
+            "point {k}: crossing at {} s vs {} s at rtol 1e-12",
+            c[k].0,
+            reference[k].0
+        );
+    }
+    // the friction each wheel uses switches with its own contact point: between the two
+    // crossings the front runs on the wet curve and the rear still on the dry one
+    let r = run(&v, 1e-8);
+    let wet = Surface::named("wet").unwrap().coefficients;
+    let dry = Surface::named("dry").unwrap().coefficients;
+    let mut between = 0;
+    for s in &r.samples {
+        let o = &s.obs;
+        let mu_f = o.fx_front_n / o.fz_front_n;
+        let mu_r = o.fx_rear_n / o.fz_rear_n;
+        let front = if o.x_m + a >= 100.0 { &wet } else { &dry };
+        let rear = if o.x_m - b >= 100.0 { &wet } else { &dry };
+        close(mu_f, front.friction_coefficient(o.slip_front), 1e-9);
+        close(mu_r, rear.friction_coefficient(o.slip_rear), 1e-9);
+        if o.x_m + a >= 100.0 && o.x_m - b < 100.0 {
+            between += 1;
+            assert_eq!(o.segment, [1, if o.x_m >= 100.0 { 1 } else { 0 }, 0]);
+        }
+    }
+    assert!(
+        between > 5,
+        "{between} rows with the wheels on different surfaces"
+    );
+}
+
+#[test]
+fn throttle_brake_throttle_in_one_run_closes_the_ledger() {
+    for name in ["paper-icem", "paper-em"] {
+        let p = preset(name, "dry").unwrap();
+        let rider = Rider::schedule(vec![
+            Phase::throttle(Trigger::Time(0.0), 1.0),
+            Phase::brake(Trigger::Time(8.0), 0.4, 0.2),
+            Phase::throttle(Trigger::Time(11.0), 1.0),
+        ])
+        .unwrap();
+        let v = vehicle(&p, rider, None, TireLaw::Surface);
+        let r = run(&v, 1e-8);
+        let at = |t: f64| r.samples.iter().find(|s| s.t >= t - 1e-9).unwrap();
+        let (v8, v11, v20) = (at(8.0).obs.vx_m_s, at(11.0).obs.vx_m_s, at(20.0).obs.vx_m_s);
+        assert!(
+            v11 < 0.8 * v8,
+            "{name}: braking from {v8} m/s only reached {v11} m/s"
+        );
+        assert!(
+            v20 > v11 + 3.0,
+            "{name}: no acceleration after the brakes: {v11} → {v20} m/s"
+        );
+        assert!(at(9.0).obs.brake_front_n_m > 0.0 && at(15.0).obs.brake_front_n_m.abs() < 1e-3);
+        let e = &r.summary.energy;
+        eprintln!(
+            "{name}: v {v8:.2} -> {v11:.2} -> {v20:.2} m/s, brakes {:.0} J, residual {:.1e}, events {}",
+            e.brakes_j, e.relative_residual, r.summary.solver.events
+        );
+        assert!(
+            e.brakes_j > 1000.0,
+            "{name}: brakes dissipated only {} J",
+            e.brakes_j
+        );
+        assert!(
+            e.relative_residual <= 1e-6,
+            "{name}: ledger residual {:e} of {} J",
+            e.relative_residual,
+            e.source_j
+        );
+        assert!(r.summary.solver.events >= 2);
+    }
+}
+
+#[test]
+fn reconnecting_a_rigid_driveline_is_refused_with_the_key() {
+    let p = preset("scooter-125", "dry").unwrap(); // damper to ground
+    let rider = Rider::schedule(vec![
+        Phase::throttle(Trigger::Time(0.0), 1.0),
+        Phase::brake(Trigger::Time(5.0), 0.5, 0.0),
+        Phase::throttle(Trigger::Time(7.0), 1.0),
+    ])
+    .unwrap();
+    let err = Vehicle::build(
+        &p,
+        Setup {
+            rider,
+            route: None,
+            abs: false,
+            tire_law: TireLaw::Surface,
+        },
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("damper.placement"), "{err}");
+}
+
+fn body() -> Body {
+    let p = BodyParams::default();
+    Body::new(&p, &Environment::of(&p))
+}
+
+#[test]
+fn general_load_transfer_reduces_to_the_closed_form_without_load_sensitivity() {
+    let b = body();
+    let dry = road("dry");
+    for law in [
+        TireLaw::Surface,
+        TireLaw::LinearLoadSensitivity {
+            nominal_load_n: 800.0,
+            sensitivity: 0.0,
+        },
+    ] {
+        for &(kf, kr, drag, grade) in &[
+            (0.0, 0.05, 100.0, 0.0),
+            (-0.1, 0.2, 0.0, 0.05),
+            (0.3, -0.02, 300.0, -0.1),
+            (-0.05, -0.08, 50.0, 0.0),
+        ] {
+            let closed = b.solve_load_transfer(
+                law.friction(kf, &dry),
+                law.friction(kr, &dry),
+                drag,
+                grade,
+                LiftOff::None,
+            );
+            let general = b.solve_load_transfer_general(
+                |fz| law.force(kf, fz, &dry),
+                |fz| law.force(kr, fz, &dry),
+                drag,
+                grade,
+                LiftOff::None,
+            );
+            for (x, y) in [
+                (general.fz_front_n, closed.fz_front_n),
+                (general.fz_rear_n, closed.fz_rear_n),
+                (general.fx_front_n, closed.fx_front_n),
+                (general.fx_rear_n, closed.fx_rear_n),
+                (general.accel_m_s2, closed.accel_m_s2),
+            ] {
+                assert!(
+                    (x - y).abs() <= 1e-10 * y.abs().max(1.0),
+                    "{law:?} {kf} {kr}: {x} vs {y}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn general_load_transfer_solves_the_loop_for_a_load_sensitive_tire() {
+    // peak friction falling 20 % per nominal load: Fx = Fz·μ(κ)·(1 − 0.2·(Fz − Fz0)/Fz0)
+    let b = body();
+    let dry = road("dry");
+    let (f0, s) = (800.0, 0.2);
+    let law = TireLaw::LinearLoadSensitivity {
+        nominal_load_n: f0,
+        sensitivity: s,
+    };
+    let (kf, kr) = (0.0, 0.1);
+    let g = b.solve_load_transfer_general(
+        |fz| law.force(kf, fz, &dry),
+        |fz| law.force(kr, fz, &dry),
+        0.0,
+        0.0,
+        LiftOff::None,
+    );
+    // independent oracle: bisection on the resultant S with the law written out here
+    let mu_r = dry.mf.friction_coefficient(kr);
+    let residual = |s_n: f64| {
+        let (_, fzr) = b.normal_loads(s_n, 0.0);
+        s_n - fzr * mu_r * (1.0 - s * (fzr - f0) / f0)
+    };
+    let (mut lo, mut hi) = (0.0, 5000.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if residual(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    close(g.resultant_n, 0.5 * (lo + hi), 1e-12);
+    // the loaded rear wheel has less friction than the load-independent law would give
+    let closed = b.solve_load_transfer(0.0, mu_r, 0.0, 0.0, LiftOff::None);
+    assert!(g.fz_rear_n > f0 && g.fx_rear_n < closed.fx_rear_n);
+    close(
+        g.fx_rear_n / g.fz_rear_n,
+        mu_r * (1.0 - s * (g.fz_rear_n - f0) / f0),
+        1e-12,
+    );
+}
+
+#[test]
+fn the_general_solve_runs_in_the_vehicle() {
+    // a vanishing sensitivity takes the Newton path and gives the closed-form trace; a real
+    // one costs speed on the friction-limited snow road
+    let p = preset("paper-icem", "snow").unwrap();
+    let closed = run(&Vehicle::new(&p).unwrap(), 1e-9);
+    let tiny = TireLaw::LinearLoadSensitivity {
+        nominal_load_n: 800.0,
+        sensitivity: 1e-13,
+    };
+    let newton = run(&vehicle(&p, Rider::full_throttle(1.0), None, tiny), 1e-9);
+    let d = speed_diff(&newton, &closed);
+    eprintln!("Newton path vs closed form: {d:.1e}");
+    assert!(
+        d <= 1e-7,
+        "Newton path differs from the closed form by {d:e}"
+    );
+    let real = TireLaw::LinearLoadSensitivity {
+        nominal_load_n: 400.0,
+        sensitivity: 0.3,
+    };
+    let sensitive = run(&vehicle(&p, Rider::full_throttle(1.0), None, real), 1e-6);
+    eprintln!(
+        "snow final speed: load-independent {:.2}, load-sensitive {:.2} km/h",
+        closed.summary.final_speed_km_per_h, sensitive.summary.final_speed_km_per_h
+    );
+    assert!(sensitive.summary.final_speed_km_per_h < closed.summary.final_speed_km_per_h - 1.0);
+    assert!(sensitive.summary.energy.relative_residual < 1e-6);
+}
