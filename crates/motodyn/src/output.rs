@@ -4,49 +4,277 @@
 use crate::chassis::body::LiftOff;
 use crate::simulate::{Sample, Summary};
 use crate::units::{m_s_to_km_h, rad_s_to_rpm};
-use crate::vehicle::PowertrainKind;
+use crate::vehicle::{Entry, PowertrainKind};
 use std::io::Write;
+
+/// How a channel's value is read from a sample.
+#[derive(Clone, Copy)]
+pub enum Value {
+    /// A number.
+    Number(fn(&Sample) -> f64),
+    /// A word.
+    Text(fn(&Sample) -> &'static str),
+}
+
+/// One output channel of the time series: its CSV column name (unit in the name), unit,
+/// meaning, and which powertrain has it.
+#[derive(Clone, Copy)]
+pub struct Channel {
+    /// Column name.
+    pub name: &'static str,
+    /// Unit (`1` for dimensionless).
+    pub unit: &'static str,
+    /// What it is.
+    pub meaning: &'static str,
+    /// `None`: every vehicle; otherwise only that powertrain.
+    pub only: Option<PowertrainKind>,
+    /// The value.
+    pub value: Value,
+}
+
+const ICEM: Option<PowertrainKind> = Some(PowertrainKind::Icem);
+const EM: Option<PowertrainKind> = Some(PowertrainKind::Em);
+
+macro_rules! ch {
+    ($name:literal, $unit:literal, $only:expr, $meaning:literal, |$s:ident| $e:expr) => {
+        Channel {
+            name: $name,
+            unit: $unit,
+            meaning: $meaning,
+            only: $only,
+            value: Value::Number(|$s: &Sample| $e),
+        }
+    };
+}
+
+/// The output channels, in CSV column order: the one table the CSV header, the rows and
+/// `docs/outputs.md` are generated from.
+pub const CHANNELS: &[Channel] = &[
+    ch!("time_s", "s", None, "time", |s| s.t),
+    ch!(
+        "position_m",
+        "m",
+        None,
+        "distance of the centre of gravity along the road",
+        |s| s.obs.x_m
+    ),
+    ch!("speed_km_per_h", "km/h", None, "vehicle speed vx", |s| {
+        m_s_to_km_h(s.obs.vx_m_s)
+    }),
+    ch!(
+        "acceleration_m_per_s2",
+        "m/s²",
+        None,
+        "longitudinal acceleration dvx/dt",
+        |s| s.obs.accel_m_s2
+    ),
+    ch!(
+        "wheel_speed_front_rad_per_s",
+        "rad/s",
+        None,
+        "front wheel speed ωf",
+        |s| s.obs.omega_front
+    ),
+    ch!(
+        "wheel_speed_rear_rad_per_s",
+        "rad/s",
+        None,
+        "rear wheel speed ωr",
+        |s| s.obs.omega_rear
+    ),
+    ch!(
+        "slip_front",
+        "1",
+        None,
+        "front slip ratio κf (kinematic)",
+        |s| s.obs.slip_front
+    ),
+    ch!(
+        "slip_rear",
+        "1",
+        None,
+        "rear slip ratio κr (kinematic)",
+        |s| s.obs.slip_rear
+    ),
+    ch!(
+        "normal_load_front_n",
+        "N",
+        None,
+        "normal load per front wheel Fzf",
+        |s| s.obs.fz_front_n
+    ),
+    ch!(
+        "normal_load_rear_n",
+        "N",
+        None,
+        "normal load per rear wheel Fzr",
+        |s| s.obs.fz_rear_n
+    ),
+    ch!(
+        "force_front_n",
+        "N",
+        None,
+        "longitudinal ground force per front wheel Fxf",
+        |s| s.obs.fx_front_n
+    ),
+    ch!(
+        "force_rear_n",
+        "N",
+        None,
+        "longitudinal ground force per rear wheel Fxr",
+        |s| s.obs.fx_rear_n
+    ),
+    ch!("drag_n", "N", None, "aerodynamic drag Fd", |s| s.obs.drag_n),
+    ch!("engine_speed_rpm", "rpm", ICEM, "engine speed ωe", |s| {
+        rad_s_to_rpm(s.obs.prime_speed)
+    }),
+    ch!("engine_torque_n_m", "N·m", ICEM, "engine torque Te", |s| s
+        .obs
+        .prime_torque_n_m),
+    ch!("throttle", "1", ICEM, "throttle u (after its lag)", |s| s
+        .obs
+        .throttle),
+    ch!(
+        "turbine_speed_rpm",
+        "rpm",
+        ICEM,
+        "converter turbine speed ωT",
+        |s| rad_s_to_rpm(s.obs.turbine_speed)
+    ),
+    ch!(
+        "converter_speed_ratio",
+        "1",
+        ICEM,
+        "converter speed ratio ωT/ωI",
+        |s| s.obs.converter_speed_ratio
+    ),
+    ch!(
+        "engine_power_w",
+        "W",
+        ICEM,
+        "engine shaft power Te·ωe",
+        |s| s.obs.source_power_w
+    ),
+    ch!(
+        "turbine_power_w",
+        "W",
+        ICEM,
+        "turbine output power TT·ωT",
+        |s| s.obs.gear_input_power_w
+    ),
+    ch!("motor_speed_rpm", "rpm", EM, "motor speed ωm", |s| {
+        rad_s_to_rpm(s.obs.prime_speed)
+    }),
+    ch!(
+        "motor_torque_n_m",
+        "N·m",
+        EM,
+        "motor electromagnetic torque k·i",
+        |s| s.obs.prime_torque_n_m
+    ),
+    ch!("duty", "1", EM, "PWM duty cycle", |s| s.obs.throttle),
+    ch!("soc", "1", EM, "battery state of charge", |s| s.obs.soc),
+    ch!("current_a", "A", EM, "armature current i", |s| s
+        .obs
+        .current_a),
+    ch!(
+        "terminal_voltage_v",
+        "V",
+        EM,
+        "battery terminal voltage",
+        |s| s.obs.terminal_voltage_v
+    ),
+    ch!(
+        "battery_power_w",
+        "W",
+        EM,
+        "battery chemical power V(x)·ib",
+        |s| s.obs.source_power_w
+    ),
+    ch!("motor_shaft_power_w", "W", EM, "motor shaft power", |s| s
+        .obs
+        .gear_input_power_w),
+    ch!(
+        "final_drive_power_w",
+        "W",
+        None,
+        "power into the final drive TD·ωD",
+        |s| s.obs.final_drive_power_w
+    ),
+    ch!(
+        "traction_power_w",
+        "W",
+        None,
+        "traction power at the ground n·(Fxf + Fxr)·vx",
+        |s| s.obs.traction_power_w
+    ),
+    ch!(
+        "brake_torque_front_n_m",
+        "N·m",
+        None,
+        "front brake friction torque per wheel",
+        |s| s.obs.brake_front_n_m
+    ),
+    ch!(
+        "brake_torque_rear_n_m",
+        "N·m",
+        None,
+        "rear brake friction torque per wheel",
+        |s| s.obs.brake_rear_n_m
+    ),
+    ch!(
+        "throttle_command",
+        "1",
+        None,
+        "the rider's throttle command",
+        |s| s.obs.inputs.throttle
+    ),
+    ch!(
+        "brake_command_front",
+        "1",
+        None,
+        "the rider's front brake command",
+        |s| s.obs.inputs.brake_front
+    ),
+    ch!(
+        "brake_command_rear",
+        "1",
+        None,
+        "the rider's rear brake command",
+        |s| s.obs.inputs.brake_rear
+    ),
+    ch!(
+        "drive_connected",
+        "1",
+        None,
+        "1 when the drive is connected to the wheels, 0 when not",
+        |s| {
+            if s.obs.inputs.drive_connected {
+                1.0
+            } else {
+                0.0
+            }
+        }
+    ),
+    Channel {
+        name: "lift_off",
+        unit: "—",
+        meaning: "which wheel is off the ground: none, front (wheelie) or rear (stoppie)",
+        only: None,
+        value: Value::Text(|s: &Sample| lift_name(s.obs.lift_off)),
+    },
+];
+
+/// The channels of a powertrain, in column order.
+pub fn channels(kind: PowertrainKind) -> impl Iterator<Item = &'static Channel> {
+    CHANNELS
+        .iter()
+        .filter(move |c| c.only.is_none_or(|k| k == kind))
+}
 
 /// Column names of the time-series CSV for a powertrain, units in the names.
 pub fn columns(kind: PowertrainKind) -> Vec<&'static str> {
-    let mut c = vec![
-        "time_s",
-        "position_m",
-        "speed_km_per_h",
-        "acceleration_m_per_s2",
-        "wheel_speed_front_rad_per_s",
-        "wheel_speed_rear_rad_per_s",
-        "slip_front",
-        "slip_rear",
-        "normal_load_front_n",
-        "normal_load_rear_n",
-        "force_front_n",
-        "force_rear_n",
-        "drag_n",
-    ];
-    match kind {
-        PowertrainKind::Icem => c.extend([
-            "engine_speed_rpm",
-            "engine_torque_n_m",
-            "throttle",
-            "turbine_speed_rpm",
-            "converter_speed_ratio",
-            "engine_power_w",
-            "turbine_power_w",
-        ]),
-        PowertrainKind::Em => c.extend([
-            "motor_speed_rpm",
-            "motor_torque_n_m",
-            "duty",
-            "soc",
-            "current_a",
-            "terminal_voltage_v",
-            "battery_power_w",
-            "motor_shaft_power_w",
-        ]),
-    }
-    c.extend(["final_drive_power_w", "traction_power_w", "lift_off"]);
-    c
+    channels(kind).map(|c| c.name).collect()
 }
 
 fn lift_name(l: LiftOff) -> &'static str {
@@ -57,47 +285,47 @@ fn lift_name(l: LiftOff) -> &'static str {
     }
 }
 
-/// Values of one row, in the order of [`columns`] (the last column, lift-off, excluded).
+/// Numeric values of one row, in the order of [`columns`] (text columns excluded).
 pub fn row_values(kind: PowertrainKind, s: &Sample) -> Vec<f64> {
-    let o = &s.obs;
-    let mut v = vec![
-        s.t,
-        o.x_m,
-        m_s_to_km_h(o.vx_m_s),
-        o.accel_m_s2,
-        o.omega_front,
-        o.omega_rear,
-        o.slip_front,
-        o.slip_rear,
-        o.fz_front_n,
-        o.fz_rear_n,
-        o.fx_front_n,
-        o.fx_rear_n,
-        o.drag_n,
-    ];
-    match kind {
-        PowertrainKind::Icem => v.extend([
-            rad_s_to_rpm(o.prime_speed),
-            o.prime_torque_n_m,
-            o.throttle,
-            rad_s_to_rpm(o.turbine_speed),
-            o.converter_speed_ratio,
-            o.source_power_w,
-            o.gear_input_power_w,
-        ]),
-        PowertrainKind::Em => v.extend([
-            rad_s_to_rpm(o.prime_speed),
-            o.prime_torque_n_m,
-            o.throttle,
-            o.soc,
-            o.current_a,
-            o.terminal_voltage_v,
-            o.source_power_w,
-            o.gear_input_power_w,
-        ]),
+    channels(kind)
+        .filter_map(|c| match c.value {
+            Value::Number(f) => Some(f(s)),
+            Value::Text(_) => None,
+        })
+        .collect()
+}
+
+/// `docs/outputs.md`: every output channel and every energy-ledger entry, generated from
+/// [`CHANNELS`] and [`Entry::ALL`] (a test keeps the file current).
+pub fn outputs_markdown() -> String {
+    let mut o = String::from(
+        "# Outputs\n\nGenerated from `crates/motodyn/src/output.rs` (`CHANNELS`) and \
+         `crates/motodyn/src/vehicle/ledger.rs` (`Entry`) — do not edit by hand; \
+         `MOTODYN_BLESS=1 cargo test -p motodyn --test tests docs_outputs` rewrites it.\n\n\
+         ## Time series (`timeseries.csv`)\n\nOne row per output step; the unit is in every column name.\n\n\
+         | column | unit | powertrain | meaning |\n|---|---|---|---|\n",
+    );
+    for c in CHANNELS {
+        let only = match c.only {
+            None => "all",
+            Some(PowertrainKind::Icem) => "icem",
+            Some(PowertrainKind::Em) => "em",
+        };
+        o.push_str(&format!(
+            "| `{}` | {} | {} | {} |\n",
+            c.name, c.unit, only, c.meaning
+        ));
     }
-    v.extend([o.final_drive_power_w, o.traction_power_w]);
-    v
+    o.push_str(
+        "\n## Energy ledger (`summary.json` → `energy`)\n\nEach entry is integrated with the states \
+         (J); a vehicle has the entries of its components. The balance \
+         `source = stored_change + Σ losses + residual` is checked by the tests.\n\n\
+         | key | meaning |\n|---|---|\n",
+    );
+    for e in Entry::ALL {
+        o.push_str(&format!("| `{}_j` | {} |\n", e.name(), e.meaning()));
+    }
+    o
 }
 
 /// Streaming CSV writer of the time series.
@@ -123,17 +351,19 @@ impl<W: Write> TimeSeriesWriter<W> {
     /// Append one row.
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
         use std::fmt::Write as _;
-        for v in row_values(self.kind, s) {
+        for c in channels(self.kind) {
             self.buf.clear();
-            // shortest representation that round-trips
-            let _ = write!(self.buf, "{v}");
+            match c.value {
+                // shortest representation that round-trips
+                Value::Number(f) => {
+                    let _ = write!(self.buf, "{}", f(s));
+                }
+                Value::Text(f) => self.buf.push_str(f(s)),
+            }
             self.csv
                 .write_field(self.buf.as_bytes())
                 .map_err(std::io::Error::other)?;
         }
-        self.csv
-            .write_field(lift_name(s.obs.lift_off))
-            .map_err(std::io::Error::other)?;
         self.csv
             .write_record(None::<&[u8]>)
             .map_err(std::io::Error::other)

@@ -356,3 +356,36 @@ fn the_general_solve_runs_in_the_vehicle() {
     assert!(sensitive.summary.final_speed_km_per_h < closed.summary.final_speed_km_per_h - 1.0);
     assert!(sensitive.summary.energy.relative_residual < 1e-6);
 }
+
+#[test]
+fn docs_outputs_is_current() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/outputs.md");
+    let want = motodyn::output::outputs_markdown();
+    if std::env::var_os("MOTODYN_BLESS").is_some() {
+        std::fs::write(path, &want).unwrap();
+    }
+    let have = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        have == want,
+        "docs/outputs.md is stale: MOTODYN_BLESS=1 cargo test -p motodyn --test tests docs_outputs"
+    );
+}
+
+#[test]
+fn every_channel_has_a_unit_in_its_name_and_a_value() {
+    let p = preset("paper-em", "dry").unwrap();
+    let r = run(&Vehicle::new(&p).unwrap(), 1e-6);
+    for kind in [
+        motodyn::vehicle::PowertrainKind::Icem,
+        motodyn::vehicle::PowertrainKind::Em,
+    ] {
+        let cols = motodyn::output::columns(kind);
+        assert_eq!(cols.first(), Some(&"time_s"));
+        assert_eq!(cols.last(), Some(&"lift_off"));
+        let unique: std::collections::HashSet<_> = cols.iter().collect();
+        assert_eq!(unique.len(), cols.len(), "duplicate column");
+    }
+    let vals = motodyn::output::row_values(p.powertrain, r.samples.last().unwrap());
+    assert_eq!(vals.len() + 1, motodyn::output::columns(p.powertrain).len());
+    assert!(vals.iter().all(|v| v.is_finite()));
+}
