@@ -93,10 +93,10 @@ fn crossings(v: &Vehicle, rtol: f64) -> [(f64, f64); 3] {
         ..Default::default()
     };
     drive(v, 0.0, &y0, 20.0, opts, |step, mode| {
-        for k in 0..3 {
-            if mode.seg[k] == 1 && out[k].0.is_nan() {
+        for (o, &seg) in out.iter_mut().zip(&mode.seg) {
+            if seg == 1 && o.0.is_nan() {
                 // the first step taken in the new mode starts at the located event
-                out[k] = (step.t0, step.start_state()[x]);
+                *o = (step.t0, step.start_state()[x]);
             }
         }
         true
