@@ -122,3 +122,58 @@ fn coasting_body_follows_closed_form() {
         .unwrap();
     assert!(worst < 1e-7, "relative error {worst:e}");
 }
+
+/// dy/dt = −y with the event y = 0.5 (g = 0.5 − y rises through zero at t = ln 2).
+struct Decay;
+
+impl OdeSystem for Decay {
+    fn dyn_dim(&self) -> usize {
+        1
+    }
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -y[0];
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+    fn event_count(&self) -> usize {
+        1
+    }
+    fn events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = 0.5 - y[0];
+    }
+}
+
+#[test]
+fn events_are_located_and_the_cut_step_keeps_its_dense_output() {
+    let solver = Rodas4::new(SolverOptions {
+        rtol: 1e-10,
+        ..Default::default()
+    });
+    let mut last = None;
+    let mut worst: f64 = 0.0;
+    let mut buf = [0.0; 1];
+    let out = solver
+        .integrate(&Decay, 0.0, &[1.0], 10.0, |s| {
+            for j in 0..=8 {
+                let t = s.t0 + s.h * j as f64 / 8.0;
+                s.interpolate(t, &mut buf);
+                worst = worst.max((buf[0] - (-t).exp()).abs());
+            }
+            last = Some((s.t1(), s.end_state()[0]));
+            true
+        })
+        .unwrap();
+    assert_eq!(out.end, motodyn::solver::End::Event { index: 0 });
+    // located at ln 2, the step cut there, its end state the event state
+    assert!((out.t - std::f64::consts::LN_2).abs() < 1e-9, "{}", out.t);
+    assert!((out.y()[0] - 0.5).abs() < 1e-9);
+    let (t1, y1) = last.unwrap();
+    assert_eq!(t1, out.t);
+    assert_eq!(y1, out.y()[0]);
+    // the cut step's continuous extension is the whole step's: accurate to the tolerance
+    assert!(worst < 1e-8, "dense output error {worst:e}");
+}

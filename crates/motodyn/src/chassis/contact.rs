@@ -79,7 +79,7 @@ pub struct Ground<'a> {
 /// Evaluate the contact (`docs/model.md` §Load transfer, §Tire): slips, the tire law on the
 /// road under each wheel, the load-transfer loop (closed form for load-independent laws,
 /// Newton otherwise), drag and rolling resistance.
-#[inline]
+#[inline(always)]
 pub fn contact(body: &Body, tire: &Tire, law: &TireLaw, ground: Ground<'_>, m: Motion) -> Contact {
     let (vx, wf, wr) = (m.vx, m.omega_front, m.omega_rear);
     let kf = tire.slip_ratio(wf, vx);

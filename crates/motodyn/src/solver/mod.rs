@@ -9,9 +9,9 @@ pub mod rodas4;
 pub use rodas4::{End, Outcome, Rodas4, SolverOptions, Step};
 
 /// Largest number of states a system may have (dynamic + quadrature).
-pub const MAX_STATES: usize = 28;
+pub const MAX_STATES: usize = 24;
 /// Largest number of dynamic states (those in the Jacobian / linear solves).
-pub const MAX_DYN: usize = 14;
+pub const MAX_DYN: usize = 12;
 /// Largest number of event functions of a system.
 pub const MAX_EVENTS: usize = 12;
 

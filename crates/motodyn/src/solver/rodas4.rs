@@ -86,24 +86,36 @@ pub struct Step {
     y1: [f64; MAX_STATES],
     d1: [f64; MAX_STATES],
     d2: [f64; MAX_STATES],
-    /// Where the step ends when an event cut it short (its state in `y_cut`).
-    t_cut: Option<f64>,
-    y_cut: [f64; MAX_STATES],
 }
 
 impl Step {
-    /// End of the step, s (the event time when an event cut it short).
+    /// End of the step, s.
     pub fn t1(&self) -> f64 {
-        self.t_cut.unwrap_or(self.t0 + self.h)
+        self.t0 + self.h
     }
 
     /// State at the end of the step.
     pub fn end_state(&self) -> &[f64] {
-        if self.t_cut.is_some() {
-            &self.y_cut[..self.n]
-        } else {
-            &self.y1[..self.n]
+        &self.y1[..self.n]
+    }
+
+    /// Shorten the step to end at `t` (an event), keeping its continuous extension: the
+    /// cubic `y0 + a·θ + b·θ² + c·θ³` (with `a = y1 − y0 + d1`, `b = d2 − d1`, `c = −d2`) is
+    /// re-expressed in `θ' = θ/s`, `s = (t − t0)/h`, so the cut step interpolates exactly
+    /// as the whole one did on `[t0, t]`.
+    pub fn cut(&mut self, t: f64) {
+        let s = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+        let (s2, s3) = (s * s, s * s * s);
+        for i in 0..self.n {
+            let a = self.y1[i] - self.y0[i] + self.d1[i];
+            let b = self.d2[i] - self.d1[i];
+            let c = -self.d2[i];
+            let (a, b, c) = (a * s, b * s2, c * s3);
+            self.y1[i] = self.y0[i] + a + b + c;
+            self.d2[i] = -c;
+            self.d1[i] = -c - b;
         }
+        self.h = t - self.t0;
     }
 
     /// State at the start of the step.
@@ -428,8 +440,6 @@ impl Rodas4 {
                     y1: ynew,
                     d1: [0.0; MAX_STATES],
                     d2: [0.0; MAX_STATES],
-                    t_cut: None,
-                    y_cut: [0.0; MAX_STATES],
                 };
                 for i in 0..n {
                     step.d1[i] = H21 * k[0][i]
@@ -454,12 +464,9 @@ impl Rodas4 {
                     event = locate_event(sys, &step, &g0[..ne], &g1[..ne], &mut tmp);
                 }
                 if let Some((index, te)) = event {
-                    step.t_cut = Some(te);
-                    let mut cut = [0.0; MAX_STATES];
-                    step.interpolate(te, &mut cut[..n]);
-                    step.y_cut = cut;
+                    step.cut(te);
                     on_step(&step);
-                    return Ok(done(stats, End::Event { index }, te, &step.y_cut, h));
+                    return Ok(done(stats, End::Event { index }, te, &step.y1, h));
                 }
                 t += h;
                 y = ynew;

@@ -476,7 +476,7 @@ impl Vehicle {
         self.route.segment(mode.seg[1]).grade_rad
     }
 
-    #[inline]
+    #[inline(always)]
     fn contact_at(&self, t: f64, y: &[f64], mode: &Mode) -> (Contact, Inputs) {
         let ix = &self.idx;
         let lag = match (ix.lag_front, ix.lag_rear) {
@@ -510,8 +510,9 @@ impl Vehicle {
         self.evaluate_with_events(t, y, mode, dy, None)
     }
 
-    /// [`Vehicle::evaluate`], also filling the event functions `g` (if given).
-    #[inline]
+    /// [`Vehicle::evaluate`], also filling the event functions `g` (if given). Inlined into
+    /// its callers so that the right-hand side does not build the observables it drops.
+    #[inline(always)]
     pub fn evaluate_with_events(
         &self,
         t: f64,
@@ -590,13 +591,21 @@ impl Vehicle {
             Some(i) => y[i],
             None => omega_p_rigid,
         };
-        let respond = |t_prime: f64| {
+        #[inline(always)]
+        fn respond(
+            dl: &Driveline,
+            connected: bool,
+            t_prime: f64,
+            omega_p: f64,
+            (wf, wr, load_f, load_r): (f64, f64, f64, f64),
+        ) -> driveline::DrivelineResponse {
             if connected {
                 dl.respond(t_prime, omega_p, wf, wr, load_f, load_r)
             } else {
                 dl.respond_open(t_prime, wf, wr, load_f, load_r)
             }
-        };
+        }
+        let wheels = (wf, wr, load_f, load_r);
         let mut ke = 0.5 * self.body.mass_kg * vx * vx
             + 0.5 * n * tire.inertia_kg_m2 * (wf * wf + wr * wr)
             + 0.5 * dl.prime_inertia_kg_m2 * omega_p * omega_p;
@@ -608,7 +617,7 @@ impl Vehicle {
                 let we = y[ix.engine.unwrap()];
                 let te = engine.torque(we, u);
                 let ct = converter.torques(we, omega_p);
-                let resp = respond(ct.turbine_n_m);
+                let resp = respond(dl, connected, ct.turbine_n_m, omega_p, wheels);
                 if let Some(i) = ix.throttle {
                     d[i] = engine.throttle_rate(u, inputs.throttle);
                 }
@@ -643,7 +652,7 @@ impl Vehicle {
                 let v_term = battery.terminal_voltage(soc, ib);
                 let v_out = bridge.output_voltage(duty, v_term, i);
                 let t_shaft = motor.shaft_torque(i, omega_p);
-                let resp = respond(t_shaft);
+                let resp = respond(dl, connected, t_shaft, omega_p, wheels);
                 d[ix.current.unwrap()] = motor.current_rate(v_out, i, omega_p);
                 d[ix.charge.unwrap()] = -ib;
                 ke += 0.5 * motor.la_h * i * i;
