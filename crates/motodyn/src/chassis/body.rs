@@ -2,6 +2,7 @@
 //! spec §3.7, paper eqs. (17)–(22).
 
 use crate::error::Check;
+use crate::road::Grade;
 use serde::{Deserialize, Serialize};
 
 /// Body parameters as written in scenario files.
@@ -186,21 +187,22 @@ impl Body {
 
     /// Grade resistance `m·g·sin β`, N.
     #[inline]
-    pub fn grade_force(&self, grade_rad: f64) -> f64 {
-        self.mass_kg * self.g_m_s2 * grade_rad.sin()
+    pub fn grade_force(&self, grade: impl Into<Grade>) -> f64 {
+        self.mass_kg * self.g_m_s2 * grade.into().sin
     }
 
     /// Weight component normal to the road `W = m·g·cos β`, N.
     #[inline]
-    pub fn normal_weight(&self, grade_rad: f64) -> f64 {
-        self.mass_kg * self.g_m_s2 * grade_rad.cos()
+    pub fn normal_weight(&self, grade: impl Into<Grade>) -> f64 {
+        self.mass_kg * self.g_m_s2 * grade.into().cos
     }
 
     /// Normal loads per wheel from `S = Fd + m·g·sin β + m·dvx/dt` — paper eqs. (20)–(21)
     /// with `a` in the rear numerator (`docs/model.md` §Load transfer), before any lift-off.
     #[inline]
-    pub fn normal_loads(&self, s: f64, grade_rad: f64) -> (f64, f64) {
-        let w = self.normal_weight(grade_rad);
+    pub fn normal_loads(&self, s: f64, grade: impl Into<Grade>) -> (f64, f64) {
+        let grade: Grade = grade.into();
+        let w = self.normal_weight(grade);
         let den = self.n * (self.a_m + self.b_m);
         (
             (-self.h_m * s + self.b_m * w) / den,
@@ -213,8 +215,9 @@ impl Body {
     /// `−min(Fzf, Fzr)`) or when the lifted wheel would carry load again (front up:
     /// `b·W − h·S`; rear up: `a·W + h·S`).
     #[inline]
-    pub fn lift_event(&self, mode: LiftOff, lt: &LoadTransfer, grade_rad: f64) -> f64 {
-        let w = self.normal_weight(grade_rad);
+    pub fn lift_event(&self, mode: LiftOff, lt: &LoadTransfer, grade: impl Into<Grade>) -> f64 {
+        let grade: Grade = grade.into();
+        let w = self.normal_weight(grade);
         match mode {
             LiftOff::None => -lt.fz_front_n.min(lt.fz_rear_n),
             LiftOff::Front => self.b_m * w - self.h_m * lt.resultant_n,
@@ -240,10 +243,10 @@ impl Body {
         fxf: f64,
         fxr: f64,
         drag_n: f64,
-        grade_rad: f64,
+        grade: Grade,
         mode: LiftOff,
     ) -> LoadTransfer {
-        let accel = (self.n * (fxf + fxr) - drag_n - self.grade_force(grade_rad)) / self.mass_kg;
+        let accel = (self.n * (fxf + fxr) - drag_n - self.grade_force(grade)) / self.mass_kg;
         LoadTransfer {
             fz_front_n: r.fz_front,
             fz_rear_n: r.fz_rear,
@@ -261,16 +264,17 @@ impl Body {
     /// carries `W/n`. Returns the loads, forces and the acceleration of paper eqs. (17)–(18).
     /// Which mode holds is decided by events on [`Body::lift_event`], not here, so the
     /// right-hand side is smooth between events.
-    #[inline]
+    #[inline(always)]
     pub fn solve_load_transfer(
         &self,
         mu_front: f64,
         mu_rear: f64,
         drag_n: f64,
-        grade_rad: f64,
+        grade: impl Into<Grade>,
         mode: LiftOff,
     ) -> LoadTransfer {
-        let w = self.normal_weight(grade_rad);
+        let grade: Grade = grade.into();
+        let w = self.normal_weight(grade);
         let (a, b, h) = (self.a_m, self.b_m, self.h_m);
         let r = match mode {
             LiftOff::None => {
@@ -294,7 +298,7 @@ impl Body {
                 } else {
                     s_lo
                 };
-                let (fzf, fzr) = self.normal_loads(s, grade_rad);
+                let (fzf, fzr) = self.normal_loads(s, grade);
                 Resultant {
                     s,
                     fz_front: fzf,
@@ -322,7 +326,7 @@ impl Body {
         } else {
             r.fz_rear * mu_rear
         };
-        self.finish(r, fxf, fxr, drag_n, grade_rad, mode)
+        self.finish(r, fxf, fxr, drag_n, grade, mode)
     }
 
     /// Solve the load-transfer loop for load-dependent tire forces `Fx = F(Fz)` given per
@@ -335,10 +339,11 @@ impl Body {
         front: impl Fn(f64) -> (f64, f64),
         rear: impl Fn(f64) -> (f64, f64),
         drag_n: f64,
-        grade_rad: f64,
+        grade: impl Into<Grade>,
         mode: LiftOff,
     ) -> LoadTransfer {
-        let w = self.normal_weight(grade_rad);
+        let grade: Grade = grade.into();
+        let w = self.normal_weight(grade);
         let n = self.n;
         match mode {
             LiftOff::Front => {
@@ -348,7 +353,7 @@ impl Body {
                     fz_front: 0.0,
                     fz_rear: fzr,
                 };
-                return self.finish(r, 0.0, front_or(&rear, fzr), drag_n, grade_rad, mode);
+                return self.finish(r, 0.0, front_or(&rear, fzr), drag_n, grade, mode);
             }
             LiftOff::Rear => {
                 let fzf = w / n;
@@ -357,19 +362,18 @@ impl Body {
                     fz_front: fzf,
                     fz_rear: 0.0,
                 };
-                return self.finish(r, front_or(&front, fzf), 0.0, drag_n, grade_rad, mode);
+                return self.finish(r, front_or(&front, fzf), 0.0, drag_n, grade, mode);
             }
             LiftOff::None => {}
         }
-        let (f0, r0) = self.normal_loads(0.0, grade_rad);
+        let (f0, r0) = self.normal_loads(0.0, grade);
         let mu = |f: &dyn Fn(f64) -> (f64, f64), fz: f64| if fz > 0.0 { f(fz).0 / fz } else { 0.0 };
-        let start =
-            self.solve_load_transfer(mu(&front, f0), mu(&rear, r0), drag_n, grade_rad, mode);
+        let start = self.solve_load_transfer(mu(&front, f0), mu(&rear, r0), drag_n, grade, mode);
         let mut s = start.resultant_n;
         let k = self.h_m / (n * (self.a_m + self.b_m)); // dFzr/dS = −dFzf/dS
         let scale = w.abs().max(1.0);
         for _ in 0..50 {
-            let (fzf, fzr) = self.normal_loads(s, grade_rad);
+            let (fzf, fzr) = self.normal_loads(s, grade);
             let (xf, dxf) = front(fzf);
             let (xr, dxr) = rear(fzr);
             let res = s - n * (xf + xr);
@@ -383,7 +387,7 @@ impl Body {
                 break;
             }
         }
-        let (fzf, fzr) = self.normal_loads(s, grade_rad);
+        let (fzf, fzr) = self.normal_loads(s, grade);
         let (xf, xr) = (front(fzf).0, rear(fzr).0);
         self.finish(
             Resultant {
@@ -394,7 +398,7 @@ impl Body {
             xf,
             xr,
             drag_n,
-            grade_rad,
+            grade,
             mode,
         )
     }

@@ -3,7 +3,7 @@
 
 use super::body::{Body, LiftOff, LoadTransfer};
 use super::tire::{Tire, TireLaw};
-use crate::road::RoadCondition;
+use crate::road::{Grade, RoadCondition};
 
 /// Everything the ground does to the motorcycle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,8 +70,8 @@ pub struct Ground<'a> {
     pub front: &'a RoadCondition,
     /// Road condition under the rear wheel.
     pub rear: &'a RoadCondition,
-    /// Grade under the centre of gravity, rad.
-    pub grade_rad: f64,
+    /// Grade under the centre of gravity.
+    pub grade: Grade,
     /// Lift-off mode (decided by events).
     pub lift: LiftOff,
 }
@@ -91,7 +91,7 @@ pub fn contact(body: &Body, tire: &Tire, law: &TireLaw, ground: Ground<'_>, m: M
             law.friction(kf_force, ground.front),
             law.friction(kr_force, ground.rear),
             drag,
-            ground.grade_rad,
+            ground.grade,
             ground.lift,
         )
     } else {
@@ -99,7 +99,7 @@ pub fn contact(body: &Body, tire: &Tire, law: &TireLaw, ground: Ground<'_>, m: M
             |fz| law.force(kf_force, fz, ground.front),
             |fz| law.force(kr_force, fz, ground.rear),
             drag,
-            ground.grade_rad,
+            ground.grade,
             ground.lift,
         )
     };

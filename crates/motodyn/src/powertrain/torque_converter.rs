@@ -134,23 +134,39 @@ pub struct ConverterTorques {
     pub speed_ratio: f64,
 }
 
-/// Linear interpolation on a grid, held constant outside it.
+/// Where `v` falls on the grid `x`: the interval `i` and the fraction `t` along it, so that
+/// a table `y` interpolates linearly to `y[i] + t·(y[i+1] − y[i])` (held constant outside:
+/// `t = 0` at the ends).
 #[inline]
-fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
+fn locate(x: &[f64], v: f64) -> (usize, f64) {
     let n = x.len();
-    if v <= x[0] {
-        return y[0];
+    if n < 2 || v <= x[0] {
+        return (0, 0.0);
     }
     if v >= x[n - 1] {
-        return y[n - 1];
+        return (n - 1, 0.0);
     }
     // grids are short (≤ 32): a linear scan beats a binary search
     let mut i = 1;
     while x[i] < v {
         i += 1;
     }
-    let t = (v - x[i - 1]) / (x[i] - x[i - 1]);
-    y[i - 1] + t * (y[i] - y[i - 1])
+    (i - 1, (v - x[i - 1]) / (x[i] - x[i - 1]))
+}
+
+/// Linear interpolation of `y` at a located point.
+#[inline]
+fn at(y: &[f64], (i, t): (usize, f64)) -> f64 {
+    if t == 0.0 {
+        return y[i];
+    }
+    y[i] + t * (y[i + 1] - y[i])
+}
+
+/// Linear interpolation on a grid, held constant outside it.
+#[inline]
+fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
+    at(y, locate(x, v))
 }
 
 impl TorqueConverter {
@@ -213,10 +229,12 @@ impl TorqueConverter {
         if omega_t <= omega_i {
             // here ωI > 0
             let rw = omega_t / omega_i;
-            let ti = omega_i * omega_i * self.inverse_capacity_squared(rw);
+            // one grid search serves both tables
+            let p = locate(&self.rw[..self.n], rw);
+            let ti = omega_i * omega_i * at(&self.inv_k2[..self.n], p);
             ConverterTorques {
                 impeller_n_m: ti,
-                turbine_n_m: self.torque_ratio(rw) * ti,
+                turbine_n_m: at(&self.rt[..self.n], p) * ti,
                 speed_ratio: rw,
             }
         } else {

@@ -6,15 +6,15 @@
 //! Within a segment nothing depends on the position, so the position stays a quadrature of
 //! the solver; crossing a boundary is an event that the solver locates and restarts at.
 
-use super::RoadCondition;
+use super::{Grade, RoadCondition};
 
 /// One stretch of road, from `start_m` to the next segment's start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     /// Start distance, m (the first segment also covers everything before it).
     pub start_m: f64,
-    /// Grade β, rad (uphill positive).
-    pub grade_rad: f64,
+    /// Grade β (uphill positive).
+    pub grade: Grade,
     /// Road condition.
     pub road: RoadCondition,
     /// Peak-friction slip κ* of the condition's μ(κ) (for the ABS target), found once.
@@ -64,7 +64,7 @@ impl Route {
             }
             segments.push(Segment {
                 start_m: start,
-                grade_rad: grade,
+                grade: Grade::from(grade),
                 road,
                 peak_slip: road.mf.peak().0,
             });

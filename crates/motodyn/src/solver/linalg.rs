@@ -12,8 +12,35 @@ pub struct Lu {
 
 impl Lu {
     /// Factorise `a` (first n rows/columns used). `None` if singular.
-    pub fn factor(mut a: [[f64; MAX_DYN]; MAX_DYN], n: usize) -> Option<Self> {
-        let mut piv = [0usize; MAX_DYN];
+    pub fn factor(a: [[f64; MAX_DYN]; MAX_DYN], n: usize) -> Option<Self> {
+        let mut lu = Self {
+            n,
+            a,
+            piv: [0; MAX_DYN],
+        };
+        lu.refactor(n).then_some(lu)
+    }
+
+    /// An empty factorisation whose matrix [`Lu::matrix_mut`] fills before
+    /// [`Lu::refactor`] (no copy of the matrix per step).
+    pub fn zeroed() -> Self {
+        Self {
+            n: 0,
+            a: [[0.0; MAX_DYN]; MAX_DYN],
+            piv: [0; MAX_DYN],
+        }
+    }
+
+    /// The matrix to factorise (row-major, first n rows/columns used).
+    pub fn matrix_mut(&mut self) -> &mut [[f64; MAX_DYN]; MAX_DYN] {
+        &mut self.a
+    }
+
+    /// Factorise the matrix in place; `false` if singular (the matrix is then spoilt).
+    pub fn refactor(&mut self, n: usize) -> bool {
+        self.n = n;
+        let a = &mut self.a;
+        let piv = &mut self.piv;
         for k in 0..n {
             let mut p = k;
             let mut best = a[k][k].abs();
@@ -24,7 +51,7 @@ impl Lu {
                 }
             }
             if best == 0.0 || !best.is_finite() {
-                return None;
+                return false;
             }
             piv[k] = p;
             a.swap(k, p);
@@ -39,7 +66,7 @@ impl Lu {
                 }
             }
         }
-        Some(Self { n, a, piv })
+        true
     }
 
     /// Solve in place `A·x = b` (first n entries of `b`).

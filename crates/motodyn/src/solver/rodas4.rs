@@ -235,6 +235,7 @@ impl Rodas4 {
         let mut dy = [0.0; MAX_STATES];
         let mut tmp = [0.0; MAX_STATES];
         let mut need_jac = true;
+        let mut lu = Lu::zeroed();
         let mut last_rejected = false;
         let mut last_accepted: Option<(f64, f64)> = None;
         let eps_sqrt = f64::EPSILON.sqrt();
@@ -321,28 +322,28 @@ impl Rodas4 {
             }
             // E = I/(γh) − J on the dynamic block
             let fac = 1.0 / (GAMMA * h);
-            let mut e = [[0.0; MAX_DYN]; MAX_DYN];
-            for (i, row) in e.iter_mut().enumerate().take(nd) {
-                for (j, v) in row.iter_mut().enumerate().take(nd) {
-                    *v = -jac[j][i];
+            {
+                let e = lu.matrix_mut();
+                for (i, row) in e.iter_mut().enumerate().take(nd) {
+                    for (j, v) in row.iter_mut().enumerate().take(nd) {
+                        *v = -jac[j][i];
+                    }
+                    row[i] += fac;
                 }
-                row[i] += fac;
             }
             stats.factorisations += 1;
-            let lu = match Lu::factor(e, nd) {
-                Some(lu) => lu,
-                None => {
-                    h *= 0.25;
-                    stats.rejected_steps += 1;
-                    if stats.rejected_steps > 50 && h < hmin {
-                        return Err(Failure {
-                            error: SimError::Singular { time_s: t },
-                            stats,
-                        });
-                    }
-                    continue;
+            if !lu.refactor(nd) {
+                h *= 0.25;
+                stats.rejected_steps += 1;
+                if stats.rejected_steps > 50 && h < hmin {
+                    return Err(Failure {
+                        error: SimError::Singular { time_s: t },
+                        stats,
+                    });
                 }
-            };
+                continue;
+            }
+            let lu = &lu;
             // solve (I/(γh) − J)·k = rhs; quadrature rows: k_z = (rhs_z + J_zy·k_y)/fac
             let solve = |rhs: &mut [f64; MAX_STATES]| {
                 lu.solve(&mut rhs[..nd]);

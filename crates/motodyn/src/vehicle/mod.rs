@@ -32,7 +32,7 @@ use crate::powertrain::h_bridge::HBridge;
 use crate::powertrain::pwm::Pwm;
 use crate::powertrain::torque_converter::TorqueConverter;
 use crate::rider::{Inputs, Rider, Trigger};
-use crate::road::{Environment, RoadCondition, Route};
+use crate::road::{Environment, Grade, RoadCondition, Route};
 use crate::solver::{OdeSystem, MAX_STATES};
 use crate::units::rpm_to_rad_s;
 
@@ -472,8 +472,8 @@ impl Vehicle {
     }
 
     #[inline]
-    fn grade(&self, mode: &Mode) -> f64 {
-        self.route.segment(mode.seg[1]).grade_rad
+    fn grade(&self, mode: &Mode) -> Grade {
+        self.route.segment(mode.seg[1]).grade
     }
 
     #[inline(always)]
@@ -490,7 +490,7 @@ impl Vehicle {
             Ground {
                 front: &self.route.segment(mode.seg[0]).road,
                 rear: &self.route.segment(mode.seg[2]).road,
-                grade_rad: self.grade(mode),
+                grade: self.grade(mode),
                 lift: mode.lift,
             },
             Motion {
@@ -578,7 +578,16 @@ impl Vehicle {
             ..Default::default()
         };
         let n = self.body.n;
-        let mut d = [0.0; MAX_STATES];
+        // derivatives go straight into `dy` when it is asked for
+        let has_dy = dy.is_some();
+        let mut scratch = [0.0; MAX_STATES];
+        let d: &mut [f64] = match dy {
+            Some(dy) => {
+                dy.fill(0.0);
+                dy
+            }
+            None => &mut scratch[..ix.dim],
+        };
         let omega_p_rigid = dl.rigid_prime_speed(wf, wr);
         let omega_p = match ix.prime {
             Some(i) if connected => {
@@ -609,7 +618,7 @@ impl Vehicle {
         let mut ke = 0.5 * self.body.mass_kg * vx * vx
             + 0.5 * n * tire.inertia_kg_m2 * (wf * wf + wr * wr)
             + 0.5 * dl.prime_inertia_kg_m2 * omega_p * omega_p;
-        let (resp, p_source, p_conv_loss, p_elec) = match self.powertrain {
+        let (resp, p_source, p_conv_loss, p_elec) = match &self.powertrain {
             Powertrain::Icem {
                 engine, converter, ..
             } => {
@@ -674,7 +683,7 @@ impl Vehicle {
         obs.final_drive_power_w = resp.final_drive_torque_n_m * resp.final_drive_speed;
         obs.traction_power_w = n * (lt.fx_front_n + lt.fx_rear_n) * vx;
         obs.source_power_w = p_source;
-        if let Some(dy) = dy {
+        if has_dy {
             if let Some(i) = ix.prime {
                 d[i] = resp.prime_accel;
             }
@@ -694,23 +703,22 @@ impl Vehicle {
                 d[ar] = dbrake[3];
             }
             d[ix.x] = vx;
-            let power = |e: Entry| match e {
-                Entry::Source => p_source,
-                Entry::Drag => drag * vx,
-                Entry::Grade => self.body.grade_force(self.grade(mode)) * vx,
-                Entry::TireSlip => c.slip_power(&self.body, tire, wf, wr, vx),
-                Entry::Converter => p_conv_loss,
-                Entry::Damper => resp.damper_loss_w,
-                Entry::Gear => resp.gear_loss_w,
-                Entry::RollingResistance => c.rolling_power(&self.body, wf, wr),
-                Entry::ElectricalAndFriction => p_elec,
-                Entry::Brakes => n * (tbf * wf + tbr * wr),
-            };
-            let ledger = &ix.ledger;
-            for (k, &e) in ledger.entries().iter().enumerate() {
-                d[ix.x + 1 + k] = power(e);
+            // every entry's power by slot (cheap), then the present ones into their states
+            let mut power = [0.0; Entry::ALL.len()];
+            power[Entry::Source.slot()] = p_source;
+            power[Entry::Drag.slot()] = drag * vx;
+            power[Entry::Grade.slot()] = self.body.grade_force(self.grade(mode)) * vx;
+            power[Entry::TireSlip.slot()] = c.slip_power(&self.body, tire, wf, wr, vx);
+            power[Entry::Converter.slot()] = p_conv_loss;
+            power[Entry::Damper.slot()] = resp.damper_loss_w;
+            power[Entry::Gear.slot()] = resp.gear_loss_w;
+            power[Entry::RollingResistance.slot()] = c.rolling_power(&self.body, wf, wr);
+            power[Entry::ElectricalAndFriction.slot()] = p_elec;
+            power[Entry::Brakes.slot()] = n * (tbf * wf + tbr * wr);
+            let first = ix.x + 1;
+            for (k, &e) in ix.ledger.entries().iter().enumerate() {
+                d[first + k] = power[e.slot()];
             }
-            dy.copy_from_slice(&d[..ix.dim]);
         }
         if let Some(g) = g {
             self.fill_events(y, mode, &lt, g);
