@@ -285,7 +285,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             .as_bytes(),
         )?;
         if !a.no_plots && !rows.is_empty() {
-            motodyn::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
+            motodyn_studies::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
                 .map_err(|e| CliError::Input(e.to_string()))?;
         }
         println!(

@@ -4,9 +4,9 @@ use crate::files::Staging;
 use crate::run::read_file;
 use crate::CliError;
 use clap::Args;
-use motodyn::fit::{FitParam, FitProblem, Target};
-use motodyn::reproduce::reproduce;
 use motodyn::scenario::FORMAT_VERSION;
+use motodyn_studies::fit::{FitParam, FitProblem, Target};
+use motodyn_studies::reproduce::reproduce;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -202,9 +202,9 @@ pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
     };
     eprintln!(
         "advising on {} surfaces (20 s run, stops, safe-speed searches) ...",
-        motodyn::advise::surfaces_for(&sc.params).len()
+        motodyn_studies::advise::surfaces_for(&sc.params).len()
     );
-    let advice = match motodyn::advise::advise(&sc.params, &sc.run, &a.sight_distance) {
+    let advice = match motodyn_studies::advise::advise(&sc.params, &sc.run, &a.sight_distance) {
         Ok(x) => x,
         Err(e) => {
             if let Some(s) = staging {

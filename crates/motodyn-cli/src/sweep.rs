@@ -6,7 +6,7 @@ use crate::CliError;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use motodyn::output::TimeSeriesWriter;
-use motodyn::sweep::{row, CaseResult, Sweep};
+use motodyn_studies::sweep::{row, CaseResult, Sweep};
 use rayon::prelude::*;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};

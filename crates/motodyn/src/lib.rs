@@ -7,7 +7,12 @@
 //! The module tree follows the machine: [`powertrain`] (engine, converter, gears, damper,
 //! differential, battery, PWM, H-bridge, DC motor), [`chassis`] (body, tire), [`road`]
 //! (surfaces), [`vehicle`] (the assemblies, which own the state), [`solver`] (RODAS4),
-//! [`simulate`] (runs, time series, summary), [`presets`], [`output`] (CSV/JSON writers).
+//! [`rider`] (the commands), [`simulate`] (runs, time series, summary), [`stopping`] (the
+//! emergency stop), [`presets`], [`scenario`], [`output`] (channels, CSV/JSON writers).
+//!
+//! The studies built on it — the paper's reproduction, the speed advisor, fits, parallel
+//! sweeps and figures — live in the `motodyn-studies` crate, so this one has no plotting,
+//! optimisation or thread-pool dependency.
 //!
 //! ```
 //! use motodyn::{presets, simulate::{simulate, RunOptions}, vehicle::Vehicle};
@@ -21,21 +26,16 @@
 // of their sources.
 #![allow(clippy::needless_range_loop, clippy::excessive_precision)]
 
-pub mod advise;
 pub mod chassis;
 pub mod error;
-pub mod fit;
 pub mod output;
-pub mod plot;
 pub mod powertrain;
 pub mod presets;
-pub mod reproduce;
 pub mod rider;
 pub mod road;
 pub mod scenario;
 pub mod simulate;
 pub mod solver;
 pub mod stopping;
-pub mod sweep;
 pub mod units;
 pub mod vehicle;

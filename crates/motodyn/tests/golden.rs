@@ -1,9 +1,11 @@
-//! The golden traces of `tests/golden/` (written by `examples/golden.rs` from main before the
+//! The golden traces of `tests/golden/` (written by `crates/motodyn-studies/examples/golden.rs` from main before the
 //! vehicle-assembly refactor, commit 75ed067) bind every later change (issue 10):
 //! - rtol 1e-11 runs: speed within 1e-8 relative at every output step;
 //! - default-tolerance runs: within the documented accuracy, 1e-6 relative to the rtol-1e-11
 //!   golden (floor: 1 % of the top speed, as in `docs/performance.md`);
-//! - the scooter-125 advisor's stops: every braking and total distance within 0.1 %.
+//!
+//! The scooter-125 advisor's stops (within 0.1 %) are checked where the advisor lives:
+//! `crates/motodyn-studies/tests/golden_stops.rs`.
 
 use motodyn::presets::preset;
 use motodyn::simulate::{simulate, RunOptions};
@@ -92,51 +94,4 @@ fn paper_runs_match_their_goldens() {
         }
     }
     eprintln!("{}", report.join("\n"));
-}
-
-#[test]
-fn scooter_stops_match_their_golden() {
-    let p = preset("scooter-125", "dry").unwrap();
-    let advice =
-        motodyn::advise::advise(&p, &RunOptions::default(), &[50.0, 100.0, 150.0]).unwrap();
-    let golden = read("scooter-125-stops.csv");
-    let mut ours = Vec::new();
-    for sa in &advice.surfaces {
-        for pair in &sa.stops {
-            for st in [&pair.with_abs, &pair.without_abs] {
-                ours.push((
-                    sa.surface.clone(),
-                    st.speed_km_per_h,
-                    st.abs,
-                    st.braking_distance_m,
-                    st.total_distance_m,
-                ));
-            }
-        }
-        for (v, with, without) in &sa.curve {
-            let react = v / 3.6 * advice.reaction_time_s;
-            ours.push((sa.surface.clone(), *v, true, with - react, *with));
-            ours.push((sa.surface.clone(), *v, false, without - react, *without));
-        }
-    }
-    assert_eq!(ours.len(), golden.len());
-    let mut worst: f64 = 0.0;
-    for (o, g) in ours.iter().zip(&golden) {
-        assert_eq!(o.0, g[0]);
-        assert_eq!(o.1, g[1].parse::<f64>().unwrap());
-        assert_eq!(o.2, g[2] == "true");
-        let (gb, gt): (f64, f64) = (g[3].parse().unwrap(), g[4].parse().unwrap());
-        for (a, b) in [(o.3, gb), (o.4, gt)] {
-            let rel = (a - b).abs() / b.abs();
-            worst = worst.max(rel);
-            assert!(
-                rel <= 1e-3,
-                "{} {} km/h abs={}: {a} m vs golden {b} m",
-                o.0,
-                o.1,
-                o.2
-            );
-        }
-    }
-    eprintln!("scooter stops: worst relative change {worst:.1e}");
 }

@@ -2,8 +2,8 @@
 
 use motodyn::presets::preset;
 use motodyn::simulate::simulate;
-use motodyn::sweep::{summary_columns, Sweep};
 use motodyn::vehicle::Vehicle;
+use motodyn_studies::sweep::{summary_columns, Sweep};
 
 const FILE: &str = r#"
 format = 1

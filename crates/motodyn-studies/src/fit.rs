@@ -4,13 +4,13 @@
 //! Bounds are enforced by the transform `x = lo + (hi − lo)·(1 + sin z)/2`, so the simplex
 //! moves freely in `z` and every candidate is admissible.
 
-use crate::error::{ParamError, ParamErrors};
-use crate::scenario::{self, Scenario};
-use crate::simulate::{simulate, SCALAR_FIELDS};
-use crate::units::m_s_to_km_h;
-use crate::vehicle::Vehicle;
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
+use motodyn::error::{ParamError, ParamErrors};
+use motodyn::scenario::{self, Scenario};
+use motodyn::simulate::{simulate, SCALAR_FIELDS};
+use motodyn::units::m_s_to_km_h;
+use motodyn::vehicle::Vehicle;
 use std::cell::Cell;
 
 /// A parameter to fit: a numeric scenario key and its bounds.
@@ -408,7 +408,7 @@ impl FitProblem {
 }
 
 /// Speed (km/h) at time `t` by linear interpolation of the rows.
-pub fn speed_at(samples: &[crate::simulate::Sample], t: f64) -> f64 {
+pub fn speed_at(samples: &[motodyn::simulate::Sample], t: f64) -> f64 {
     let i = samples.partition_point(|s| s.t < t);
     if i == 0 {
         return m_s_to_km_h(samples[0].obs.vx_m_s);

@@ -8,8 +8,8 @@
 
 use motodyn::scenario;
 use motodyn::simulate::{simulate, RunOptions};
-use motodyn::sweep::Sweep;
 use motodyn::vehicle::Vehicle;
+use motodyn_studies::sweep::Sweep;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::time::{Duration, Instant};

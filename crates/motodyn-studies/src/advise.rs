@@ -3,12 +3,12 @@
 //! without ABS, and the largest speed from which the motorcycle stops within each sight
 //! distance. Surfaces are computed in parallel.
 
-use crate::error::SimError;
 use crate::plot::{self, LineChart, PlotError, Series, PALETTE};
-use crate::road::{Surface, SURFACE_NAMES};
-use crate::simulate::{simulate, RunOptions};
-use crate::stopping::{safe_speed_km_per_h, simulate_stop, StopResult};
-use crate::vehicle::{ModelParams, Vehicle};
+use motodyn::error::SimError;
+use motodyn::road::{Surface, SURFACE_NAMES};
+use motodyn::simulate::{simulate, RunOptions};
+use motodyn::stopping::{safe_speed_km_per_h, simulate_stop, StopResult};
+use motodyn::vehicle::{ModelParams, Vehicle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

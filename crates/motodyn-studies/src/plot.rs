@@ -353,9 +353,9 @@ pub fn render<F: Figure>(
 /// `slip_speed_time_3d`, each as PNG and SVG in `dir`. Returns the files written.
 pub fn run_figures(
     dir: &Path,
-    runs: &[(String, &[crate::simulate::Sample])],
+    runs: &[(String, &[motodyn::simulate::Sample])],
 ) -> Result<Vec<PathBuf>, PlotError> {
-    use crate::units::m_s_to_km_h;
+    use motodyn::units::m_s_to_km_h;
     let mut files = Vec::new();
     let speed: Vec<Series> = runs
         .iter()

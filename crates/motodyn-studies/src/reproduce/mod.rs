@@ -1,23 +1,34 @@
 //! Reproduction of the study: its four cases (ICEM and EM, dry and wet, 20 s), every number
 //! it publishes beside the model's, and runs that explain each difference (spec §6).
+//!
+//! [`published`] holds the paper's numbers (typed in once); this module runs the cases and
+//! the analyses (every value of the findings comes from a run, a fit or a preset); the
+//! report (Markdown, JSON, figures) is rendered from the result in [`Reproduction::markdown`]
+//! and [`Reproduction::write`].
 
-use crate::chassis::body::{Body, LiftOff};
-use crate::chassis::tire::Tire;
+pub mod published;
+
+use published::{PaperCase, Quantity, PRINTED_MOTOR_CONSTANT_V_PER_RPM, PUBLISHED};
+
 use crate::fit::{FitParam, FitProblem, Target};
 use crate::plot::{self, Curve3Chart, LineChart, PlotError, Row, Series, Series3, Stack, PALETTE};
-use crate::presets::preset;
-use crate::road::Environment;
-use crate::road::{Surface, SURFACE_NAMES};
-use crate::scenario::FORMAT_VERSION;
-use crate::simulate::{simulate, Sample, Summary};
-use crate::units::{km_h_to_m_s, m_s_to_km_h, rad_s_to_rpm};
-use crate::vehicle::{ModelParams, Vehicle};
+use motodyn::chassis::body::{Body, LiftOff};
+use motodyn::chassis::tire::Tire;
+use motodyn::presets::preset;
+use motodyn::road::Environment;
+use motodyn::road::{Surface, SURFACE_NAMES};
+use motodyn::scenario::FORMAT_VERSION;
+use motodyn::simulate::{simulate, Sample, Summary};
+use motodyn::units::{km_h_to_m_s, m_s_to_km_h, rad_s_to_rpm};
+use motodyn::vehicle::{ModelParams, Vehicle};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// One of the paper's cases.
 #[derive(Debug, Clone)]
 pub struct Case {
+    /// Which of the paper's cases.
+    pub id: PaperCase,
     /// `ICEM dry`, …
     pub name: String,
     /// Preset.
@@ -90,63 +101,40 @@ pub struct Reproduction {
     pub findings: Vec<Finding>,
 }
 
-/// The published values of spec §6: (case, quantity, value, time).
-pub const PUBLISHED: [(&str, &str, f64, Option<f64>); 16] = [
-    ("ICEM dry", "speed at 20 s (km/h)", 91.32, None),
-    ("ICEM dry", "final slip front", 0.035, None),
-    ("ICEM dry", "final slip rear", 0.002, None),
-    ("ICEM dry", "initial slip front", 62.83, Some(0.0)),
-    ("ICEM dry", "initial slip rear", 16.87, Some(0.0)),
-    ("ICEM wet", "speed at 20 s (km/h)", 82.55, None),
-    ("ICEM wet", "final slip front", 0.157, None),
-    ("ICEM wet", "final slip rear", 0.072, None),
-    ("ICEM wet", "initial slip front", 62.83, Some(0.0)),
-    ("ICEM wet", "initial slip rear", 21.07, Some(0.0)),
-    ("EM dry", "speed at 20 s (km/h)", 74.77, None),
-    ("EM dry", "final slip front", 0.058, None),
-    ("EM dry", "final slip rear", 0.00167, None),
-    ("EM dry", "peak slip front", 0.27, Some(0.02)),
-    ("EM wet", "speed at 20 s (km/h)", 64.96, None),
-    ("EM wet", "peak slip rear", 0.64, Some(1.23)),
-];
-
-/// The EM wet final slips and early front peak are published too; kept apart because the
-/// array above is fixed-size by case.
-pub const PUBLISHED_EM_WET_EXTRA: [(&str, f64, Option<f64>); 3] = [
-    ("final slip front", 0.304, None),
-    ("final slip rear", 0.2, None),
-    ("peak slip front", 3.93, Some(0.035)),
-];
-
 fn run_params(p: &ModelParams) -> (Vec<Sample>, Summary) {
     let v = Vehicle::new(p).expect("preset parameters are valid");
     let r = simulate(&v, &Default::default()).expect("paper runs finish");
     (r.samples, r.summary)
 }
 
-fn case(name: &str, preset_name: &'static str, surface: &'static str) -> Case {
-    let (samples, summary) = run_params(&preset(preset_name, surface).expect("preset"));
+fn case(id: PaperCase) -> Case {
+    let (samples, summary) = run_params(&preset(id.preset(), id.surface()).expect("preset"));
     Case {
-        name: name.to_string(),
-        preset: preset_name,
-        surface,
+        id,
+        name: id.name().to_string(),
+        preset: id.preset(),
+        surface: id.surface(),
         samples,
         summary,
     }
 }
 
-fn model_value(c: &Case, quantity: &str) -> (f64, Option<f64>) {
+fn model_value(c: &Case, quantity: Quantity) -> (f64, Option<f64>) {
     let s = &c.summary;
     match quantity {
-        "speed at 20 s (km/h)" => (s.final_speed_km_per_h, None),
-        "final slip front" => (s.final_slip_front, None),
-        "final slip rear" => (s.final_slip_rear, None),
-        "initial slip front" => (c.samples[0].obs.slip_front, Some(0.0)),
-        "initial slip rear" => (c.samples[0].obs.slip_rear, Some(0.0)),
-        "peak slip front" => (s.peak_slip_front, Some(s.peak_slip_front_time_s)),
-        "peak slip rear" => (s.peak_slip_rear, Some(s.peak_slip_rear_time_s)),
-        _ => unreachable!("known quantity"),
+        Quantity::SpeedAt20s => (s.final_speed_km_per_h, None),
+        Quantity::FinalSlipFront => (s.final_slip_front, None),
+        Quantity::FinalSlipRear => (s.final_slip_rear, None),
+        Quantity::InitialSlipFront => (c.samples[0].obs.slip_front, Some(0.0)),
+        Quantity::InitialSlipRear => (c.samples[0].obs.slip_rear, Some(0.0)),
+        Quantity::PeakSlipFront => (s.peak_slip_front, Some(s.peak_slip_front_time_s)),
+        Quantity::PeakSlipRear => (s.peak_slip_rear, Some(s.peak_slip_rear_time_s)),
     }
+}
+
+/// The published value of `case`/`q`.
+fn paper(case: PaperCase, q: Quantity) -> f64 {
+    published::value(case, q)
 }
 
 /// First time the rear slip falls to `level` after the start, by linear interpolation.
@@ -182,6 +170,7 @@ fn fit1(preset_name: &str, surface: &str, param: &str, target: f64) -> Option<(f
 
 /// Where a range of peak friction D sits among the surfaces of spec §2.
 fn describe_friction(lo: f64, hi: f64) -> String {
+    let wet_d = Surface::named("wet").expect("surface").coefficients.d;
     let near = |d: f64| {
         SURFACE_NAMES
             .iter()
@@ -192,9 +181,9 @@ fn describe_friction(lo: f64, hi: f64) -> String {
     };
     let (a, b) = (near(lo), near(hi));
     if a == b {
-        format!("about the friction of {a}, not of wet tarmac (D = 0.82)")
+        format!("about the friction of {a}, not of wet tarmac (D = {wet_d})")
     } else {
-        format!("the friction of {a} to {b}, not of wet tarmac (D = 0.82)")
+        format!("the friction of {a} to {b}, not of wet tarmac (D = {wet_d})")
     }
 }
 
@@ -204,37 +193,23 @@ fn pct(x: f64) -> String {
 
 /// Run the study and every analysis.
 pub fn reproduce() -> Reproduction {
-    let cases = vec![
-        case("ICEM dry", "paper-icem", "dry"),
-        case("ICEM wet", "paper-icem", "wet"),
-        case("EM dry", "paper-em", "dry"),
-        case("EM wet", "paper-em", "wet"),
-    ];
-    let by = |n: &str| cases.iter().find(|c| c.name == n).expect("case");
-    let mut comparisons = Vec::new();
-    let mut push = |case_name: &str, q: &str, paper: f64, t: Option<f64>| {
-        let (model, mt) = model_value(by(case_name), q);
-        comparisons.push(Comparison {
-            case: case_name.into(),
-            quantity: q.into(),
-            paper,
-            paper_time_s: t,
-            model,
-            model_time_s: mt,
-            relative_difference: (model - paper) / paper.abs(),
-        });
-    };
-    for (c, q, v, t) in PUBLISHED {
-        push(c, q, v, t);
-    }
-    for (q, v, t) in PUBLISHED_EM_WET_EXTRA {
-        push("EM wet", q, v, t);
-    }
-    comparisons.sort_by_key(|c| {
-        ["ICEM dry", "ICEM wet", "EM dry", "EM wet"]
-            .iter()
-            .position(|n| *n == c.case)
-    });
+    let cases: Vec<Case> = PaperCase::ALL.into_iter().map(case).collect();
+    let by = |id: PaperCase| cases.iter().find(|c| c.id == id).expect("case");
+    let comparisons = PUBLISHED
+        .iter()
+        .map(|e| {
+            let (model, mt) = model_value(by(e.case), e.quantity);
+            Comparison {
+                case: e.case.name().into(),
+                quantity: e.quantity.label().into(),
+                paper: e.value,
+                paper_time_s: e.time_s,
+                model,
+                model_time_s: mt,
+                relative_difference: (model - e.value) / e.value.abs(),
+            }
+        })
+        .collect();
 
     let mut surfaces = Vec::new();
     for p in ["paper-icem", "paper-em"] {
@@ -262,27 +237,34 @@ pub fn reproduce() -> Reproduction {
 }
 
 fn findings(cases: &[Case]) -> Vec<Finding> {
-    let by = |n: &str| cases.iter().find(|c| c.name == n).expect("case");
+    use PaperCase::*;
+    use Quantity::*;
+    let by = |id: PaperCase| cases.iter().find(|c| c.id == id).expect("case");
     let mut out = Vec::new();
     let icem = preset("paper-icem", "dry").expect("preset");
-    let (idry, iwet, edry) = (by("ICEM dry"), by("ICEM wet"), by("EM dry"));
+    let em = preset("paper-em", "dry").expect("preset");
+    let wet_d = Surface::named("wet").expect("surface").coefficients.d;
+    let (idry, iwet, edry) = (by(IcemDry), by(IcemWet), by(EmDry));
 
     // 1. what limits the speed at 20 s
     let last = |c: &Case| *c.samples.last().expect("rows");
     let rpm_end = rad_s_to_rpm(last(idry).obs.prime_speed);
     let rpm_end_wet = rad_s_to_rpm(last(iwet).obs.prime_speed);
     let em_rpm = rad_s_to_rpm(last(edry).obs.prime_speed);
-    let em_noload_rpm = rad_s_to_rpm(72.0 / 0.02);
-    let d_needed_icem = fit1("paper-icem", "wet", "surface.d=0.02:0.82:0.5", 82.55);
-    let d_needed_em = fit1("paper-em", "wet", "surface.d=0.02:0.82:0.5", 64.96);
+    let em_noload_rpm =
+        rad_s_to_rpm(em.battery.nominal_voltage_v / em.motor.motor_constant_v_s_per_rad);
+    let d_range = format!("surface.d=0.02:{wet_d}:0.5");
+    let d_needed_icem = fit1("paper-icem", "wet", &d_range, paper(IcemWet, SpeedAt20s));
+    let d_needed_em = fit1("paper-em", "wet", &d_range, paper(EmWet, SpeedAt20s));
     let mut text = format!(
         "In the model the ICEM is not traction-limited at the end of the run: its engine turns at {rpm_end:.0} rpm (dry) and \
          {rpm_end_wet:.0} rpm (wet) at 20 s, in the fade band just above its {:.0} rpm maximum speed, so the speed at 20 s is \
-         fixed by the maximum engine speed, the ratios gFB·gD = 8, the slip of the series damper and the tire slip. The road \
+         fixed by the maximum engine speed, the ratios gFB·gD = {:.0}, the slip of the series damper and the tire slip. The road \
          only changes the small final slip; wet and dry end within {:.1} km/h of each other. The EM ends with its motor at \
          {em_rpm:.0} rpm against a no-load speed V0/k = {em_noload_rpm:.0} rpm: it is limited by back-EMF and drag, again not \
          by the road. ",
         icem.engine.max_speed_rpm,
+        icem.gear.ratio * icem.differential.ratio,
         (idry.summary.final_speed_km_per_h - iwet.summary.final_speed_km_per_h).abs()
     );
     let mut numbers = vec![
@@ -293,7 +275,7 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     match (d_needed_icem, d_needed_em) {
         (Some((di, vi, ni)), Some((de, ve, ne))) => {
             text.push_str(&format!(
-                "For the wet road to cost what the paper reports, the wet peak friction D would have to fall from 0.82 to \
+                "For the wet road to cost what the paper reports, the wet peak friction D would have to fall from {wet_d} to \
                  {di:.3} for the ICEM (giving {vi:.2} km/h, fitted in {ni} runs) and to {de:.3} for the EM ({ve:.2} km/h, {ne} runs) \
                  — {}. With the paper's printed inputs the \
                  wet-road speeds cannot be reached; they suggest the paper's runs were traction-limited, which its own driveline \
@@ -303,7 +285,9 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             numbers.push(("wet D for the paper's ICEM wet speed".into(), di));
             numbers.push(("wet D for the paper's EM wet speed".into(), de));
         }
-        _ => text.push_str("The fit of the wet peak friction D to the paper's wet speeds did not converge within [0.02, 0.82]."),
+        _ => text.push_str(&format!(
+            "The fit of the wet peak friction D to the paper's wet speeds did not converge within [0.02, {wet_d}]."
+        )),
     }
     out.push(Finding {
         title: "Speed at 20 s: what limits it, and what the wet values would need".into(),
@@ -315,22 +299,28 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     if let Some((k, v, n)) = fit1(
         "paper-em",
         "dry",
-        "motor.motor_constant_v_s_per_rad=0.005:0.06:0.02",
-        74.77,
+        &format!(
+            "motor.motor_constant_v_s_per_rad=0.005:0.06:{}",
+            em.motor.motor_constant_v_s_per_rad
+        ),
+        paper(EmDry, SpeedAt20s),
     ) {
+        let printed_v_s_per_rad = PRINTED_MOTOR_CONSTANT_V_PER_RPM * 60.0 / std::f64::consts::TAU;
+        let (dry_target, wet_target) = (paper(EmDry, SpeedAt20s), paper(EmWet, SpeedAt20s));
         let mut p = preset("paper-em", "wet").expect("preset");
         p.motor.motor_constant_v_s_per_rad = k;
         let (_, s) = run_params(&p);
         out.push(Finding {
             title: "EM: motor constant fitted to the dry case, wet case predicted".into(),
             text: format!(
-                "`motodyn fit` of the motor constant k to the dry speed at 20 s (74.77 km/h) gives k = {k:.5} V·s/rad \
-                 ({v:.3} km/h, {n} runs; the spec's traction-sized default is 0.02, the paper's printed 7.2e-5 V/rpm = 6.9e-4 \
-                 V·s/rad cannot move the vehicle). With that k the wet case is predicted at {:.2} km/h against the paper's \
-                 64.96 km/h ({}). The fitted motor reproduces the dry number by construction; the wet number stays out of reach \
+                "`motodyn fit` of the motor constant k to the dry speed at 20 s ({dry_target} km/h) gives k = {k:.5} V·s/rad \
+                 ({v:.3} km/h, {n} runs; the spec's traction-sized default is {}, the paper's printed {PRINTED_MOTOR_CONSTANT_V_PER_RPM:e} V/rpm \
+                 = {printed_v_s_per_rad:.1e} V·s/rad cannot move the vehicle). With that k the wet case is predicted at {:.2} km/h against the paper's \
+                 {wet_target} km/h ({}). The fitted motor reproduces the dry number by construction; the wet number stays out of reach \
                  for the reason of the first finding.",
+                em.motor.motor_constant_v_s_per_rad,
                 s.final_speed_km_per_h,
-                pct((s.final_speed_km_per_h - 64.96) / 64.96)
+                pct((s.final_speed_km_per_h - wet_target) / wet_target)
             ),
             numbers: vec![
                 ("fitted k (V·s/rad)".into(), k),
@@ -346,12 +336,15 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     let mut parts = Vec::new();
     let em_params = preset("paper-em", "dry").expect("preset").body;
     let em_body = Body::new(&em_params, &Environment::of(&em_params));
-    for (name, surface, v_kmh, kf, kr, model, body) in [
-        ("ICEM dry", "dry", 91.32, 0.035, 0.002, idry, body),
-        ("ICEM wet", "wet", 82.55, 0.157, 0.072, iwet, body),
-        ("EM dry", "dry", 74.77, 0.058, 0.00167, edry, em_body),
-        ("EM wet", "wet", 64.96, 0.304, 0.2, by("EM wet"), em_body),
+    for (id, body) in [
+        (IcemDry, body),
+        (IcemWet, body),
+        (EmDry, em_body),
+        (EmWet, em_body),
     ] {
+        let (name, surface, model) = (id.name(), id.surface(), by(id));
+        let v_kmh = paper(id, SpeedAt20s);
+        let (kf, kr) = (paper(id, FinalSlipFront), paper(id, FinalSlipRear));
         let mf = Surface::named(surface).expect("surface").coefficients;
         let v = km_h_to_m_s(v_kmh);
         let fd = body.drag_force(v);
@@ -404,7 +397,8 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     let vth = tire.vth_m_s;
     let mut numbers = Vec::new();
     let mut parts = Vec::new();
-    for (name, target, model) in [("ICEM dry", 16.87, idry), ("ICEM wet", 21.07, iwet)] {
+    for id in [IcemDry, IcemWet] {
+        let (name, target, model) = (id.name(), paper(id, InitialSlipRear), by(id));
         let t = time_slip_falls_to(&model.samples, target, true);
         let omega = target * vth / (2.0 * r);
         parts.push(format!(
@@ -419,10 +413,11 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             t.unwrap_or(f64::NAN),
         ));
     }
+    let front0 = paper(IcemDry, InitialSlipFront);
     out.push(Finding {
-        title: "Initial slips: 62.83 on both wheels".into(),
+        title: format!("Initial slips: {front0} on both wheels"),
         text: format!(
-            "The front value 62.83 = 2·r·ω/vth is reproduced exactly: the driveline starts at 800 rpm with the vehicle at rest \
+            "The front value {front0} = 2·r·ω/vth is reproduced exactly: the driveline starts at 800 rpm with the vehicle at rest \
              (spec §4). The paper's rear values cannot both start from the same driveline: the ideal differential turns both \
              wheels at the same speed when the damper carries no slip. {} The paper's rear values equal the model's a \
              few hundredths of a second into the model's decay (times above); whether the paper read them there cannot be \
@@ -450,13 +445,17 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             .fold(f64::NEG_INFINITY, f64::max);
         rows.push((label, s.peak_slip_front, s.peak_slip_front_time_s, early));
     }
+    let (peak, peak_t) = (
+        paper(EmDry, PeakSlipFront),
+        published::time(EmDry, PeakSlipFront).unwrap_or(0.0),
+    );
     out.push(Finding {
-        title: "EM: the early front slip peak (0.27 at 0.02 s)".into(),
+        title: format!("EM: the early front slip peak ({peak} at {peak_t} s)"),
         text: format!(
             "With the paper's series damper the motor torque reaches the wheels only as the coupling slips, so the front slip \
              peaks late: {:.3} at {:.2} s (largest within the first 0.1 s: {:.3}). With the damper to ground (motor rigidly \
              geared to the wheels) the stall torque reaches the wheels at once: peak {:.3} at {:.2} s (largest within 0.1 s: \
-             {:.3}), {:.1} times below the paper's 0.27. An early peak needs the torque to arrive at once, which the \
+             {:.3}), {:.1} times below the paper's {peak}. An early peak needs the torque to arrive at once, which the \
              paper's printed series coupling does not give; its height needs more stall torque than the spec's motor has.",
             rows[0].1,
             rows[0].2,
@@ -464,7 +463,7 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
             rows[1].1,
             rows[1].2,
             rows[1].3,
-            0.27 / rows[1].1
+            peak / rows[1].1
         ),
         numbers: vec![
             ("EM peak front slip, series".into(), rows[0].1),
@@ -475,7 +474,9 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
     });
 
     // 6. EM wet peaks: the paper's wheelspin needs more torque than the model's EM has
-    let ewet = by("EM wet");
+    let ewet = by(EmWet);
+    let (spin_f, spin_r) = (paper(EmWet, PeakSlipFront), paper(EmWet, PeakSlipRear));
+    let spin_t = published::time(EmWet, PeakSlipRear).unwrap_or(0.0);
     let (_, mu_wet) = Surface::named("wet").expect("surface").coefficients.peak();
     let use_of_grip = |s: &Sample| {
         let f = if s.obs.fz_front_n > 0.0 {
@@ -496,13 +497,13 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
         .map(|s| (s.t, use_of_grip(s)))
         .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
     out.push(Finding {
-        title: "EM wet: the paper's wheelspin (front 3.93, rear 0.64 at 1.23 s)".into(),
+        title: format!("EM wet: the paper's wheelspin (front {spin_f}, rear {spin_r} at {spin_t} s)"),
         text: format!(
-            "Slips of 3.93 and 0.64 mean spinning wheels, i.e. tire forces at the friction limit. In the model the EM on the \
+            "Slips of {spin_f} and {spin_r} mean spinning wheels, i.e. tire forces at the friction limit. In the model the EM on the \
              wet road uses at most {:.0} % of the available grip (largest |Fx|/(μpeak·Fz) of either wheel, at t = {t_max:.2} s), \
              so its slips stay at {:.3} (front) and {:.3} (rear): the motor's torque through the gearbox, the series damper \
              and the differential cannot spin a wheel on wet tarmac. The paper's values need a motor with more than {:.1} \
-             times that torque at the wheels; with its printed k = 7.2e-5 V/rpm it would have far less.",
+             times that torque at the wheels; with its printed k = {PRINTED_MOTOR_CONSTANT_V_PER_RPM:e} V/rpm it would have far less.",
             100.0 * grip_max,
             ewet.summary.peak_slip_front,
             ewet.summary.peak_slip_rear,
@@ -651,12 +652,19 @@ impl Reproduction {
                 .fold(0.0, f64::max);
             (-0.05 * hi, 1.1 * hi)
         };
+        let icem_start = by("ICEM dry").samples[0].obs.slip_front;
+        let title_dry = format!(
+            "(a) dry road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at {icem_start:.2})"
+        );
+        let title_wet = format!(
+            "(b) wet road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at {icem_start:.2})"
+        );
         files.extend(plot::render(
             &dir.join(format!("{prefix}fig2-slip")),
             (1200, 1100),
             &Stack(&[
                 LineChart {
-                    title: "(a) dry road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at 62.83)",
+                    title: &title_dry,
                     x_label: "time (s)",
                     y_label: "slip ratio (-)",
                     series: &dry,
@@ -665,7 +673,7 @@ impl Reproduction {
                     legend: None,
                 },
                 LineChart {
-                    title: "(b) wet road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at 62.83)",
+                    title: &title_wet,
                     x_label: "time (s)",
                     y_label: "slip ratio (-)",
                     series: &wet,
@@ -687,11 +695,7 @@ impl Reproduction {
                         .collect(),
                     PALETTE[i],
                 ));
-                let paper = PUBLISHED
-                    .iter()
-                    .find(|p| p.0 == c.name && p.1.starts_with("speed"))
-                    .map(|p| p.2)
-                    .unwrap_or(f64::NAN);
+                let paper = published::value(c.id, Quantity::SpeedAt20s);
                 v.push(Series {
                     label: format!("{kind} paper at 20 s"),
                     points: vec![(20.0, paper)],

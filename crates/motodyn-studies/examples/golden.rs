@@ -1,10 +1,10 @@
 //! Writes the golden traces of `tests/golden/` (issue 10): the 8 preset × surface full-throttle
 //! runs at the default tolerance and at rtol 1e-11, and the scooter-125 advisor's stops.
-//! They were written once from the main branch *before* the vehicle-assembly refactor
+//! They live beside the physics crate's tests (`crates/motodyn/tests/golden/`) and were written once from the main branch *before* the vehicle-assembly refactor
 //! (commit 75ed067) and bind every later change: `tests/golden.rs` compares against them.
 //! Regenerating them is a decision to be recorded in `docs/decisions.md`, never a fix.
 //!
-//! `cargo run --release -p motodyn --example golden -- crates/motodyn/tests/golden`
+//! `cargo run --release -p motodyn-studies --example golden -- crates/motodyn/tests/golden`
 use std::fmt::Write as _;
 
 fn main() {
@@ -37,7 +37,7 @@ fn main() {
     }
     // the advisor's stops for scooter-125, default options, every surface
     let p = motodyn::presets::preset("scooter-125", "dry").unwrap();
-    let advice = motodyn::advise::advise(
+    let advice = motodyn_studies::advise::advise(
         &p,
         &motodyn::simulate::RunOptions::default(),
         &[50.0, 100.0, 150.0],

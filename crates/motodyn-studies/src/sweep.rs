@@ -14,10 +14,10 @@
 //! "motor.motor_constant_v_s_per_rad" = { from = 0.015, to = 0.025, count = 5 }
 //! ```
 
-use crate::error::{ParamError, ParamErrors};
-use crate::scenario::{self, FORMAT_VERSION};
-use crate::simulate::{simulate_streaming, Sample, Summary, SCALAR_FIELDS};
-use crate::vehicle::Vehicle;
+use motodyn::error::{ParamError, ParamErrors};
+use motodyn::scenario::{self, FORMAT_VERSION};
+use motodyn::simulate::{simulate_streaming, Sample, Summary, SCALAR_FIELDS};
+use motodyn::vehicle::Vehicle;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use toml::{Table, Value};

@@ -1,10 +1,10 @@
 //! Calibration: recovery of known parameters and clean failures.
 
-use motodyn::fit::{FitParam, FitProblem, Target};
 use motodyn::scenario::{from_preset, FORMAT_VERSION};
 use motodyn::simulate::simulate;
 use motodyn::units::m_s_to_km_h;
 use motodyn::vehicle::Vehicle;
+use motodyn_studies::fit::{FitParam, FitProblem, Target};
 
 fn em_dry() -> String {
     format!("format = {FORMAT_VERSION}\npreset = \"paper-em\"\n")
@@ -120,7 +120,7 @@ fn bad_parameters_and_targets_fail_cleanly() {
 
 #[test]
 fn reproduction_report_values_are_fresh_runs() {
-    let rep = motodyn::reproduce::reproduce();
+    let rep = motodyn_studies::reproduce::reproduce();
     assert_eq!(rep.cases.len(), 4);
     for c in &rep.cases {
         let p = motodyn::presets::preset(c.preset, c.surface).unwrap();

@@ -1,0 +1,7 @@
+//! Integration tests of the studies built on the motodyn library: one binary, one module per
+//! theme.
+
+mod fit;
+mod fuzz;
+mod golden_stops;
+mod sweep;
