@@ -390,3 +390,19 @@ fn parameter_checks_name_the_key() {
         "torque_converter.torque_ratio"
     );
 }
+
+#[test]
+fn final_drive_is_the_differential_law_for_the_paper_layout() {
+    use motodyn::powertrain::differential::{Differential, DifferentialParams, FinalDrive};
+    let d = Differential::new(&DifferentialParams { ratio: 4.0 });
+    let fd = FinalDrive::open_differential(&d);
+    // eq. (16) by hand: ωD = 4·(10 + 12)/2 = 44 rad/s; each side 4·30/2 = 60 N·m
+    assert_eq!(fd.input_speed(10.0, 12.0), 44.0);
+    assert_eq!(fd.input_speed(10.0, 12.0), d.input_speed(10.0, 12.0));
+    assert_eq!(fd.axle_torques(30.0), (60.0, 60.0));
+    assert_eq!(fd.axle_torques(30.0).0, d.side_torque(30.0));
+    // a chain to the rear wheel only: all of gD·TD on the rear axle, ωD = gD·ωr
+    let rear = FinalDrive::single(3.0, false);
+    assert_eq!(rear.axle_torques(10.0), (0.0, 30.0));
+    assert_eq!(rear.input_speed(99.0, 5.0), 15.0);
+}

@@ -52,3 +52,44 @@ impl Differential {
         0.5 * self.ratio * t_d
     }
 }
+
+/// The final drive of every layout (`docs/model.md` §Final drive): driveshaft speed
+/// `ωD = cf·ωf + cr·ωr` and axle torques `(cf·TD, cr·TD)`. The open differential is
+/// `cf = cr = gD/2` (eq. 16, built from [`Differential`] so that its laws are the ones that
+/// run); a single driven wheel is `gD` on that axle and 0 on the other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinalDrive {
+    /// Coefficient of the front axle.
+    pub cf: f64,
+    /// Coefficient of the rear axle.
+    pub cr: f64,
+}
+
+impl FinalDrive {
+    /// Both wheels through the open differential.
+    pub fn open_differential(d: &Differential) -> Self {
+        let c = d.side_torque(1.0);
+        Self { cf: c, cr: c }
+    }
+
+    /// One driven wheel (`front = true`: the front one) through a final drive of ratio `g`.
+    pub fn single(g: f64, front: bool) -> Self {
+        if front {
+            Self { cf: g, cr: 0.0 }
+        } else {
+            Self { cf: 0.0, cr: g }
+        }
+    }
+
+    /// Driveshaft speed `ωD = cf·ωf + cr·ωr`.
+    #[inline]
+    pub fn input_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
+        self.cf * omega_f + self.cr * omega_r
+    }
+
+    /// Torques on the front and rear axle for driveshaft torque `t_d`.
+    #[inline]
+    pub fn axle_torques(&self, t_d: f64) -> (f64, f64) {
+        (self.cf * t_d, self.cr * t_d)
+    }
+}

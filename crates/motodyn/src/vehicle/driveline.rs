@@ -6,6 +6,7 @@
 //! `differential`: cf = cr = gD/2 (eq. 16); `rear`: cr = gD, cf = 0; `front`: cf = gD, cr = 0.
 
 use crate::powertrain::damper::{Damper, DamperPlacement};
+use crate::powertrain::differential::FinalDrive;
 use crate::powertrain::gear::Gear;
 use serde::{Deserialize, Serialize};
 
@@ -46,10 +47,8 @@ pub struct Driveline {
     pub gear: Gear,
     /// Damper.
     pub damper: Damper,
-    /// Final-drive coefficient of the front axle.
-    pub cf: f64,
-    /// Final-drive coefficient of the rear axle.
-    pub cr: f64,
+    /// Final drive (open differential or one driven wheel).
+    pub final_drive: FinalDrive,
     /// Inertia of the prime-mover shaft, kg·m².
     pub prime_inertia_kg_m2: f64,
     /// Wheel inertia per wheel, kg·m².
@@ -85,7 +84,7 @@ impl Driveline {
     /// Final-drive input speed `ωD = cf·ωf + cr·ωr`.
     #[inline]
     pub fn final_drive_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
-        self.cf * omega_f + self.cr * omega_r
+        self.final_drive.input_speed(omega_f, omega_r)
     }
 
     /// Prime-mover speed when it is rigidly tied to the wheels (damper to ground).
@@ -123,8 +122,8 @@ impl Driveline {
                 let t_in = self.gear.input_torque(td, wg);
                 DrivelineResponse {
                     prime_accel: (prime_torque - t_in) / self.prime_inertia_kg_m2,
-                    front_accel: (self.cf * td - self.n * load_f) / n_jw,
-                    rear_accel: (self.cr * td - self.n * load_r) / n_jw,
+                    front_accel: (self.final_drive.axle_torques(td).0 - self.n * load_f) / n_jw,
+                    rear_accel: (self.final_drive.axle_torques(td).1 - self.n * load_r) / n_jw,
                     gear_input_torque_n_m: t_in,
                     final_drive_torque_n_m: td,
                     damper_torque_n_m: td,
@@ -136,8 +135,9 @@ impl Driveline {
             DamperPlacement::Ground => {
                 let td = self.damper.torque(wd);
                 let jp = self.prime_inertia_kg_m2;
-                let c2 = self.cf * self.cf + self.cr * self.cr;
-                let q = self.cf * load_f + self.cr * load_r;
+                let FinalDrive { cf, cr } = self.final_drive;
+                let c2 = cf * cf + cr * cr;
+                let q = cf * load_f + cr * load_r;
                 let eta = self.gear.efficiency;
                 // T_fd·(1 + ηe·G²·Jp·c²/(n·Jw)) = ηe·G·Tp − TD + ηe·G²·Jp·q/Jw, with ηe = η
                 // for power flowing to the wheels and 1/η for power flowing back
@@ -157,11 +157,12 @@ impl Driveline {
                 }
                 let t_g = t_fd + td;
                 let t_in = self.gear.input_torque(t_g, wg);
-                let front_accel = (self.cf * t_fd - self.n * load_f) / n_jw;
-                let rear_accel = (self.cr * t_fd - self.n * load_r) / n_jw;
+                let (tf, tr) = self.final_drive.axle_torques(t_fd);
+                let front_accel = (tf - self.n * load_f) / n_jw;
+                let rear_accel = (tr - self.n * load_r) / n_jw;
                 let omega_p = g * wd;
                 DrivelineResponse {
-                    prime_accel: g * (self.cf * front_accel + self.cr * rear_accel),
+                    prime_accel: g * self.final_drive.input_speed(front_accel, rear_accel),
                     front_accel,
                     rear_accel,
                     gear_input_torque_n_m: t_in,
@@ -199,8 +200,8 @@ impl Driveline {
         let t_fd = -td;
         DrivelineResponse {
             prime_accel: prime_torque / self.prime_inertia_kg_m2,
-            front_accel: (self.cf * t_fd - self.n * load_f) / n_jw,
-            rear_accel: (self.cr * t_fd - self.n * load_r) / n_jw,
+            front_accel: (self.final_drive.axle_torques(t_fd).0 - self.n * load_f) / n_jw,
+            rear_accel: (self.final_drive.axle_torques(t_fd).1 - self.n * load_r) / n_jw,
             gear_input_torque_n_m: 0.0,
             final_drive_torque_n_m: t_fd,
             damper_torque_n_m: td,

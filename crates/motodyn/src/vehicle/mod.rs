@@ -26,6 +26,7 @@ use crate::error::{ParamError, ParamErrors};
 use crate::powertrain::battery::Battery;
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::dc_motor::DcMotor;
+use crate::powertrain::differential::{Differential, FinalDrive};
 use crate::powertrain::engine::Engine;
 use crate::powertrain::gear::Gear;
 use crate::powertrain::h_bridge::HBridge;
@@ -239,10 +240,12 @@ impl Vehicle {
         let body = Body::new(&p.body, &env);
         let damper = Damper::new(&p.damper);
         let gd = p.differential.ratio;
-        let (cf, cr) = match p.layout {
-            DriveLayout::Differential => (0.5 * gd, 0.5 * gd),
-            DriveLayout::Rear => (0.0, gd),
-            DriveLayout::Front => (gd, 0.0),
+        let final_drive = match p.layout {
+            DriveLayout::Differential => {
+                FinalDrive::open_differential(&Differential::new(&p.differential))
+            }
+            DriveLayout::Rear => FinalDrive::single(gd, false),
+            DriveLayout::Front => FinalDrive::single(gd, true),
         };
         let (powertrain, gear, prime_inertia) = match p.powertrain {
             PowertrainKind::Icem => {
@@ -276,8 +279,7 @@ impl Vehicle {
         let driveline = Driveline {
             gear,
             damper,
-            cf,
-            cr,
+            final_drive,
             prime_inertia_kg_m2: prime_inertia,
             wheel_inertia_kg_m2: tire.inertia_kg_m2,
             n: body.n,
@@ -368,11 +370,12 @@ impl Vehicle {
                 if self.initial_condition == InitialCondition::Paper {
                     // turbine at the engine speed, the driven wheels at the speed the ratios give
                     let wd = initial_speed / self.driveline.gear.ratio;
-                    let gd = self.driveline.cf + self.driveline.cr;
-                    if self.driveline.cf > 0.0 {
+                    let FinalDrive { cf, cr } = self.driveline.final_drive;
+                    let gd = cf + cr;
+                    if cf > 0.0 {
                         y[ix.omega_front] = wd / gd;
                     }
-                    if self.driveline.cr > 0.0 {
+                    if cr > 0.0 {
                         y[ix.omega_rear] = wd / gd;
                     }
                     if let Some(i) = ix.prime {
