@@ -1,4 +1,4 @@
-//! The suitable-speed advisor (spec §7): per surface, the paper's metric (speed at the end of
+//! The suitable-speed advisor (docs/model.md §17): per surface, the paper's metric (speed at the end of
 //! a full-throttle run, settled slips), acceleration times, stopping distances with and
 //! without ABS, and the largest speed from which the motorcycle stops within each sight
 //! distance. Surfaces are computed in parallel.

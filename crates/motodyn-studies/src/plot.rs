@@ -397,7 +397,7 @@ pub fn run_figures(
             PALETTE[(2 * i + 1) % PALETTE.len()],
         ));
     }
-    // the start can spike to ~60 (spec §4): the top panel shows the whole run with the axis
+    // the start can spike to ~60 (docs/model.md §18): the top panel shows the whole run with the axis
     // fitted to the slip after the first second, the bottom panel the first second in full
     let t_end = runs
         .iter()

@@ -142,7 +142,7 @@ fn reproduction_report_values_are_fresh_runs() {
             assert_eq!(r.model, fresh.final_slip_rear);
         }
     }
-    // every published number of spec §6 is in the table
+    // every published number is in the table
     assert_eq!(rep.comparisons.len(), 19);
     assert_eq!(rep.surfaces.len(), 8);
     // the committed report is what the command writes

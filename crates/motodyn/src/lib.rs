@@ -2,7 +2,7 @@
 //!
 //! Longitudinal dynamics of internal-combustion (ICEM) and electric (EM) motorcycles on
 //! any road surface — the model of "Speed analysis of motorcycle's wheel drive in various
-//! road conditions", implemented as fixed by `shared/spec/model.md`.
+//! road conditions", with every equation in `docs/model.md`.
 //!
 //! The module tree follows the machine: [`powertrain`] (engine, converter, gears, damper,
 //! differential, battery, PWM, H-bridge, DC motor), [`chassis`] (body, tire), [`road`]

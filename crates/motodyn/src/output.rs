@@ -1,4 +1,4 @@
-//! Writers for the outputs of spec §5: the time series as CSV (units in the header) and the
+//! Writers for the outputs of docs/model.md §16: the time series as CSV (units in the header) and the
 //! summary as JSON and as a short text table.
 
 use crate::chassis::body::LiftOff;

@@ -1,4 +1,4 @@
-//! Built-in presets (spec §6). Each is a readable scenario file in `scenarios/`, embedded in
+//! Built-in presets (docs/model.md §18). Each is a readable scenario file in `scenarios/`, embedded in
 //! the binary; see [`crate::scenario::PRESET_FILES`].
 
 use crate::road::{Surface, SURFACE_NAMES};

@@ -1,5 +1,5 @@
 //! Running a vehicle: integrate, sample the dense output on the fixed output grid, and
-//! build the time series and the summary of spec §5.
+//! build the time series and the summary of docs/model.md §16.
 
 use crate::chassis::body::LiftOff;
 use crate::error::{Check, SimError};
@@ -93,7 +93,7 @@ pub struct LiftOffEvent {
     pub end_s: Option<f64>,
 }
 
-/// Energy accounting over the run (spec §5; the balance the tests check).
+/// Energy accounting over the run (docs/model.md §16; the balance the tests check).
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct EnergyBalance {
     /// Energy delivered by the source (engine work or battery chemical energy), J.
@@ -155,7 +155,7 @@ impl EnergyBalance {
     }
 }
 
-/// The summary of a run (spec §5). Names are stable: scripts read them.
+/// The summary of a run (docs/model.md §16). Names are stable: scripts read them.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     /// Speed at the end of the run, km/h.

@@ -189,7 +189,7 @@ fn lower_friction_roads_cover_less_distance() {
             // traction-limited: the lower peak friction of the wet road costs distance
             assert!(dry > wet, "{name}: dry {dry} wet {wet}");
         } else {
-            // the EM never asks for more than ~0.04 slip, where the wet curve of spec §2 is
+            // the EM never asks for more than ~0.04 slip, where the wet curve of docs/model.md §3 is
             // the stiffer one (B·C·D 22.6 vs 19.0): wet is within 1 % of dry, not below it
             assert!(
                 (wet - dry).abs() < 0.01 * dry,

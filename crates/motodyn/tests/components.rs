@@ -1,4 +1,4 @@
-//! Each component law against hand-computed values (spec §3), edge cases included.
+//! Each component law against hand-computed values (docs/model.md §5–12), edge cases included.
 
 use crate::common::{close, near};
 use motodyn::chassis::body::{Body, BodyParams, LiftOff};
@@ -272,7 +272,7 @@ fn tire_magic_formula_values() {
     near(mf.friction_coefficient(-1.0), -0.914_522, 1e-6);
     let wet = Surface::named("wet").unwrap().coefficients;
     near(wet.friction_coefficient(-1.0), -0.637_175, 1e-6);
-    // slope at κ = 0 is B·C·D: the wet curve of spec §2 is stiffer than the dry one
+    // slope at κ = 0 is B·C·D: the wet curve of docs/model.md §3 is stiffer than the dry one
     let slope = |m: &motodyn::chassis::tire::MagicFormula| m.friction_coefficient(1e-7) / 1e-7;
     near(slope(&mf), 19.0, 1e-4);
     near(slope(&wet), 12.0 * 2.3 * 0.82, 1e-4);

@@ -129,7 +129,7 @@ proptest! {
     #[test]
     fn no_road_gives_more_acceleration_than_its_friction_allows(p in scenario()) {
         // The issue asks "wet never accelerates faster than dry". That is false in this model:
-        // with the coefficients of spec §2 the wet curve is the stiffer one below ~0.05 slip
+        // with the coefficients of docs/model.md §3 the wet curve is the stiffer one below ~0.05 slip
         // (B·C·D 22.6 vs 19.0), and this property test found runs below the friction limit
         // that go further or peak higher on wet (docs/decisions.md). What holds on every road,
         // and is what makes a wet road slower when grip matters, is the friction bound:

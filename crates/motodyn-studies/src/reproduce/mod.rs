@@ -1,5 +1,5 @@
 //! Reproduction of the study: its four cases (ICEM and EM, dry and wet, 20 s), every number
-//! it publishes beside the model's, and runs that explain each difference (spec §6).
+//! it publishes beside the model's, and runs that explain each difference.
 //!
 //! [`published`] holds the paper's numbers (typed in once); this module runs the cases and
 //! the analyses (every value of the findings comes from a run, a fit or a preset); the
@@ -168,7 +168,7 @@ fn fit1(preset_name: &str, surface: &str, param: &str, target: f64) -> Option<(f
     Some((r.values[0].1, r.residuals[0].model, r.simulations))
 }
 
-/// Where a range of peak friction D sits among the surfaces of spec §2.
+/// Where a range of peak friction D sits among the surfaces of docs/model.md §3.
 fn describe_friction(lo: f64, hi: f64) -> String {
     let wet_d = Surface::named("wet").expect("surface").coefficients.d;
     let near = |d: f64| {
@@ -418,7 +418,7 @@ fn findings(cases: &[Case]) -> Vec<Finding> {
         title: format!("Initial slips: {front0} on both wheels"),
         text: format!(
             "The front value {front0} = 2·r·ω/vth is reproduced exactly: the driveline starts at 800 rpm with the vehicle at rest \
-             (spec §4). The paper's rear values cannot both start from the same driveline: the ideal differential turns both \
+             (docs/model.md §18). The paper's rear values cannot both start from the same driveline: the ideal differential turns both \
              wheels at the same speed when the damper carries no slip. {} The paper's rear values equal the model's a \
              few hundredths of a second into the model's decay (times above); whether the paper read them there cannot be \
              told from its text.",

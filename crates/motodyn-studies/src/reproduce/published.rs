@@ -110,7 +110,7 @@ const fn p(case: PaperCase, quantity: Quantity, value: f64, time_s: Option<f64>)
 use PaperCase::*;
 use Quantity::*;
 
-/// Every number the paper publishes for its four cases (spec §6).
+/// Every number the paper publishes for its four cases (its results section; `docs/model.md` §18).
 pub const PUBLISHED: [Published; 19] = [
     p(IcemDry, SpeedAt20s, 91.32, None),
     p(IcemDry, FinalSlipFront, 0.035, None),

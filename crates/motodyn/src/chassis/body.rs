@@ -1,5 +1,5 @@
 //! Vehicle body: longitudinal motion, aerodynamic drag and quasi-static load transfer —
-//! spec §3.7, paper eqs. (17)–(22).
+//! docs/model.md §11, paper eqs. (17)–(22).
 
 use crate::error::Check;
 use crate::road::Grade;
@@ -34,7 +34,7 @@ pub struct BodyParams {
 }
 
 impl Default for BodyParams {
-    /// The paper's values (spec §3.7) with the ICEM mass.
+    /// The paper's values (docs/model.md §11) with the ICEM mass.
     fn default() -> Self {
         Self {
             mass_kg: 165.0,
@@ -100,7 +100,7 @@ impl BodyParams {
     }
 }
 
-/// Which axle, if any, has left the ground (spec §3.7).
+/// Which axle, if any, has left the ground (docs/model.md §11).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LiftOff {
@@ -113,7 +113,7 @@ pub enum LiftOff {
     Rear,
 }
 
-/// Solution of the load-transfer loop Fz ↔ Fx ↔ dvx/dt (spec §3.7).
+/// Solution of the load-transfer loop Fz ↔ Fx ↔ dvx/dt (docs/model.md §11).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoadTransfer {
     /// Normal load per front wheel, N.

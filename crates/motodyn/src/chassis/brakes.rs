@@ -1,4 +1,4 @@
-//! Brakes with actuation dynamics and a slip-controlled ABS (spec §7, beyond the paper).
+//! Brakes with actuation dynamics and a slip-controlled ABS (docs/model.md §17, beyond the paper).
 
 use super::tire::MagicFormula;
 use crate::error::Check;

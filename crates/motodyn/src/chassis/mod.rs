@@ -1,5 +1,5 @@
-//! The rolling chassis: vehicle body (spec §3.7), tires/wheels (spec §3.8), their shared
-//! ground contact, and the brakes with ABS (spec §7).
+//! The rolling chassis: vehicle body (docs/model.md §11), tires/wheels (docs/model.md §8), their shared
+//! ground contact, and the brakes with ABS (docs/model.md §17).
 
 pub mod body;
 pub mod brakes;

@@ -1,9 +1,9 @@
-//! Magic Formula tire and wheel — spec §3.8, paper eq. (23).
+//! Magic Formula tire and wheel — docs/model.md §8, paper eq. (23).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
 
-/// Reference speed of the rolling-resistance sign regularisation, m/s (spec §3.8).
+/// Reference speed of the rolling-resistance sign regularisation, m/s (docs/model.md §8).
 pub const ROLLING_RESISTANCE_REFERENCE_SPEED_M_S: f64 = 0.001;
 
 /// Longitudinal Magic Formula coefficients (dimensionless).
@@ -143,7 +143,7 @@ pub struct TireParams {
 }
 
 impl Default for TireParams {
-    /// The paper preset values (spec §3.8).
+    /// The paper preset values (docs/model.md §8).
     fn default() -> Self {
         Self {
             rolling_radius_m: 0.3,
@@ -201,7 +201,7 @@ impl Tire {
     }
 
     /// Speed that divides the slip velocity: `|vx|` above vth, `(vth + vx²/vth)/2` below
-    /// (spec §3.8 low-speed slip, continuous at vth and never zero).
+    /// (docs/model.md §8 low-speed slip, continuous at vth and never zero).
     #[inline]
     pub fn slip_reference_speed(&self, vx: f64) -> f64 {
         let v = vx.abs();
@@ -213,14 +213,14 @@ impl Tire {
     }
 
     /// Slip ratio `κ = (r·ω − vx)/|vx|`, with the low-speed law
-    /// `κ = 2·(r·ω − vx)/(vth + vx²/vth)` for `|vx| < vth` (spec §1, §3.8).
+    /// `κ = 2·(r·ω − vx)/(vth + vx²/vth)` for `|vx| < vth` (docs/model.md §1, §3.8).
     #[inline]
     pub fn slip_ratio(&self, omega: f64, vx: f64) -> f64 {
         (self.radius_m * omega - vx) / self.slip_reference_speed(vx)
     }
 
     /// Rate of the lagged slip κ' of the relaxation-length model,
-    /// `σ·dκ'/dt = (r·ω − vx) − v_ref·κ'` (spec §3.8; `v_ref` = [`Self::slip_reference_speed`]
+    /// `σ·dκ'/dt = (r·ω − vx) − v_ref·κ'` (docs/model.md §8; `v_ref` = [`Self::slip_reference_speed`]
     /// so that the steady state equals the low-speed slip law). Zero when relaxation is off.
     #[inline]
     pub fn lagged_slip_rate(&self, kappa_lag: f64, omega: f64, vx: f64) -> f64 {
@@ -232,7 +232,7 @@ impl Tire {
         }
     }
 
-    /// Rolling-resistance torque on the wheel `Tr = r·Crr·Fz·tanh(4·vx/vr)` (spec §3.8).
+    /// Rolling-resistance torque on the wheel `Tr = r·Crr·Fz·tanh(4·vx/vr)` (docs/model.md §8).
     #[inline]
     pub fn rolling_resistance_torque(&self, normal_load_n: f64, vx: f64) -> f64 {
         if self.crr == 0.0 || normal_load_n <= 0.0 {

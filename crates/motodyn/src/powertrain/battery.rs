@@ -1,4 +1,4 @@
-//! Generic battery with state of charge — spec §3.9, paper eq. (24).
+//! Generic battery with state of charge — docs/model.md §12, paper eq. (24).
 
 use crate::error::Check;
 use crate::units::C_PER_AH;
@@ -23,7 +23,7 @@ pub struct BatteryParams {
 }
 
 impl Default for BatteryParams {
-    /// The paper's values (spec §3.9): V1 = 0.9583·V0 at x1 = 0.5, giving β = 0.9565.
+    /// The paper's values (docs/model.md §12): V1 = 0.9583·V0 at x1 = 0.5, giving β = 0.9565.
     fn default() -> Self {
         Self {
             nominal_voltage_v: 72.0,
@@ -85,7 +85,7 @@ pub struct Battery {
 }
 
 impl Battery {
-    /// Build from checked parameters; `β = (V1 − V0·x1)/(V1·(1 − x1))` (spec §3.9).
+    /// Build from checked parameters; `β = (V1 − V0·x1)/(V1·(1 − x1))` (docs/model.md §12).
     pub fn new(p: &BatteryParams) -> Self {
         let (v0, v1, x1) = (
             p.nominal_voltage_v,

@@ -1,9 +1,9 @@
-//! Nonlinear rotational damper — spec §3.5, paper eq. (15).
+//! Nonlinear rotational damper — docs/model.md §7, paper eq. (15).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
 
-/// Where the damper sits in the driveline (spec §3.5).
+/// Where the damper sits in the driveline (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DamperPlacement {
@@ -26,7 +26,7 @@ pub struct DamperParams {
 }
 
 impl Default for DamperParams {
-    /// The paper's values (spec §3.5).
+    /// The paper's values (docs/model.md §7).
     fn default() -> Self {
         Self {
             placement: DamperPlacement::Series,

@@ -1,4 +1,4 @@
-//! DC motor — spec §3.12, paper eqs. (27)–(31).
+//! DC motor — docs/model.md §12, paper eqs. (27)–(31).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
@@ -20,7 +20,7 @@ pub struct DcMotorParams {
 }
 
 impl Default for DcMotorParams {
-    /// The traction-sized motor of spec §3.12.
+    /// The traction-sized motor of docs/model.md §12.
     fn default() -> Self {
         Self {
             motor_constant_v_s_per_rad: 0.02,

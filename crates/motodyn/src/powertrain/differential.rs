@@ -1,4 +1,4 @@
-//! Open differential — spec §3.6, paper eq. (16).
+//! Open differential — docs/model.md §7, paper eq. (16).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
@@ -12,7 +12,7 @@ pub struct DifferentialParams {
 }
 
 impl Default for DifferentialParams {
-    /// gD = 4, the Simscape default (spec §3.6).
+    /// gD = 4, the Simscape default (docs/model.md §7).
     fn default() -> Self {
         Self { ratio: 4.0 }
     }
@@ -46,7 +46,7 @@ impl Differential {
         0.5 * self.ratio * (omega_s1 + omega_s2)
     }
 
-    /// Torque on each side shaft for driveshaft torque `t_d`: `gD·TD/2` (ideal) — spec §3.6.
+    /// Torque on each side shaft for driveshaft torque `t_d`: `gD·TD/2` (ideal) — docs/model.md §7.
     #[inline]
     pub fn side_torque(&self, t_d: f64) -> f64 {
         0.5 * self.ratio * t_d

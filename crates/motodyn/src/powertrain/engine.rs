@@ -1,4 +1,4 @@
-//! Generic engine — spec §3.1, paper eqs. (1)–(7).
+//! Generic engine — docs/model.md §5, paper eqs. (1)–(7).
 
 use crate::error::Check;
 use crate::units::rpm_to_rad_s;
@@ -45,7 +45,7 @@ pub struct EngineParams {
 }
 
 impl Default for EngineParams {
-    /// The paper preset values (spec §3.1).
+    /// The paper preset values (docs/model.md §5).
     fn default() -> Self {
         Self {
             kind: EngineKind::SparkIgnition,
@@ -165,7 +165,7 @@ impl Engine {
     }
 
     /// Operating-range factor: fades linearly to zero over ωthr below stall and above
-    /// the maximum speed (spec §3.1).
+    /// the maximum speed (docs/model.md §5).
     #[inline]
     pub fn speed_window(&self, omega: f64) -> f64 {
         let low = ((omega - (self.omega_stall - self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
@@ -179,7 +179,7 @@ impl Engine {
         throttle * self.full_throttle_torque(omega) * self.speed_window(omega)
     }
 
-    /// Throttle lag `du/dt = (u_cmd − u)/τe` (spec §3.1); only used when τe > 0.
+    /// Throttle lag `du/dt = (u_cmd − u)/τe` (docs/model.md §5); only used when τe > 0.
     #[inline]
     pub fn throttle_rate(&self, throttle: f64, command: f64) -> f64 {
         (command - throttle) / self.tau_s

@@ -1,5 +1,5 @@
-//! Gear stages: the ICEM simple gear — spec §3.4, paper eq. (14) — and the EM gearbox —
-//! spec §3.13, paper eqs. (32)–(35). Both are the same law: a fixed ratio (input speed /
+//! Gear stages: the ICEM simple gear — docs/model.md §7, paper eq. (14) — and the EM gearbox —
+//! docs/model.md §7, paper eqs. (32)–(35). Both are the same law: a fixed ratio (input speed /
 //! output speed) with an optional constant efficiency.
 
 use crate::error::Check;

@@ -1,4 +1,4 @@
-//! H-bridge motor driver, averaged — spec §3.11, paper eq. (26).
+//! H-bridge motor driver, averaged — docs/model.md §12, paper eq. (26).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
@@ -12,7 +12,7 @@ pub struct HBridgeParams {
 }
 
 impl Default for HBridgeParams {
-    /// Ron = 0.01 Ω (not in the paper; spec §3.11).
+    /// Ron = 0.01 Ω (not in the paper; docs/model.md §12).
     fn default() -> Self {
         Self {
             on_resistance_ohm: 0.01,

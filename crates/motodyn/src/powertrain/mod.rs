@@ -1,4 +1,4 @@
-//! Powertrain components, one constitutive law per module (spec §3.1–§3.6, §3.9–§3.13).
+//! Powertrain components, one constitutive law per module (docs/model.md §5–§3.6, §3.9–§3.13).
 
 pub mod battery;
 pub mod damper;

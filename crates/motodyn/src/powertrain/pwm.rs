@@ -1,4 +1,4 @@
-//! Controlled PWM voltage, averaged — spec §3.10, paper eq. (25).
+//! Controlled PWM voltage, averaged — docs/model.md §12, paper eq. (25).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
@@ -64,7 +64,7 @@ impl Pwm {
         }
     }
 
-    /// Reference voltage set by the rider's throttle: `Vref = Vmin + u·(Vmax − Vmin)` (spec §3.10).
+    /// Reference voltage set by the rider's throttle: `Vref = Vmin + u·(Vmax − Vmin)` (docs/model.md §12).
     #[inline]
     pub fn reference_voltage(&self, throttle: f64) -> f64 {
         self.v_min + throttle * (self.v_max - self.v_min)

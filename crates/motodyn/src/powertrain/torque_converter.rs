@@ -1,4 +1,4 @@
-//! Torque converter — spec §3.2, paper eqs. (8)–(12).
+//! Torque converter — docs/model.md §6, paper eqs. (8)–(12).
 
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
@@ -20,7 +20,7 @@ pub struct TorqueConverterParams {
 }
 
 impl Default for TorqueConverterParams {
-    /// The table of spec §3.2.
+    /// The table of docs/model.md §6.
     fn default() -> Self {
         Self {
             speed_ratio: vec![0.0, 0.5, 0.6, 0.7, 0.8, 0.87, 0.92, 0.94, 0.96, 0.97, 1.0],
@@ -198,13 +198,13 @@ impl TorqueConverter {
         interp(&self.rw[..self.n], &self.rt[..self.n], rw)
     }
 
-    /// `1/K(Rw)²`, interpolated linearly (spec §3.2) — eqs. (10), (12).
+    /// `1/K(Rw)²`, interpolated linearly (docs/model.md §6) — eqs. (10), (12).
     #[inline]
     pub fn inverse_capacity_squared(&self, rw: f64) -> f64 {
         interp(&self.rw[..self.n], &self.inv_k2[..self.n], rw)
     }
 
-    /// Impeller and turbine torques at impeller speed ωI and turbine speed ωT (spec §3.2).
+    /// Impeller and turbine torques at impeller speed ωI and turbine speed ωT (docs/model.md §6).
     ///
     /// Drive (`ωT ≤ ωI`): `TI = ωI²/K(Rw)²`, `TT = RT(Rw)·TI`. Coast (`ωT > ωI`): fluid
     /// coupling, `TI = TT = −ωT²/K(ωI/ωT)²`. When both shafts turn backwards the law is

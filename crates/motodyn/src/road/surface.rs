@@ -4,7 +4,7 @@ use crate::chassis::tire::MagicFormula;
 use crate::error::Check;
 use serde::{Deserialize, Serialize};
 
-/// Names of the built-in surfaces, in the order of spec §2.
+/// Names of the built-in surfaces, in the order of docs/model.md §3.
 pub const SURFACE_NAMES: [&str; 4] = ["dry", "wet", "snow", "ice"];
 
 /// A road surface: a name and its longitudinal Magic Formula coefficients.
@@ -19,7 +19,7 @@ pub struct Surface {
 }
 
 impl Surface {
-    /// Built-in surface by name (spec §2 table), or `None` if unknown.
+    /// Built-in surface by name (docs/model.md §3 table), or `None` if unknown.
     pub fn named(name: &str) -> Option<Surface> {
         let (b, c, d, e) = match name {
             "dry" => (10.0, 1.9, 1.0, 0.97),

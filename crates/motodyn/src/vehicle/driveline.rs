@@ -1,5 +1,5 @@
 //! The mechanical driveline downstream of the prime mover, shared by both assemblies
-//! (spec §4): prime-mover shaft (turbine or motor rotor) → gear stage → damper → final drive
+//! (docs/model.md §18): prime-mover shaft (turbine or motor rotor) → gear stage → damper → final drive
 //! (open differential or single-wheel final drive) → wheels.
 //!
 //! The final drive is written as `ωD = cf·ωf + cr·ωr` with axle torques `cf·TD`, `cr·TD`:
@@ -10,7 +10,7 @@ use crate::powertrain::differential::FinalDrive;
 use crate::powertrain::gear::Gear;
 use serde::{Deserialize, Serialize};
 
-/// Which wheels are driven (spec §4).
+/// Which wheels are driven (docs/model.md §18).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DriveLayout {

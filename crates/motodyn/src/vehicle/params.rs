@@ -17,7 +17,7 @@ use crate::powertrain::torque_converter::TorqueConverterParams;
 use crate::road::Surface;
 use serde::{Deserialize, Serialize};
 
-/// Which assembly (spec §4).
+/// Which assembly (docs/model.md §18).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PowertrainKind {
@@ -27,7 +27,7 @@ pub enum PowertrainKind {
     Em,
 }
 
-/// Initial condition (spec §4).
+/// Initial condition (docs/model.md §18).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum InitialCondition {
@@ -89,7 +89,7 @@ pub struct ModelParams {
     pub body: BodyParams,
     /// Tires and wheels.
     pub tire: TireParams,
-    /// Brakes (emergency stops, spec §7).
+    /// Brakes (emergency stops, docs/model.md §17).
     #[serde(default)]
     pub brakes: BrakeParams,
     /// ABS slip controller.
@@ -101,7 +101,7 @@ pub struct ModelParams {
 }
 
 impl ModelParams {
-    /// The paper's ICE motorcycle on the dry road (spec §6).
+    /// The paper's ICE motorcycle on the dry road (docs/model.md §18).
     pub fn paper_icem() -> Self {
         Self {
             powertrain: PowertrainKind::Icem,
@@ -127,7 +127,7 @@ impl ModelParams {
         }
     }
 
-    /// The paper's electric motorcycle on the dry road (spec §6).
+    /// The paper's electric motorcycle on the dry road (docs/model.md §18).
     pub fn paper_em() -> Self {
         let mut p = Self::paper_icem();
         p.powertrain = PowertrainKind::Em;
