@@ -12,6 +12,10 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Most worker threads a sweep may ask for: far above any core count a sweep benefits from,
+/// far below the process limits that spawning threads would run into (issue 11, item 7).
+const MAX_THREADS: usize = 256;
+
 #[derive(Args)]
 pub struct SweepArgs {
     /// Sweep file (TOML) with [base] and [axes]; see docs/sweeps.md.
@@ -19,7 +23,7 @@ pub struct SweepArgs {
     /// Output directory for summary.csv (and timeseries/ with --timeseries).
     #[arg(long)]
     out: PathBuf,
-    /// Worker threads (default: all cores).
+    /// Worker threads, 1 to 256 (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
     /// Run only shard I of N (0-based): cases I, I+N, I+2N, … — for job arrays.
@@ -73,6 +77,13 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
         return Err(CliError::Input(
             "--threads 0: expected a number of threads >= 1".into(),
         ));
+    }
+    if let Some(t) = a.threads.filter(|&t| t > MAX_THREADS) {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        return Err(CliError::Input(format!(
+            "--threads {t}: expected at most {MAX_THREADS} threads (this machine has {cores} cores; \
+             more threads than cores only add overhead)"
+        )));
     }
     let indices = sweep.shard(shard_i, shard_n);
     let pool = rayon::ThreadPoolBuilder::new()

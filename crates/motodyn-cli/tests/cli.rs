@@ -538,6 +538,10 @@ fn sweep_shards_concatenate_to_the_full_sweep() {
             vec!["sweep", "s.toml", "--out", "x", "--threads", "0"],
             "--threads",
         ),
+        (
+            vec!["sweep", "s.toml", "--out", "x", "--threads", "100000"],
+            "expected at most 256 threads",
+        ),
         (vec!["sweep", "missing.toml", "--out", "x"], "missing.toml"),
     ] {
         let o = motodyn(&args, dir.path());
@@ -604,5 +608,5 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 34, "rows of docs/errors.md");
+    assert_eq!(n, 35, "rows of docs/errors.md");
 }
