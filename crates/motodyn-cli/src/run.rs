@@ -49,6 +49,22 @@ pub struct RunArgs {
     /// Do not draw the figures.
     #[arg(long)]
     no_plots: bool,
+    /// Largest time series the run may write, MB (estimated before the run; default 1000).
+    #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_MB)]
+    max_output_mb: f64,
+}
+
+/// Default limit of `--max-output-mb`: a 20 s run writes under 1 MB; 1000 MB is a 10 000 s run
+/// at the default 0.01 s interval (issue 11, item 8).
+pub const DEFAULT_MAX_OUTPUT_MB: f64 = 1000.0;
+
+/// Bytes per value of a CSV row, measured on the paper runs (417 bytes for 30 columns).
+const BYTES_PER_VALUE: f64 = 14.0;
+
+/// The time series a run would write, MB: rows × columns × bytes per value.
+pub fn estimated_output_mb(duration_s: f64, interval_s: f64, columns: usize) -> f64 {
+    let rows = (duration_s / interval_s).floor() + 2.0;
+    rows * columns as f64 * BYTES_PER_VALUE / 1e6
 }
 
 /// Flags that are shorthands for keys, for error messages.
@@ -190,6 +206,27 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     let (sc, label) = load(a)?;
     let vehicle =
         Vehicle::new(&sc.params).map_err(|e| CliError::Input(describe(&e, &[], "scenario")))?;
+    if !(a.max_output_mb.is_finite() && a.max_output_mb > 0.0) {
+        return Err(CliError::Input(format!(
+            "--max-output-mb {}: expected a size in MB > 0",
+            a.max_output_mb
+        )));
+    }
+    let estimate = estimated_output_mb(
+        sc.run.duration_s,
+        sc.run.output_interval_s,
+        motodyn::output::columns(sc.params.powertrain).len(),
+    );
+    if estimate > a.max_output_mb {
+        return Err(CliError::Input(format!(
+            "the time series would be about {estimate:.0} MB (run.duration_s = {} s at run.output_interval_s = {} s), \
+             above the limit of {} MB: raise run.output_interval_s, or allow it with --max-output-mb {:.0}",
+            sc.run.duration_s,
+            sc.run.output_interval_s,
+            a.max_output_mb,
+            estimate.ceil() + 1.0
+        )));
+    }
     let staging = Staging::new(&a.out, a.force)?;
     let result = (|| -> Result<Option<String>, CliError> {
         let file = fs::File::create(staging.path("timeseries.csv"))

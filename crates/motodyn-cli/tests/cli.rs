@@ -608,5 +608,35 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 35, "rows of docs/errors.md");
+    assert_eq!(n, 36, "rows of docs/errors.md");
+}
+
+#[test]
+fn the_output_estimate_brackets_the_real_file_and_the_limit_refuses_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    // the paper-EM 20 s run writes 2002 rows of 30 columns, about 0.84 MB
+    let base = ["run", "--preset", "paper-em", "--no-plots", "--out"];
+    let refused = motodyn(
+        &[&base[..], &["small", "--max-output-mb", "0.5"]].concat(),
+        dir.path(),
+    );
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("--max-output-mb"),
+        "{}",
+        text(&refused)
+    );
+    assert!(!dir.path().join("small").exists(), "refused before writing");
+    let ok = motodyn(
+        &[&base[..], &["fits", "--max-output-mb", "1"]].concat(),
+        dir.path(),
+    );
+    assert!(ok.status.success(), "{}", text(&ok));
+    let bytes = std::fs::metadata(dir.path().join("fits/timeseries.csv"))
+        .unwrap()
+        .len() as f64;
+    assert!(
+        bytes > 0.5e6 && bytes <= 1e6,
+        "the real file ({bytes} bytes) lies between the refused and the allowed limit"
+    );
 }
