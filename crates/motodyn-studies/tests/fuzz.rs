@@ -129,6 +129,29 @@ fn check(input: &[u8]) -> Result<(), String> {
     })
 }
 
+/// Name of the thread a case runs on (its panics are expected and not printed).
+const CASE_THREAD: &str = "fuzz-case";
+
+/// [`check`] on its own thread, failing if it does not finish within `limit`: a hang is a
+/// finding too (the hung thread is left behind; the test fails and saves the input).
+fn check_within(input: &[u8], limit: Duration) -> Result<(), String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let owned = input.to_vec();
+    std::thread::Builder::new()
+        .name(CASE_THREAD.into())
+        .spawn(move || {
+            let _ = tx.send(check(&owned));
+        })
+        .expect("spawn a fuzz case");
+    match rx.recv_timeout(limit) {
+        Ok(r) => r,
+        Err(_) => Err(format!(
+            "did not finish within {} s (a 0.05 s simulation)",
+            limit.as_secs()
+        )),
+    }
+}
+
 fn corpus() -> Vec<Vec<u8>> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let mut c: Vec<Vec<u8>> = std::fs::read_dir(root)
@@ -154,6 +177,9 @@ fn regressions_replay() {
     }
 }
 
+/// Longest a single input may take (parse, build, a 0.05 s run), s.
+const CASE_SECONDS: u64 = 5;
+
 #[test]
 fn fuzz_scenario_parser_for_a_bounded_time() {
     let seconds: u64 = std::env::var("MOTODYN_FUZZ_SECONDS")
@@ -169,10 +195,9 @@ fn fuzz_scenario_parser_for_a_bounded_time() {
     // tests running in parallel keep theirs
     let hook: std::sync::Arc<dyn Fn(&std::panic::PanicHookInfo<'_>) + Send + Sync> =
         std::panic::take_hook().into();
-    let me = std::thread::current().id();
     let others = hook.clone();
     std::panic::set_hook(Box::new(move |info| {
-        if std::thread::current().id() != me {
+        if std::thread::current().name() != Some(CASE_THREAD) {
             others(info)
         }
     }));
@@ -183,7 +208,7 @@ fn fuzz_scenario_parser_for_a_bounded_time() {
         if std::str::from_utf8(&input).is_ok_and(|t| scenario::parse(t, &[]).is_ok()) {
             accepted += 1;
         }
-        if let Err(msg) = check(&input) {
+        if let Err(msg) = check_within(&input, Duration::from_secs(CASE_SECONDS)) {
             crash = Some((input, msg));
             break;
         }

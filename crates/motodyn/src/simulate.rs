@@ -437,6 +437,17 @@ pub fn drive(
             }
         };
         stats += out.stats;
+        // the step budget is for the whole drive: a run that ends every integration at an
+        // event (a chattering switch) must not restart for ever with one step each
+        if out.t < t_end && stats.steps + stats.rejected_steps >= options.max_steps {
+            return Err(Box::new(Failure {
+                error: crate::error::SimError::TooManySteps {
+                    time_s: out.t,
+                    max_steps: options.max_steps,
+                },
+                stats,
+            }));
+        }
         stalled = if out.t > t { 0 } else { stalled + 1 };
         t = out.t;
         y[..n].copy_from_slice(out.y());

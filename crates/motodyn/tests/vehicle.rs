@@ -389,3 +389,47 @@ fn every_channel_has_a_unit_in_its_name_and_a_value() {
     assert_eq!(vals.len() + 1, motodyn::output::columns(p.powertrain).len());
     assert!(vals.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn the_step_budget_holds_across_event_restarts() {
+    // 400 segments 0.1 m apart: 1200 crossings (front, CG, rear), each ending an integration.
+    // With a budget of 100 steps for the whole run the run must stop with TooManySteps
+    // (before, each restart got at least one more step, so a chattering switch never ended).
+    let p = preset("paper-icem", "dry").unwrap();
+    let mut parts = vec![(f64::NEG_INFINITY, 0.0, road("dry"))];
+    for k in 1..=400 {
+        let name = if k % 2 == 0 { "dry" } else { "wet" };
+        parts.push((0.1 * k as f64, 0.0, road(name)));
+    }
+    let v = vehicle(
+        &p,
+        Rider::full_throttle(1.0),
+        Some(Route::new(parts).unwrap()),
+        TireLaw::Surface,
+    );
+    let opts = RunOptions {
+        max_steps: 100,
+        ..Default::default()
+    };
+    match simulate(&v, &opts) {
+        Err(f) => assert!(
+            matches!(
+                f.error,
+                motodyn::error::SimError::TooManySteps { max_steps: 100, .. }
+            ),
+            "{:?}",
+            f.error
+        ),
+        Ok(r) => panic!(
+            "finished with {} steps and {} events despite a budget of 100",
+            r.summary.solver.steps, r.summary.solver.events
+        ),
+    }
+    // with the default budget the same route runs through, every point to the last segment
+    // (a = 1.4 m and b = 1.6 m are whole multiples of the 0.1 m spacing, so the three points
+    // cross boundaries at the same instants: one event serves all three)
+    let y0 = v.initial_state();
+    let end = drive(&v, 0.0, &y0, 20.0, SolverOptions::default(), |_, _| true).unwrap();
+    assert_eq!(end.mode.seg, [400, 400, 400], "{:?}", end.stats);
+    assert!(end.stats.events >= 386, "{:?}", end.stats);
+}

@@ -37,9 +37,12 @@ impl Surface {
     /// Check the coefficients (keys under `prefix`).
     pub fn check(&self, prefix: &str) -> Check {
         let mut c = Check::new(prefix);
-        c.positive("b", self.coefficients.b);
+        // B·C·D is the slip stiffness per unit load; tires measure 5–40. D is the peak
+        // friction; road tires reach ~1.2, racing slicks ~1.8. The bounds leave room for
+        // studies and keep out values that only make the model stiff beyond integration.
+        c.within("b", self.coefficients.b, 0.01, 100.0);
         c.within("c", self.coefficients.c, 0.1, 3.0);
-        c.positive("d", self.coefficients.d);
+        c.within("d", self.coefficients.d, 0.001, 3.0);
         c.within("e", self.coefficients.e, -10.0, 1.0);
         if self.name.trim().is_empty() {
             c.fail("name", "\"\"", "a non-empty surface name");

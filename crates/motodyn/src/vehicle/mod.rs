@@ -834,6 +834,19 @@ impl Vehicle {
                 } else {
                     m.seg[k] -= 1;
                 }
+                // the other points on the segment under them: two crossings that coincide to
+                // rounding (points a whole number of segment lengths apart) would otherwise
+                // leave the second one's event function already positive at the restart,
+                // never to rise through zero again. The point that fired keeps the
+                // transition's segment (its position may sit a rounding error short of the
+                // boundary after the cut, which would count the crossing twice).
+                let x = y[self.idx.x];
+                let b = &self.body;
+                for (j, p) in [x + b.a_m, x, x - b.b_m].into_iter().enumerate() {
+                    if j != k {
+                        m.seg[j] = self.route.index_at(p);
+                    }
+                }
             }
             event::LIFT => {
                 let (c, _) = self.contact_at(t, y, &mode);
