@@ -1,9 +1,62 @@
 //! Output hygiene: results are staged in a hidden directory beside their destination and
-//! moved into place only when complete, so a failed command leaves no half-written file.
+//! moved into place only when complete, all or nothing, so a failed or interrupted command
+//! leaves neither a half-written file nor a mix of old and new ones.
+//!
+//! - **Only motodyn's own files are replaced.** Every commit records what it wrote in
+//!   `.motodyn-manifest`; `--force` may replace those, and refuses (naming it) anything else
+//!   that is in the way — a user's file is never deleted.
+//! - **All or nothing.** The old files are first moved aside into the staging directory, then
+//!   the new ones into place; if any rename fails, everything is moved back.
+//! - **One writer at a time.** `.motodyn-lock` (created exclusively, holding the PID) refuses
+//!   a second command writing into the same directory; a lock whose process is gone is taken
+//!   over.
+//! - **Interrupts clean up.** SIGINT and SIGTERM remove the staging directory and the lock
+//!   (and the destination if the command created it) before the process exits; staging left
+//!   by a killed process (`kill -9`, power loss) is removed by the next command.
 
 use crate::CliError;
 use std::fs;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The record of the files the last commit wrote (relative paths, one per line).
+pub const MANIFEST: &str = ".motodyn-manifest";
+/// The lock of a command writing into the directory (its PID).
+pub const LOCK: &str = ".motodyn-lock";
+const STAGING_PREFIX: &str = ".motodyn-staging-";
+
+/// What an interrupt must remove: (staging directory, lock file, destination if created).
+type Cleanup = (PathBuf, PathBuf, Option<PathBuf>);
+
+/// Staging areas alive in this process, for the signal handler.
+static ACTIVE: Mutex<Vec<Cleanup>> = Mutex::new(Vec::new());
+
+/// Install the SIGINT/SIGTERM handler (once, at start-up): it removes every active staging
+/// directory and lock, then exits with 128 + the signal number.
+pub fn install_interrupt_cleanup() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                let list = ACTIVE.lock().map(|l| l.clone()).unwrap_or_default();
+                for (dir, lock, created) in list {
+                    let _ = fs::remove_dir_all(&dir);
+                    let _ = fs::remove_file(&lock);
+                    if let Some(d) = created {
+                        let _ = fs::remove_dir(&d);
+                    }
+                }
+                eprintln!("interrupted: nothing was written");
+                std::process::exit(128 + sig);
+            }
+        });
+    }
+}
 
 /// A staging directory inside the output directory.
 pub struct Staging {
@@ -11,16 +64,63 @@ pub struct Staging {
     pub dest: PathBuf,
     /// Hidden staging directory.
     pub dir: PathBuf,
+    lock: PathBuf,
     created_dest: bool,
+    done: bool,
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> CliError + '_ {
     move |e| CliError::Input(format!("--out {}: {e}", path.display()))
 }
 
+/// Whether a process with this PID exists.
+fn alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(p) = i32::try_from(pid) else {
+            return false;
+        };
+        // SAFETY: kill with signal 0 only checks for the process; it sends nothing
+        let r = unsafe { libc::kill(p, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
+    }
+}
+
+/// The files a previous commit recorded (relative paths).
+fn read_manifest(dest: &Path) -> Vec<String> {
+    fs::read_to_string(dest.join(MANIFEST))
+        .map(|t| t.lines().map(str::to_string).collect())
+        .unwrap_or_default()
+}
+
+/// Every file and directory under `root`, as paths relative to it (directories end in `/`).
+fn tree(root: &Path, rel: &str, out: &mut Vec<String>) {
+    if let Ok(rd) = fs::read_dir(root.join(rel)) {
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let r = if rel.is_empty() {
+                name
+            } else {
+                format!("{rel}/{name}")
+            };
+            if e.path().is_dir() && !e.path().is_symlink() {
+                out.push(format!("{r}/"));
+                tree(root, &r, out);
+            } else {
+                out.push(r);
+            }
+        }
+    }
+}
+
 impl Staging {
-    /// Check `dest` (absent, or an empty directory, or anything with `force`) and create the
-    /// staging directory.
+    /// Check `dest` (absent, or an empty directory, or anything with `force`), take its
+    /// lock, clear stale staging, and create the staging directory.
     pub fn new(dest: &Path, force: bool) -> Result<Self, CliError> {
         if dest.exists() {
             if !dest.is_dir() {
@@ -29,8 +129,11 @@ impl Staging {
                     dest.display()
                 )));
             }
-            let non_empty = fs::read_dir(dest).map_err(io(dest))?.next().is_some();
-            if non_empty && !force {
+            let visible = fs::read_dir(dest).map_err(io(dest))?.flatten().any(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                !(n.starts_with(STAGING_PREFIX) || n == LOCK)
+            });
+            if visible && !force {
                 return Err(CliError::Input(format!(
                     "--out {}: directory is not empty; pass --force to overwrite the files motodyn writes there",
                     dest.display()
@@ -39,17 +142,46 @@ impl Staging {
         }
         let created_dest = !dest.exists();
         fs::create_dir_all(dest).map_err(io(dest))?;
-        let dir = dest.join(format!(".motodyn-staging-{}", std::process::id()));
-        if let Err(e) = fs::create_dir(&dir) {
+        let lock = dest.join(LOCK);
+        let undo_dest = |e: CliError| {
             if created_dest {
                 let _ = fs::remove_dir(dest);
             }
-            return Err(io(dest)(e));
+            e
+        };
+        take_lock(dest, &lock).map_err(undo_dest)?;
+        // staging of processes that are gone (killed, or this PID reused in a container)
+        if let Ok(rd) = fs::read_dir(dest) {
+            for e in rd.flatten() {
+                let n = e.file_name().to_string_lossy().into_owned();
+                if let Some(pid) = n.strip_prefix(STAGING_PREFIX) {
+                    let stale = pid
+                        .parse::<u32>()
+                        .map_or(true, |p| p == std::process::id() || !alive(p));
+                    if stale {
+                        let _ = fs::remove_dir_all(e.path());
+                    }
+                }
+            }
+        }
+        let dir = dest.join(format!("{STAGING_PREFIX}{}", std::process::id()));
+        if let Err(e) = fs::create_dir(&dir) {
+            let _ = fs::remove_file(&lock);
+            return Err(undo_dest(io(dest)(e)));
+        }
+        if let Ok(mut l) = ACTIVE.lock() {
+            l.push((
+                dir.clone(),
+                lock.clone(),
+                created_dest.then(|| dest.to_path_buf()),
+            ));
         }
         Ok(Self {
             dest: dest.to_path_buf(),
             dir,
+            lock,
             created_dest,
+            done: false,
         })
     }
 
@@ -63,32 +195,229 @@ impl Staging {
         fs::write(self.path(name), bytes).map_err(io(&self.dest))
     }
 
-    /// Move every staged file into the destination and remove the staging directory.
+    /// Move every staged file into the destination, all or nothing, replacing only files a
+    /// previous commit recorded; record the new ones; remove the staging directory.
     pub fn commit(self) -> Result<Vec<PathBuf>, CliError> {
-        let mut moved = Vec::new();
-        let mut names: Vec<PathBuf> = fs::read_dir(&self.dir)
+        self.commit_with(|a, b| fs::rename(a, b))
+    }
+
+    /// [`Staging::commit`] with the rename given (tests inject failures).
+    fn commit_with(
+        mut self,
+        rename: impl Fn(&Path, &Path) -> std::io::Result<()>,
+    ) -> Result<Vec<PathBuf>, CliError> {
+        let mut names: Vec<String> = fs::read_dir(&self.dir)
             .map_err(io(&self.dest))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
             .collect();
         names.sort();
-        for p in names {
-            let target = self.dest.join(p.file_name().expect("file"));
-            if target.is_dir() {
-                // a directory motodyn wrote before (e.g. timeseries/ of a sweep), replaced whole
-                fs::remove_dir_all(&target).map_err(io(&self.dest))?;
+        // pre-flight: everything in the way must be motodyn's own, recorded by the manifest
+        let ours = read_manifest(&self.dest);
+        for name in &names {
+            let target = self.dest.join(name);
+            if fs::symlink_metadata(&target).is_err() {
+                continue;
             }
-            fs::rename(&p, &target).map_err(io(&self.dest))?;
-            moved.push(target);
+            let mut inside = Vec::new();
+            let is_dir = target.is_dir() && !target.is_symlink();
+            let key = if is_dir {
+                tree(&self.dest, name, &mut inside);
+                format!("{name}/")
+            } else {
+                name.clone()
+            };
+            let foreign = std::iter::once(key)
+                .chain(inside)
+                .find(|p| !ours.contains(p));
+            if let Some(p) = foreign {
+                let e = CliError::Input(format!(
+                    "--out {}: {p} is in the way and was not written by motodyn; nothing was replaced \
+                     (move it, or choose another --out)",
+                    self.dest.display()
+                ));
+                self.clean_up();
+                return Err(e);
+            }
         }
-        fs::remove_dir(&self.dir).map_err(io(&self.dest))?;
+        // move the old files aside, then the new ones in; undo everything on the first failure
+        let aside = self.dir.join(".replaced");
+        let mut moved_aside: Vec<(PathBuf, PathBuf)> = Vec::new();
+        let mut placed: Vec<(PathBuf, PathBuf)> = Vec::new();
+        let mut failure = None;
+        for name in &names {
+            let from = self.dir.join(name);
+            let target = self.dest.join(name);
+            if fs::symlink_metadata(&target).is_ok() {
+                if let Err(e) = fs::create_dir_all(&aside) {
+                    failure = Some(e);
+                    break;
+                }
+                let old = aside.join(name);
+                if let Err(e) = rename(&target, &old) {
+                    failure = Some(e);
+                    break;
+                }
+                moved_aside.push((target.clone(), old));
+            }
+            if let Err(e) = rename(&from, &target) {
+                failure = Some(e);
+                break;
+            }
+            placed.push((target, from));
+        }
+        if let Some(e) = failure {
+            for (target, from) in placed.iter().rev() {
+                let _ = fs::rename(target, from);
+            }
+            for (target, old) in moved_aside.iter().rev() {
+                let _ = fs::rename(old, target);
+            }
+            self.clean_up();
+            return Err(io(&self.dest)(e));
+        }
+        // record what this commit wrote, then drop the replaced files and the staging
+        let mut written = Vec::new();
+        for name in &names {
+            let target = self.dest.join(name);
+            if target.is_dir() && !target.is_symlink() {
+                written.push(format!("{name}/"));
+                tree(&self.dest, name, &mut written);
+            } else {
+                written.push(name.clone());
+            }
+        }
+        let mut keep: Vec<String> = ours
+            .into_iter()
+            .filter(|p| {
+                let top = p.split('/').next().unwrap_or("");
+                !names.iter().any(|n| n == top) && fs::symlink_metadata(self.dest.join(p)).is_ok()
+            })
+            .collect();
+        keep.extend(written);
+        let tmp = self.dir.join(".manifest");
+        let ok = fs::File::create(&tmp)
+            .and_then(|mut f| f.write_all((keep.join("\n") + "\n").as_bytes()))
+            .and_then(|_| fs::rename(&tmp, self.dest.join(MANIFEST)));
+        let moved = names.iter().map(|n| self.dest.join(n)).collect();
+        self.done = true;
+        let _ = fs::remove_dir_all(&self.dir);
+        let _ = fs::remove_file(&self.lock);
+        self.forget();
+        ok.map_err(io(&self.dest))?;
         Ok(moved)
     }
 
     /// Remove everything staged (and the destination if this command created it).
-    pub fn abort(self) {
+    pub fn abort(mut self) {
+        self.clean_up();
+    }
+
+    fn clean_up(&mut self) {
+        if self.done {
+            return;
+        }
+        self.done = true;
         let _ = fs::remove_dir_all(&self.dir);
+        let _ = fs::remove_file(&self.lock);
         if self.created_dest {
             let _ = fs::remove_dir(&self.dest);
         }
+        self.forget();
+    }
+
+    fn forget(&self) {
+        if let Ok(mut l) = ACTIVE.lock() {
+            l.retain(|(d, _, _)| d != &self.dir);
+        }
+    }
+}
+
+impl Drop for Staging {
+    /// A staging that was neither committed nor aborted (an early error return) is removed.
+    fn drop(&mut self) {
+        self.clean_up();
+    }
+}
+
+/// Create the lock exclusively; take over a lock whose process is gone.
+fn take_lock(dest: &Path, lock: &Path) -> Result<(), CliError> {
+    for _ in 0..2 {
+        match fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(lock)
+        {
+            Ok(mut f) => {
+                let _ = write!(f, "{}", std::process::id());
+                return Ok(());
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let holder = fs::read_to_string(lock)
+                    .ok()
+                    .and_then(|t| t.trim().parse::<u32>().ok());
+                match holder {
+                    Some(pid) if pid != std::process::id() && alive(pid) => {
+                        return Err(CliError::Input(format!(
+                            "--out {}: another motodyn (PID {pid}) is writing into this directory; \
+                             wait for it or choose another --out (if no such command runs, remove {})",
+                            dest.display(),
+                            lock.display()
+                        )));
+                    }
+                    // stale (its process is gone) or unreadable: take it over
+                    _ => {
+                        let _ = fs::remove_file(lock);
+                    }
+                }
+            }
+            Err(e) => return Err(io(dest)(e)),
+        }
+    }
+    Err(CliError::Input(format!(
+        "--out {}: cannot take the lock {}",
+        dest.display(),
+        lock.display()
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_rename_rolls_the_commit_back() {
+        let root = std::env::temp_dir().join(format!("motodyn-commit-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        // a first commit: a.txt and b.txt, recorded in the manifest
+        let s = Staging::new(&root, false).unwrap_or_else(|_| panic!("staging"));
+        s.write("a.txt", b"old a")
+            .unwrap_or_else(|_| panic!("write"));
+        s.write("b.txt", b"old b")
+            .unwrap_or_else(|_| panic!("write"));
+        assert!(s.commit().is_ok());
+        // a second commit whose second rename into place fails
+        let s = Staging::new(&root, true).unwrap_or_else(|_| panic!("staging"));
+        s.write("a.txt", b"new a")
+            .unwrap_or_else(|_| panic!("write"));
+        s.write("b.txt", b"new b")
+            .unwrap_or_else(|_| panic!("write"));
+        let staging_dir = s.dir.clone();
+        let r = s.commit_with(|from, to| {
+            if to.ends_with("b.txt")
+                && from.starts_with(&staging_dir)
+                && !from.ends_with(".replaced/b.txt")
+            {
+                Err(std::io::Error::other("injected"))
+            } else {
+                fs::rename(from, to)
+            }
+        });
+        assert!(r.is_err());
+        assert_eq!(fs::read_to_string(root.join("a.txt")).unwrap(), "old a");
+        assert_eq!(fs::read_to_string(root.join("b.txt")).unwrap(), "old b");
+        assert!(!staging_dir.exists(), "staging removed");
+        assert!(!root.join(LOCK).exists(), "lock released");
+        let _ = fs::remove_dir_all(&root);
     }
 }

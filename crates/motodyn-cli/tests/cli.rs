@@ -121,12 +121,22 @@ fn run_writes_timeseries_summary_and_figures() {
     let params = out.join("parameters.toml");
     let o2 = motodyn(&["validate", params.to_str().unwrap()], dir.path());
     assert!(o2.status.success(), "{}", text(&o2));
-    // no staging left behind
-    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e
+    // no staging or lock left behind; the manifest records what was written
+    let hidden: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .starts_with('.')));
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert_eq!(hidden, [".motodyn-manifest"]);
+    let manifest = std::fs::read_to_string(out.join(".motodyn-manifest")).unwrap();
+    for f in [
+        "timeseries.csv",
+        "summary.json",
+        "parameters.toml",
+        "speed.png",
+    ] {
+        assert!(manifest.lines().any(|l| l == f), "{f} not in the manifest");
+    }
 }
 
 #[test]
@@ -639,4 +649,170 @@ fn the_output_estimate_brackets_the_real_file_and_the_limit_refuses_before_runni
         bytes > 0.5e6 && bytes <= 1e6,
         "the real file ({bytes} bytes) lies between the refused and the allowed limit"
     );
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn force_replaces_only_what_motodyn_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = ["--preset", "paper-em", "--duration", "0.5", "--no-plots"];
+    // a user's directory named like an output file is never deleted
+    std::fs::create_dir_all(dir.path().join("u/summary.json")).unwrap();
+    std::fs::write(dir.path().join("u/summary.json/mine.txt"), "keep me").unwrap();
+    let o = motodyn(
+        &[&["run"][..], &quick, &["--out", "u", "--force"]].concat(),
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("summary.json/ is in the way"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("u/summary.json/mine.txt")).unwrap(),
+        "keep me"
+    );
+    assert_eq!(
+        names(&dir.path().join("u")),
+        ["summary.json"],
+        "nothing else written"
+    );
+    // motodyn's own files are replaced with --force, twice in a row
+    for _ in 0..2 {
+        let o = motodyn(
+            &[&["run"][..], &quick, &["--out", "o", "--force"]].concat(),
+            dir.path(),
+        );
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    // a user's file inside a directory motodyn wrote (a sweep's timeseries/) is kept
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "format = 1\n[base]\npreset = \"paper-em\"\nset = [\"run.duration_s=0.3\"]\n[axes]\nsurface = [\"dry\", \"wet\"]\n",
+    )
+    .unwrap();
+    let sweep = ["sweep", "s.toml", "--out", "p", "--timeseries", "--force"];
+    let o = motodyn(&sweep, dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let before = names(&dir.path().join("p/timeseries"));
+    std::fs::write(dir.path().join("p/timeseries/measured.csv"), "t,v\n").unwrap();
+    let o = motodyn(&sweep, dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("timeseries/measured.csv"), "{}", text(&o));
+    assert!(dir.path().join("p/timeseries/measured.csv").exists());
+    let mut with_mine = before.clone();
+    with_mine.push("measured.csv".into());
+    with_mine.sort();
+    assert_eq!(
+        names(&dir.path().join("p/timeseries")),
+        with_mine,
+        "old results intact"
+    );
+    assert!(!names(&dir.path().join("p"))
+        .iter()
+        .any(|n| n.starts_with(".motodyn-staging") || n == ".motodyn-lock"));
+}
+
+#[test]
+fn a_second_writer_is_refused_and_stale_locks_and_staging_are_cleared() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    let quick = [
+        "run",
+        "--preset",
+        "paper-em",
+        "--duration",
+        "0.5",
+        "--no-plots",
+        "--out",
+        "o",
+    ];
+    // a live holder (this test process)
+    std::fs::write(out.join(".motodyn-lock"), std::process::id().to_string()).unwrap();
+    let o = motodyn(&quick, dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("another motodyn (PID"), "{}", text(&o));
+    assert!(
+        out.join(".motodyn-lock").exists(),
+        "someone else's lock is kept"
+    );
+    // a stale lock (no such process) and a killed run's staging with its partial CSV
+    std::fs::write(out.join(".motodyn-lock"), "2147483647").unwrap();
+    std::fs::create_dir_all(out.join(".motodyn-staging-2147483646")).unwrap();
+    std::fs::write(
+        out.join(".motodyn-staging-2147483646/timeseries.csv"),
+        "partial",
+    )
+    .unwrap();
+    let o = motodyn(&quick, dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let left = names(&out);
+    assert!(left.contains(&"summary.json".to_string()), "{left:?}");
+    assert!(
+        !left
+            .iter()
+            .any(|n| n.starts_with(".motodyn-staging") || n == ".motodyn-lock"),
+        "{left:?}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupt_leaves_nothing_behind() {
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_motodyn"))
+            .args([
+                "run",
+                "--preset",
+                "paper-icem",
+                "--duration",
+                "5000",
+                "--no-plots",
+                "--out",
+                "o",
+            ])
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // wait until the run is writing its staged CSV
+        let start = std::time::Instant::now();
+        while !std::fs::read_dir(dir.path().join("o"))
+            .map(|mut d| {
+                d.any(|e| {
+                    e.unwrap()
+                        .file_name()
+                        .to_string_lossy()
+                        .starts_with(".motodyn-staging")
+                })
+            })
+            .unwrap_or(false)
+        {
+            assert!(start.elapsed().as_secs() < 20, "the run never started");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        // SAFETY: sending a signal to the child we spawned
+        unsafe {
+            libc::kill(child.id() as i32, sig);
+        }
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(128 + sig), "{status:?}");
+        assert!(
+            !dir.path().join("o").exists(),
+            "the directory this run created is gone"
+        );
+    }
 }
