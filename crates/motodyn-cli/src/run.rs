@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use motodyn::error::ParamErrors;
 use motodyn::output::{summary_table, TimeSeriesWriter};
 use motodyn::scenario::{self, Scenario};
-use motodyn::simulate::simulate_streaming;
+use motodyn::simulate::simulate_streaming_until;
 use motodyn::vehicle::Vehicle;
 use std::fs;
 use std::io::BufWriter;
@@ -242,11 +242,11 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let bar = progress(sc.run.duration_s);
         let start = Instant::now();
         let mut shown = false;
-        let outcome = simulate_streaming(&vehicle, &sc.run, |s| {
-            if write_error.is_none() {
-                if let Err(e) = writer.write(s) {
-                    write_error = Some(e);
-                }
+        let outcome = simulate_streaming_until(&vehicle, &sc.run, |s| {
+            // the first write error (a full disk) stops the run at once
+            if let Err(e) = writer.write(s) {
+                write_error = Some(e);
+                return false;
             }
             // figures need at most ~20 000 points: keep every `stride`-th row so that a long
             // run streams to disk without holding its rows in memory
@@ -261,6 +261,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             }
             bar.set_position((s.t * 1000.0) as u64);
             bar.set_message(format!("{:.1} s", s.t));
+            true
         });
         bar.finish_and_clear();
         if let Some(e) = write_error {

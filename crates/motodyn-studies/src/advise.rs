@@ -6,7 +6,7 @@
 use crate::plot::{self, LineChart, PlotError, Series, PALETTE};
 use motodyn::error::SimError;
 use motodyn::road::{Surface, SURFACE_NAMES};
-use motodyn::simulate::{simulate, RunOptions};
+use motodyn::simulate::{simulate_streaming, RunOptions};
 use motodyn::stopping::{safe_speed_km_per_h, simulate_stop, StopResult};
 use motodyn::vehicle::{ModelParams, Vehicle};
 use rayon::prelude::*;
@@ -102,9 +102,10 @@ fn advise_surface(
     let mut p = base.clone();
     p.surface = surface.clone();
     let vehicle = Vehicle::new(&p).map_err(|_| SimError::NonFinite { time_s: 0.0 })?;
-    let summary = match simulate(&vehicle, run) {
-        Ok(r) => r.summary,
-        Err(f) => return Err(f.error),
+    // the summary only: rows are not kept, so memory does not grow with the duration
+    let summary = match simulate_streaming(&vehicle, run, |_| {}) {
+        Ok(s) => s,
+        Err(f) => return Err(f.0),
     };
     let (peak_slip, peak_friction) = surface.coefficients.peak();
     let mut stops = Vec::new();

@@ -8,7 +8,7 @@ use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use motodyn::error::{ParamError, ParamErrors};
 use motodyn::scenario::{self, Scenario};
-use motodyn::simulate::{simulate, SCALAR_FIELDS};
+use motodyn::simulate::{simulate_streaming, SCALAR_FIELDS};
 use motodyn::units::m_s_to_km_h;
 use motodyn::vehicle::Vehicle;
 use std::cell::Cell;
@@ -306,13 +306,29 @@ impl FitProblem {
             run.duration_s = run.duration_s.max(t_end);
         }
         let v = Vehicle::new(&sc.params).ok()?;
-        let r = simulate(&v, &run).ok()?;
+        // the speeds at the trace's times are taken from the rows as they stream by, so
+        // memory does not grow with the duration
+        let mut traces: Vec<TraceSampler> = self
+            .targets
+            .iter()
+            .filter_map(|t| match t {
+                Target::Trace { times_s, .. } => Some(TraceSampler::new(times_s)),
+                _ => None,
+            })
+            .collect();
+        let summary = simulate_streaming(&v, &run, |s| {
+            for tr in &mut traces {
+                tr.push(s);
+            }
+        })
+        .ok()?;
+        let mut traces = traces.into_iter();
         let mut out = Vec::new();
         for t in &self.targets {
             match t {
                 Target::Scalar { field, value } => {
                     // a field that is null (e.g. never reached 100 km/h) counts as far off
-                    let m = r.summary.scalar(field).unwrap_or(f64::INFINITY);
+                    let m = summary.scalar(field).unwrap_or(f64::INFINITY);
                     out.push(Residual {
                         name: field.clone(),
                         model: m,
@@ -324,9 +340,9 @@ impl FitProblem {
                     times_s,
                     speeds_km_per_h,
                 } => {
+                    let model = traces.next()?.finish();
                     let (mut ss, mut sd) = (0.0, 0.0);
-                    for (t, d) in times_s.iter().zip(speeds_km_per_h) {
-                        let m = speed_at(&r.samples, *t);
+                    for (&m, d) in model.iter().zip(speeds_km_per_h) {
                         ss += (m - d) * (m - d);
                         sd += d * d;
                     }
@@ -407,6 +423,62 @@ impl FitProblem {
     }
 }
 
+/// The model's speed at given times, km/h, interpolated linearly between the rows as they
+/// stream by (held at the first and last row outside them), as [`speed_at`] does on a stored
+/// run.
+struct TraceSampler {
+    /// Trace indices in increasing time.
+    order: Vec<usize>,
+    times: Vec<f64>,
+    next: usize,
+    prev: Option<motodyn::simulate::Sample>,
+    speeds: Vec<f64>,
+}
+
+impl TraceSampler {
+    fn new(times_s: &[f64]) -> Self {
+        let mut order: Vec<usize> = (0..times_s.len()).collect();
+        order.sort_by(|&a, &b| times_s[a].total_cmp(&times_s[b]));
+        Self {
+            order,
+            times: times_s.to_vec(),
+            next: 0,
+            prev: None,
+            speeds: vec![f64::NAN; times_s.len()],
+        }
+    }
+
+    fn push(&mut self, s: &motodyn::simulate::Sample) {
+        while let Some(&i) = self.order.get(self.next) {
+            let t = self.times[i];
+            if t > s.t {
+                break;
+            }
+            self.speeds[i] = match &self.prev {
+                // before (or at) the first row: the first row's speed
+                None => m_s_to_km_h(s.obs.vx_m_s),
+                Some(a) if t <= a.t => m_s_to_km_h(a.obs.vx_m_s),
+                Some(a) => {
+                    let w = (t - a.t) / (s.t - a.t);
+                    m_s_to_km_h(a.obs.vx_m_s + w * (s.obs.vx_m_s - a.obs.vx_m_s))
+                }
+            };
+            self.next += 1;
+        }
+        self.prev = Some(*s);
+    }
+
+    /// The speeds in the trace's order; times after the last row get its speed.
+    fn finish(mut self) -> Vec<f64> {
+        if let Some(last) = self.prev {
+            for &i in &self.order[self.next..] {
+                self.speeds[i] = m_s_to_km_h(last.obs.vx_m_s);
+            }
+        }
+        self.speeds
+    }
+}
+
 /// Speed (km/h) at time `t` by linear interpolation of the rows.
 pub fn speed_at(samples: &[motodyn::simulate::Sample], t: f64) -> f64 {
     let i = samples.partition_point(|s| s.t < t);
@@ -447,5 +519,33 @@ impl CostFunction for Cost<'_> {
                 .min(1e12),
             None => 1e12,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_streamed_trace_equals_interpolating_the_stored_run() {
+        let p = motodyn::presets::preset("paper-icem", "dry").expect("preset");
+        let v = Vehicle::new(&p).expect("valid");
+        let opts = motodyn::simulate::RunOptions {
+            duration_s: 3.0,
+            ..Default::default()
+        };
+        let stored = motodyn::simulate::simulate(&v, &opts).expect("runs");
+        // unsorted, repeated, on rows, between rows, before the start and after the end
+        let times = [2.5, 0.0, 1.234_567, -1.0, 0.01, 2.5, 7.0, 0.005];
+        let mut tr = TraceSampler::new(&times);
+        motodyn::simulate::simulate_streaming(&v, &opts, |s| tr.push(s)).expect("runs");
+        let got = tr.finish();
+        for (t, g) in times.iter().zip(&got) {
+            let want = speed_at(&stored.samples, *t);
+            assert!(
+                (g - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "t = {t}: {g} vs {want}"
+            );
+        }
     }
 }

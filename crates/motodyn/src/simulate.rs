@@ -235,6 +235,105 @@ impl Summary {
 }
 
 /// Builds a [`Summary`] from the stream of samples.
+/// The slip history the settle times need, in bounded memory: blocks of `stride` rows with
+/// the range of each slip, the time after the block and its row count. While a run has at most
+/// [`SettleHistory::CAP`] rows every block is one row and the settle time is exact; beyond,
+/// neighbouring blocks merge pairwise (the stride doubles) and the settle time is the end of
+/// the last block that leaves the band — late by less than a block, never early.
+#[derive(Debug, Clone, Default)]
+struct SettleHistory {
+    blocks: Vec<SlipBlock>,
+    cur: Option<SlipBlock>,
+    stride: usize,
+    first_t: Option<f64>,
+    last: [f64; 2],
+    last_t: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SlipBlock {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    rows: usize,
+    /// Time of the row after the block.
+    t_next: f64,
+}
+
+impl SettleHistory {
+    /// Most blocks kept (48 bytes each: 1.6 MB).
+    const CAP: usize = 1 << 15;
+
+    fn push(&mut self, t: f64, k: [f64; 2]) {
+        if self.stride == 0 {
+            self.stride = 1;
+            self.first_t = Some(t);
+        }
+        if let Some(mut b) = self.cur.take() {
+            if b.rows >= self.stride {
+                b.t_next = t;
+                self.blocks.push(b);
+                if self.blocks.len() >= Self::CAP {
+                    // merge neighbours pairwise, in place (no second buffer)
+                    let n = self.blocks.len();
+                    for i in 0..n.div_ceil(2) {
+                        let mut m = self.blocks[2 * i];
+                        if let Some(o) = self.blocks.get(2 * i + 1).copied() {
+                            for w in 0..2 {
+                                m.lo[w] = m.lo[w].min(o.lo[w]);
+                                m.hi[w] = m.hi[w].max(o.hi[w]);
+                            }
+                            m.rows += o.rows;
+                            m.t_next = o.t_next;
+                        }
+                        self.blocks[i] = m;
+                    }
+                    self.blocks.truncate(n.div_ceil(2));
+                    self.stride *= 2;
+                }
+            } else {
+                for w in 0..2 {
+                    b.lo[w] = b.lo[w].min(k[w]);
+                    b.hi[w] = b.hi[w].max(k[w]);
+                }
+                b.rows += 1;
+                self.cur = Some(b);
+                self.last = k;
+                self.last_t = t;
+                return;
+            }
+        }
+        self.cur = Some(SlipBlock {
+            lo: k,
+            hi: k,
+            rows: 1,
+            t_next: f64::NAN,
+        });
+        self.last = k;
+        self.last_t = t;
+    }
+
+    /// The time the slip of wheel `w` (0 front, 1 rear) settles: after the last row outside
+    /// 2 % of its final value (the first row's time if it never leaves the band).
+    fn settle_time(&self, w: usize) -> f64 {
+        let Some(first) = self.first_t else {
+            return 0.0;
+        };
+        let fin = self.last[w];
+        let band = (0.02 * fin.abs()).max(1e-9);
+        let outside = |b: &SlipBlock| b.lo[w] < fin - band || b.hi[w] > fin + band;
+        if let Some(b) = self.cur.as_ref().filter(|b| outside(b)) {
+            // the last row itself is inside the band: the block's end is the last row's time
+            let _ = b;
+            return self.last_t;
+        }
+        self.blocks
+            .iter()
+            .rev()
+            .find(|b| outside(b))
+            .map_or(first, |b| b.t_next)
+    }
+}
+
 #[derive(Debug, Default)]
 struct SummaryBuilder {
     first: Option<Sample>,
@@ -244,7 +343,7 @@ struct SummaryBuilder {
     t100: Option<f64>,
     peak_f: (f64, f64),
     peak_r: (f64, f64),
-    slips: Vec<(f64, f64, f64)>,
+    slips: SettleHistory,
     lift: Vec<LiftOffEvent>,
     lift_state: Option<LiftOff>,
 }
@@ -279,7 +378,7 @@ impl SummaryBuilder {
         if s.obs.slip_rear.abs() > self.peak_r.0.abs() {
             self.peak_r = (s.obs.slip_rear, s.t);
         }
-        self.slips.push((s.t, s.obs.slip_front, s.obs.slip_rear));
+        self.slips.push(s.t, [s.obs.slip_front, s.obs.slip_rear]);
         let lift = s.obs.lift_off;
         if self.lift_state != Some(lift) {
             if let Some(ev) = self.lift.last_mut() {
@@ -297,21 +396,6 @@ impl SummaryBuilder {
             self.lift_state = Some(lift);
         }
         self.last = Some(*s);
-    }
-
-    fn settle_time(&self, pick: impl Fn(&(f64, f64, f64)) -> f64) -> f64 {
-        let Some(last) = self.slips.last() else {
-            return 0.0;
-        };
-        let fin = pick(last);
-        let band = (0.02 * fin.abs()).max(1e-9);
-        let mut settle = self.slips[0].0;
-        for w in self.slips.windows(2) {
-            if (pick(&w[0]) - fin).abs() > band {
-                settle = w[1].0;
-            }
-        }
-        settle
     }
 
     fn finish(self, duration_s: f64, complete: bool, solver: SolverStats) -> Summary {
@@ -335,8 +419,8 @@ impl SummaryBuilder {
             peak_slip_rear: self.peak_r.0,
             peak_slip_front_time_s: self.peak_f.1,
             peak_slip_rear_time_s: self.peak_r.1,
-            slip_settle_time_front_s: self.settle_time(|s| s.1),
-            slip_settle_time_rear_s: self.settle_time(|s| s.2),
+            slip_settle_time_front_s: self.slips.settle_time(0),
+            slip_settle_time_rear_s: self.slips.settle_time(1),
             energy_drawn_j: e0,
             energy,
             lift_off: self.lift,
@@ -495,6 +579,19 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     opts: &RunOptions,
     mut sink: F,
 ) -> Result<Summary, Box<(SimError, Summary)>> {
+    simulate_streaming_until(vehicle, opts, |s| {
+        sink(s);
+        true
+    })
+}
+
+/// [`simulate_streaming`] whose sink may stop the run by returning `false` (e.g. at the first
+/// write error): the integration ends at that row and the summary says `complete = false`.
+pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
+    vehicle: &Vehicle,
+    opts: &RunOptions,
+    mut sink: F,
+) -> Result<Summary, Box<(SimError, Summary)>> {
     let y0 = vehicle.initial_state();
     let n_out = (opts.duration_s / opts.output_interval_s).round().max(1.0) as u64;
     let dt = opts.duration_s / n_out as f64;
@@ -502,7 +599,7 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     let mode0 = vehicle.initial_mode(0.0, &y0);
     let first = sample(vehicle, 0.0, &y0, &mode0);
     builder.push(&first);
-    sink(&first);
+    let mut go_on = sink(&first);
     let mut k: u64 = 1;
     let mut buf = [0.0; MAX_STATES];
     let n = vehicle.idx.dim;
@@ -513,7 +610,7 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     };
     let res = drive(vehicle, 0.0, &y0, opts.duration_s, options, |step, mode| {
         let t1 = step.t1();
-        while k <= n_out {
+        while go_on && k <= n_out {
             let tk = if k == n_out {
                 opts.duration_s
             } else {
@@ -529,13 +626,13 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
             }
             let s = sample(vehicle, tk, &buf[..n], mode);
             builder.push(&s);
-            sink(&s);
+            go_on = sink(&s);
             k += 1;
         }
-        true
+        go_on
     });
     match res {
-        Ok(end) => Ok(builder.finish(opts.duration_s, true, end.stats)),
+        Ok(end) => Ok(builder.finish(opts.duration_s, go_on, end.stats)),
         Err(f) => Err(Box::new((
             f.error,
             builder.finish(opts.duration_s, false, f.stats),
@@ -545,7 +642,10 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
 
 /// Run `vehicle` and keep every row in memory.
 pub fn simulate(vehicle: &Vehicle, opts: &RunOptions) -> Result<RunResult, Box<RunFailure>> {
-    let mut samples = Vec::with_capacity((opts.duration_s / opts.output_interval_s) as usize + 2);
+    // grown as rows come (a capacity from the duration alone could ask for more memory than
+    // the machine has before the first step)
+    let rows = (opts.duration_s / opts.output_interval_s) as usize + 2;
+    let mut samples = Vec::with_capacity(rows.min(1 << 16));
     match simulate_streaming(vehicle, opts, |s| samples.push(*s)) {
         Ok(summary) => Ok(RunResult { samples, summary }),
         Err(b) => {
@@ -556,5 +656,63 @@ pub fn simulate(vehicle: &Vehicle, opts: &RunOptions) -> Result<RunResult, Box<R
                 summary,
             }))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SettleHistory;
+
+    /// The definition: the time after the last row (but the final one) outside 2 % of the
+    /// final value; the first row's time if none is.
+    fn naive(rows: &[(f64, f64)]) -> f64 {
+        let fin = rows.last().unwrap().1;
+        let band = (0.02 * fin.abs()).max(1e-9);
+        let mut settle = rows[0].0;
+        for w in rows.windows(2) {
+            if (w[0].1 - fin).abs() > band {
+                settle = w[1].0;
+            }
+        }
+        settle
+    }
+
+    fn slip(t: f64) -> f64 {
+        // decays through the band and wiggles inside it afterwards
+        0.05 + 2.0 * (-t).exp() * (3.0 * t).cos() + 1e-4 * (50.0 * t).sin()
+    }
+
+    #[test]
+    fn settle_time_is_exact_for_short_runs_and_bounded_for_long_ones() {
+        // short: every row is its own block, the answer is the definition's
+        let rows: Vec<(f64, f64)> = (0..2001)
+            .map(|i| (i as f64 * 0.01, slip(i as f64 * 0.01)))
+            .collect();
+        let mut h = SettleHistory::default();
+        for &(t, k) in &rows {
+            h.push(t, [k, -k]);
+        }
+        assert_eq!(h.settle_time(0), naive(&rows));
+        let neg: Vec<(f64, f64)> = rows.iter().map(|&(t, k)| (t, -k)).collect();
+        assert_eq!(h.settle_time(1), naive(&neg));
+        // long: 10 × CAP rows; memory stays within CAP blocks and the answer is late by less
+        // than one block (10 × CAP rows → blocks of at most 16 rows), never early
+        let n = 10 * SettleHistory::CAP;
+        let dt = 20.0 / n as f64;
+        let rows: Vec<(f64, f64)> = (0..n)
+            .map(|i| (i as f64 * dt, slip(i as f64 * dt)))
+            .collect();
+        let mut h = SettleHistory::default();
+        for &(t, k) in &rows {
+            h.push(t, [k, k]);
+        }
+        assert!(
+            h.blocks.len() <= SettleHistory::CAP,
+            "{} blocks",
+            h.blocks.len()
+        );
+        let exact = naive(&rows);
+        let got = h.settle_time(0);
+        assert!(got >= exact && got - exact <= 16.0 * dt, "{got} vs {exact}");
     }
 }

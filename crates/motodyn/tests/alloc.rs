@@ -13,18 +13,37 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
+
+fn grow(by: isize) {
+    LIVE.with(|l| {
+        l.set(l.get() + by);
+        PEAK.with(|p| p.set(p.get().max(l.get())));
+    });
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        grow(layout.size() as isize);
         // SAFETY: forwarded unchanged to the system allocator
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        grow(-(layout.size() as isize));
         // SAFETY: forwarded unchanged to the system allocator
         unsafe { System.dealloc(ptr, layout) }
     }
+}
+
+/// Largest growth of this thread's live heap while `f` runs, bytes.
+fn peak_growth(f: impl FnOnce()) -> isize {
+    let base = LIVE.with(|l| l.get());
+    PEAK.with(|p| p.set(base));
+    f();
+    PEAK.with(|p| p.get()) - base
 }
 
 #[global_allocator]
@@ -74,4 +93,57 @@ fn rhs_and_solver_steps_do_not_allocate() {
     let end = drive(&b, 0.0, &y0, 1.0, SolverOptions::default(), |_, _| true).unwrap();
     assert_eq!(allocations(), before, "braking with ABS allocated");
     assert!(end.stats.steps > 10);
+}
+
+#[test]
+fn a_streamed_run_holds_bounded_memory_whatever_its_length() {
+    // 2000 s at the default 0.01 s interval: 200 001 rows. The summary keeps at most
+    // 32 768 slip blocks (1.6 MB) whatever the length; keeping every row's slips (24 bytes,
+    // as before) needs 4.8 MB here, and more with the length.
+    use motodyn::simulate::{simulate_streaming, RunOptions};
+    let v = Vehicle::new(&preset("paper-icem", "dry").unwrap()).unwrap();
+    let opts = RunOptions {
+        duration_s: 2000.0,
+        ..Default::default()
+    };
+    let mut rows = 0usize;
+    let grown = peak_growth(|| {
+        let s = simulate_streaming(&v, &opts, |_| rows += 1).unwrap();
+        assert!(s.complete);
+    });
+    assert_eq!(rows, 200_001);
+    assert!(
+        grown < 3_000_000,
+        "a 200 001-row run grew the heap by {grown} bytes"
+    );
+}
+
+#[test]
+fn a_sink_can_stop_the_run_at_once() {
+    use motodyn::simulate::{simulate_streaming_until, RunOptions};
+    let v = Vehicle::new(&preset("paper-icem", "dry").unwrap()).unwrap();
+    let mut rows = 0usize;
+    let s = simulate_streaming_until(&v, &RunOptions::default(), |_| {
+        rows += 1;
+        rows < 10
+    })
+    .unwrap();
+    assert_eq!(rows, 10, "no row after the sink said stop");
+    assert!(!s.complete, "a stopped run is not complete");
+    // the integration ended with the rows: no more steps than a run of 0.1 s takes
+    let short = motodyn::simulate::simulate_streaming(
+        &v,
+        &RunOptions {
+            duration_s: 0.1,
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(
+        s.solver.steps <= short.solver.steps,
+        "{:?} vs {:?}",
+        s.solver,
+        short.solver
+    );
 }

@@ -135,7 +135,10 @@ proptest! {
         // and is what makes a wet road slower when grip matters, is the friction bound:
         // m·a ≤ μpeak·W − Fd − m·g·sin β at every instant, with μpeak(wet) < μpeak(dry).
         let Some(r) = run(&p, 10.0) else { return Ok(()) };
-        let (_, mu_peak) = p.surface.coefficients.peak();
+        // the bound is D, the largest |μ| of the Magic Formula at any slip: `peak()` looks for
+        // the peak within slips up to 1 (what an ABS can target), and a curve with C > 1 that
+        // peaks beyond κ = 1 (e.g. B 4, C 1.2, E 0.91, found by this test) gives more there
+        let mu_peak = p.surface.coefficients.d;
         let m = p.body.mass_kg;
         let beta = p.body.grade_deg.to_radians();
         let w = m * p.body.gravity_m_s2 * beta.cos();
