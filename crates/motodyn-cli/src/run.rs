@@ -77,10 +77,8 @@ const FLAG_KEYS: [(&str, &str); 5] = [
 ];
 
 fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
-    let lines: Vec<String> = errors
-        .0
-        .iter()
-        .map(|e| {
+    errors
+        .lines(|e| {
             let flag = FLAG_KEYS
                 .iter()
                 .find(|(f, k)| *k == e.key && flags_used.contains(f))
@@ -88,8 +86,7 @@ fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
                 .unwrap_or_default();
             format!("{source}: {e}{flag}")
         })
-        .collect();
-    lines.join("\n")
+        .join("\n")
 }
 
 pub fn read_file(path: &Path) -> Result<String, CliError> {

@@ -816,3 +816,36 @@ fn an_interrupt_leaves_nothing_behind() {
         );
     }
 }
+
+#[test]
+fn many_problems_are_counted_and_long_values_clipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut many = String::from("format = 1\npreset = \"paper-icem\"\n[body]\n");
+    for i in 0..5000 {
+        many.push_str(&format!("k{i} = 1.0\n"));
+    }
+    std::fs::write(dir.path().join("many.toml"), many).unwrap();
+    let o = motodyn(&["validate", "many.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("5000 problems found"), "{err}");
+    assert!(
+        err.contains("and 4900 more problems (the first 100 are listed)"),
+        "{err}"
+    );
+    assert!(err.lines().count() <= 102, "{} lines", err.lines().count());
+    let long = format!(
+        "format = 1\npreset = \"paper-icem\"\nsurface = \"{}\"\n",
+        "x".repeat(1_000_000)
+    );
+    std::fs::write(dir.path().join("long.toml"), long).unwrap();
+    let o = motodyn(&["validate", "long.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("… (1000002 characters)"),
+        "{}",
+        &err[..err.len().min(300)]
+    );
+    assert!(err.len() < 1000, "{} bytes echoed", err.len());
+}

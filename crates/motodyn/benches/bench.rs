@@ -39,6 +39,14 @@ fn runs(c: &mut Criterion) {
 }
 
 fn kernels(c: &mut Criterion) {
+    // validation is linear in the number of problems (issue 11 item 6): 20 000 unknown keys
+    let mut many = String::from("format = 1\npreset = \"paper-icem\"\n[body]\n");
+    for i in 0..20_000 {
+        many.push_str(&format!("k{i} = 1.0\n"));
+    }
+    c.bench_function("parse a file with 20 000 unknown keys", |b| {
+        b.iter(|| motodyn::scenario::parse(black_box(&many), &[]).unwrap_err())
+    });
     let mf = preset("paper-icem", "dry").unwrap().surface.coefficients;
     c.bench_function("tire force (Magic Formula)", |b| {
         b.iter(|| {

@@ -15,25 +15,55 @@ pub struct ParamError {
     pub expected: String,
 }
 
+/// Longest value echoed in a message, characters (a 50 MB string is not repeated back).
+pub const MAX_VALUE_CHARS: usize = 80;
+
+/// Most problems a message lists; the rest are counted.
+pub const MAX_PROBLEMS_SHOWN: usize = 100;
+
+/// `text` cut to [`MAX_VALUE_CHARS`] characters, saying how long it was.
+pub fn clip(text: String) -> String {
+    match text.char_indices().nth(MAX_VALUE_CHARS) {
+        None => text,
+        Some((cut, _)) => format!("{}… ({} characters)", &text[..cut], text.chars().count()),
+    }
+}
+
 impl ParamError {
-    /// Build an error for `key` holding `value`.
+    /// Build an error for `key` holding `value` (echoed up to [`MAX_VALUE_CHARS`]).
     pub fn new(
         key: impl Into<String>,
         value: impl std::fmt::Display,
         expected: impl Into<String>,
     ) -> Self {
         Self {
-            key: key.into(),
-            value: value.to_string(),
+            key: clip(key.into()),
+            value: clip(value.to_string()),
             expected: expected.into(),
         }
     }
 }
 
-/// All problems of a parameter set, collected at once.
+/// All problems of a parameter set, collected at once (the message lists the first
+/// [`MAX_PROBLEMS_SHOWN`] and counts the rest).
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("{}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"))]
+#[error("{}", self.lines(|e| e.to_string()).join("\n"))]
 pub struct ParamErrors(pub Vec<ParamError>);
+
+impl ParamErrors {
+    /// One line per problem through `line`, the first [`MAX_PROBLEMS_SHOWN`] of them, and a
+    /// last line counting the others.
+    pub fn lines(&self, line: impl Fn(&ParamError) -> String) -> Vec<String> {
+        let mut out: Vec<String> = self.0.iter().take(MAX_PROBLEMS_SHOWN).map(line).collect();
+        if self.0.len() > MAX_PROBLEMS_SHOWN {
+            out.push(format!(
+                "… and {} more problems (the first {MAX_PROBLEMS_SHOWN} are listed)",
+                self.0.len() - MAX_PROBLEMS_SHOWN
+            ));
+        }
+        out
+    }
+}
 
 /// Failure of a simulation after its parameters were accepted.
 #[derive(Debug, Clone, PartialEq, Error)]

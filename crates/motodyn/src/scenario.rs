@@ -217,8 +217,10 @@ fn check_tree(
             bad.push(k.clone());
         }
     }
-    for k in bad {
-        user.remove(&k);
+    // one pass (removing keys one by one from the ordered map is quadratic)
+    if !bad.is_empty() {
+        let bad: std::collections::HashSet<String> = bad.into_iter().collect();
+        user.retain(|k, _| !bad.contains(k));
     }
 }
 
