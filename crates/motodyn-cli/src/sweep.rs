@@ -35,6 +35,9 @@ pub struct SweepArgs {
     /// Overwrite the files motodyn writes in an existing, non-empty output directory.
     #[arg(long)]
     force: bool,
+    /// Largest total of time series --timeseries may write, MB (estimated before the run).
+    #[arg(long, default_value_t = crate::run::DEFAULT_MAX_OUTPUT_MB)]
+    max_output_mb: f64,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
@@ -79,6 +82,34 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
         )));
     }
     let indices = sweep.shard(shard_i, shard_n);
+    if a.timeseries {
+        if !(a.max_output_mb.is_finite() && a.max_output_mb > 0.0) {
+            return Err(CliError::Input(format!(
+                "--max-output-mb {}: expected a size in MB > 0",
+                a.max_output_mb
+            )));
+        }
+        let mut total = 0.0;
+        for &i in &indices {
+            // a case that does not parse is reported by the run; it writes nothing
+            if let Ok(sc) = sweep.scenario_of(&sweep.case(i)) {
+                total += crate::run::estimated_output_mb(
+                    sc.run.duration_s,
+                    sc.run.output_interval_s,
+                    motodyn::output::columns(sc.params.powertrain).len(),
+                );
+            }
+        }
+        if total > a.max_output_mb {
+            return Err(CliError::Input(format!(
+                "--timeseries would write about {total:.0} MB for {} cases, above the limit of {} MB: \
+                 drop --timeseries, raise run.output_interval_s, or allow it with --max-output-mb {:.0}",
+                indices.len(),
+                a.max_output_mb,
+                total.ceil() + 1.0
+            )));
+        }
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()

@@ -552,6 +552,18 @@ fn sweep_shards_concatenate_to_the_full_sweep() {
             vec!["sweep", "s.toml", "--out", "x", "--threads", "100000"],
             "expected at most 256 threads",
         ),
+        (
+            vec![
+                "sweep",
+                "s.toml",
+                "--out",
+                "x",
+                "--timeseries",
+                "--max-output-mb",
+                "0.001",
+            ],
+            "allow it with --max-output-mb",
+        ),
         (vec!["sweep", "missing.toml", "--out", "x"], "missing.toml"),
     ] {
         let o = motodyn(&args, dir.path());

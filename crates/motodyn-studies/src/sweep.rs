@@ -301,8 +301,8 @@ impl Sweep {
         (i..self.len()).step_by(n.max(1)).collect()
     }
 
-    /// Run one case, streaming its rows to `sink`.
-    pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
+    /// The scenario of one case (the base with the case's axis values set).
+    pub fn scenario_of(&self, case: &Case) -> Result<scenario::Scenario, String> {
         let mut o = self.base_overrides.clone();
         o.extend(
             self.axes
@@ -310,8 +310,13 @@ impl Sweep {
                 .zip(&case.values)
                 .map(|((k, _), v)| format!("{k}={v}")),
         );
-        let sc = scenario::parse(&self.base, &o)
-            .map_err(|e| format!("invalid combination: {}", e.to_string().replace('\n', "; ")))?;
+        scenario::parse(&self.base, &o)
+            .map_err(|e| format!("invalid combination: {}", e.to_string().replace('\n', "; ")))
+    }
+
+    /// Run one case, streaming its rows to `sink`.
+    pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
+        let sc = self.scenario_of(case)?;
         let v = Vehicle::new(&sc.params).map_err(|e| e.to_string().replace('\n', "; "))?;
         simulate_streaming(&v, &sc.run, sink).map_err(|b| format!("solver failed: {}", b.0))
     }
