@@ -89,6 +89,23 @@ fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
         .join("\n")
 }
 
+/// Every parameter of a run and its run options, as a scenario file that reproduces it
+/// exactly (`motodyn run parameters.toml` gives the same rows).
+pub fn parameters_toml(sc: &Scenario) -> Result<String, CliError> {
+    let mut table = match toml::Value::try_from(&sc.params) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => return Err(CliError::Input("parameters do not serialise".into())),
+    };
+    let run = toml::Value::try_from(sc.run).map_err(|e| CliError::Input(e.to_string()))?;
+    table.insert("run".into(), run);
+    let body = toml::to_string(&table).map_err(|e| CliError::Input(e.to_string()))?;
+    Ok(format!(
+        "# every parameter of this run, with its run options: `motodyn run` on this file\n\
+         # reproduces it exactly\nformat = {}\n{body}",
+        scenario::FORMAT_VERSION
+    ))
+}
+
 pub fn read_file(path: &Path) -> Result<String, CliError> {
     let bytes = fs::read(path)
         .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
@@ -309,16 +326,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         }
         let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
         staging.write("summary.json", json.as_bytes())?;
-        let params_toml =
-            toml::to_string(&sc.params).map_err(|e| CliError::Input(e.to_string()))?;
-        staging.write(
-            "parameters.toml",
-            format!(
-                "# every parameter of this run (format {})\nformat = 1\n{params_toml}",
-                scenario::FORMAT_VERSION
-            )
-            .as_bytes(),
-        )?;
+        staging.write("parameters.toml", parameters_toml(&sc)?.as_bytes())?;
         if !a.no_plots && !rows.is_empty() {
             motodyn_studies::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
                 .map_err(|e| CliError::Input(e.to_string()))?;

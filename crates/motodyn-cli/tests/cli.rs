@@ -861,3 +861,131 @@ fn many_problems_are_counted_and_long_values_clipped() {
     );
     assert!(err.len() < 1000, "{} bytes echoed", err.len());
 }
+
+#[test]
+fn concurrent_writers_leave_one_whole_result() {
+    // six runs of different masses into one --out at once: each either wins the lock or is
+    // refused; the directory ends whole — its parameters, summary and time series are one run's
+    let dir = tempfile::tempdir().unwrap();
+    let masses = [60.0, 70.0, 80.0, 90.0, 100.0, 110.0];
+    let args = |m: f64, out: &str| -> Vec<String> {
+        [
+            "run",
+            "--preset",
+            "paper-em",
+            "--duration",
+            "2",
+            "--no-plots",
+            "--force",
+            "--out",
+            out,
+            "--set",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([format!("body.mass_kg={m}")])
+        .collect()
+    };
+    let handles: Vec<_> = masses
+        .iter()
+        .map(|&m| {
+            let a = args(m, "o");
+            let cwd = dir.path().to_path_buf();
+            std::thread::spawn(move || {
+                Command::new(env!("CARGO_BIN_EXE_motodyn"))
+                    .args(a)
+                    .current_dir(cwd)
+                    .output()
+                    .unwrap()
+            })
+        })
+        .collect();
+    let outs: Vec<Output> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    let won = outs.iter().filter(|o| o.status.success()).count();
+    assert!(won >= 1, "no writer succeeded");
+    for o in &outs {
+        assert!(
+            o.status.success()
+                || text(o).contains("another motodyn")
+                || text(o).contains("in the way"),
+            "{}",
+            text(o)
+        );
+    }
+    let out = dir.path().join("o");
+    let params = std::fs::read_to_string(out.join("parameters.toml")).unwrap();
+    let mass: f64 = params
+        .lines()
+        .skip_while(|l| l.trim() != "[body]")
+        .find_map(|l| {
+            l.strip_prefix("mass_kg = ")
+                .map(|v| v.trim().parse().unwrap())
+        })
+        .expect("mass in parameters.toml");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // the same mass alone gives the same final speed as the summary in the directory
+    let alone = motodyn(
+        &args(mass, "alone")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        dir.path(),
+    );
+    assert!(alone.status.success(), "{}", text(&alone));
+    let solo: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("alone/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        summary["final_speed_km_per_h"], solo["final_speed_km_per_h"],
+        "mass {mass}"
+    );
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let solo_csv = std::fs::read_to_string(dir.path().join("alone/timeseries.csv")).unwrap();
+    assert_eq!(csv, solo_csv, "the time series is the same run's");
+    assert!(!names(&out)
+        .iter()
+        .any(|n| n.starts_with(".motodyn-staging") || n == ".motodyn-lock"));
+}
+
+#[test]
+fn parameters_toml_reproduces_the_run_exactly() {
+    // a non-default duration, interval and tolerance must survive the round trip
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "scooter-125",
+            "--surface",
+            "wet",
+            "--duration",
+            "7",
+            "--rtol",
+            "1e-8",
+            "--set",
+            "run.output_interval_s=0.05",
+            "--no-plots",
+            "--out",
+            "first",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let o = motodyn(
+        &[
+            "run",
+            "first/parameters.toml",
+            "--no-plots",
+            "--out",
+            "again",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let a = std::fs::read_to_string(dir.path().join("first/timeseries.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.path().join("again/timeseries.csv")).unwrap();
+    assert_eq!(a.lines().count(), 1 + 141, "a header and 7 s at 0.05 s");
+    assert_eq!(a, b, "the re-run differs");
+}
