@@ -248,7 +248,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let mut writer = TimeSeriesWriter::new(sc.params.powertrain, BufWriter::new(file))
             .map_err(|e| CliError::Input(e.to_string()))?;
         let mut rows = Vec::new();
-        let total_rows = (sc.run.duration_s / sc.run.output_interval_s).round() as usize + 1;
+        let total_rows = (sc.run.duration_s / sc.run.output_interval_s).ceil() as usize + 1;
         let stride = total_rows.div_ceil(20_000).max(1);
         let mut n_rows = 0usize;
         let mut last_row = None;

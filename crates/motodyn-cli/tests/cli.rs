@@ -989,3 +989,36 @@ fn parameters_toml_reproduces_the_run_exactly() {
     assert_eq!(a.lines().count(), 1 + 141, "a header and 7 s at 0.05 s");
     assert_eq!(a, b, "the re-run differs");
 }
+
+#[test]
+fn rows_fall_on_the_stated_interval() {
+    // 1 s at 0.3 s: rows at 0, 0.3, 0.6, 0.9 and the end — not every 1/3 s (issue 11 item 10)
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-em",
+            "--duration",
+            "1",
+            "--set",
+            "run.output_interval_s=0.3",
+            "--no-plots",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.path().join("o/timeseries.csv")).unwrap();
+    let times: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(times, ["0", "0.3", "0.6", "0.9", "1"]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["output_interval_s"].as_f64(), Some(0.3));
+}

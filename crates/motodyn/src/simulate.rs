@@ -572,6 +572,19 @@ pub fn drive(
     }
 }
 
+/// Output time `k·dt`, snapped to the nanosecond grid when it is within rounding of it, so
+/// that 3 × 0.3 s is written as 0.9 s and not 0.8999999999999999 s.
+#[inline]
+fn grid_time(k: u64, dt: f64) -> f64 {
+    let t = k as f64 * dt;
+    let snapped = (t * 1e9).round() / 1e9;
+    if (snapped - t).abs() <= 4.0 * f64::EPSILON * t {
+        snapped
+    } else {
+        t
+    }
+}
+
 /// Run `vehicle` and stream every output row to `sink`; returns the summary.
 /// On failure the rows already streamed stay valid and the summary says `complete = false`.
 pub fn simulate_streaming<F: FnMut(&Sample)>(
@@ -593,8 +606,12 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     mut sink: F,
 ) -> Result<Summary, Box<(SimError, Summary)>> {
     let y0 = vehicle.initial_state();
-    let n_out = (opts.duration_s / opts.output_interval_s).round().max(1.0) as u64;
-    let dt = opts.duration_s / n_out as f64;
+    // rows at k·interval, and one at the end if the duration is not a whole number of
+    // intervals (1 s at 0.3 s: 0, 0.3, 0.6, 0.9, 1.0)
+    let n_out = (opts.duration_s / opts.output_interval_s - 1e-9)
+        .ceil()
+        .max(1.0) as u64;
+    let dt = opts.output_interval_s;
     let mut builder = SummaryBuilder::default();
     let mode0 = vehicle.initial_mode(0.0, &y0);
     let first = sample(vehicle, 0.0, &y0, &mode0);
@@ -614,7 +631,7 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
             let tk = if k == n_out {
                 opts.duration_s
             } else {
-                k as f64 * dt
+                grid_time(k, dt)
             };
             if tk > t1 + 1e-12 * t1.max(1.0) {
                 break;
