@@ -1022,3 +1022,41 @@ fn rows_fall_on_the_stated_interval() {
             .unwrap();
     assert_eq!(json["output_interval_s"].as_f64(), Some(0.3));
 }
+
+#[test]
+fn a_run_whose_ledger_overflows_is_not_a_success() {
+    // ½·J·ω² with J = 1e308 overflows: the run is a failure (exit 1, "complete": false)
+    let dir = tempfile::tempdir().unwrap();
+    for key in [
+        "engine.inertia_kg_m2=1e308",
+        "tire.wheel_inertia_kg_m2=1e308",
+    ] {
+        let out = key.split('.').next().unwrap();
+        let o = motodyn(
+            &[
+                "run",
+                "--preset",
+                "paper-icem",
+                "--duration",
+                "1",
+                "--no-plots",
+                "--set",
+                key,
+                "--out",
+                out,
+            ],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(1), "{key}: {}", text(&o));
+        assert!(
+            text(&o).contains("energy ledger is not finite"),
+            "{}",
+            text(&o)
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["complete"], false, "{key}");
+    }
+}

@@ -83,6 +83,10 @@ pub enum SimError {
     /// Events kept occurring without time advancing (a mode that cannot settle).
     #[error("{count} events at t = {time_s} s without time advancing (the model chatters between modes)")]
     EventLoop { time_s: f64, count: usize },
+    /// The energy ledger is not finite (a parameter so large that an energy overflows), so
+    /// the run cannot be checked and is not reported as a success.
+    #[error("the energy ledger is not finite at t = {time_s} s ({what}); a parameter is too large for the energies to be represented")]
+    LedgerNotFinite { time_s: f64, what: String },
 }
 
 impl SimError {
@@ -93,7 +97,8 @@ impl SimError {
             | SimError::NonFinite { time_s }
             | SimError::TooManySteps { time_s, .. }
             | SimError::Singular { time_s }
-            | SimError::EventLoop { time_s, .. } => time_s,
+            | SimError::EventLoop { time_s, .. }
+            | SimError::LedgerNotFinite { time_s, .. } => time_s,
         }
     }
 }

@@ -648,8 +648,33 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
         }
         go_on
     });
+    let t_last = builder.last.map_or(0.0, |s| s.t);
     match res {
-        Ok(end) => Ok(builder.finish(opts.duration_s, go_on, end.stats)),
+        Ok(end) => {
+            let summary = builder.finish(opts.duration_s, go_on, end.stats);
+            let e = &summary.energy;
+            let bad = [
+                ("source", e.source_j),
+                ("stored-energy change", e.stored_change_j),
+                ("balance residual", e.residual_j),
+            ]
+            .into_iter()
+            .find(|(_, v)| !v.is_finite());
+            match bad {
+                None => Ok(summary),
+                Some((what, v)) => {
+                    let mut s = summary;
+                    s.complete = false;
+                    Err(Box::new((
+                        SimError::LedgerNotFinite {
+                            time_s: t_last,
+                            what: format!("{what} = {v}"),
+                        },
+                        s,
+                    )))
+                }
+            }
+        }
         Err(f) => Err(Box::new((
             f.error,
             builder.finish(opts.duration_s, false, f.stats),
