@@ -1060,3 +1060,38 @@ fn a_run_whose_ledger_overflows_is_not_a_success() {
         assert_eq!(json["complete"], false, "{key}");
     }
 }
+
+#[test]
+fn a_slip_that_did_not_settle_is_reported_as_not_settled() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = |args: &[&str], out: &str| -> serde_json::Value {
+        let o = motodyn(&[args, &["--no-plots", "--out", out]].concat(), dir.path());
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", text(&o));
+        serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap()
+    };
+    // dry: both slips settle within the run
+    let dry = summary(
+        &["run", "--preset", "paper-icem", "--surface", "dry"],
+        "dry",
+    );
+    assert!(
+        dry["slip_settle_time_front_s"]
+            .as_f64()
+            .is_some_and(|t| t < 10.0),
+        "{dry}"
+    );
+    // ice: the wheels spin to the end (the slip is still moving in the last 10 % of the run)
+    let ice = summary(&["run", "--preset", "paper-em", "--surface", "ice"], "ice");
+    assert!(ice["slip_settle_time_front_s"].is_null(), "{ice}");
+    // an aborted run has settled nothing
+    let cut = summary(
+        &["run", "--preset", "paper-icem", "--set", "run.max_steps=20"],
+        "cut",
+    );
+    assert_eq!(cut["complete"], false);
+    assert!(cut["slip_settle_time_front_s"].is_null(), "{cut}");
+    assert!(cut["slip_settle_time_rear_s"].is_null(), "{cut}");
+}

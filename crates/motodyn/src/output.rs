@@ -404,13 +404,14 @@ pub fn summary_table(s: &Summary) -> String {
             s.peak_slip_front, s.peak_slip_front_time_s, s.peak_slip_rear, s.peak_slip_rear_time_s
         ),
     );
-    line(
-        "slip settles front / rear",
+    line("slip settles front / rear", {
+        let show = |t: Option<f64>| t.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
         format!(
-            "{:.2} s / {:.2} s",
-            s.slip_settle_time_front_s, s.slip_settle_time_rear_s
-        ),
-    );
+            "{} / {}",
+            show(s.slip_settle_time_front_s),
+            show(s.slip_settle_time_rear_s)
+        )
+    });
     line("energy drawn", format!("{:.1} kJ", s.energy_drawn_j / 1e3));
     line(
         "energy balance residual",

@@ -180,10 +180,12 @@ pub struct Summary {
     pub peak_slip_front_time_s: f64,
     /// When the rear peak occurs, s.
     pub peak_slip_rear_time_s: f64,
-    /// Time after which the front slip stays within 2 % of its final value, s.
-    pub slip_settle_time_front_s: f64,
+    /// Time after which the front slip stays within 2 % of its final value, s; `None` (null
+    /// in JSON) when it did not settle: the run is incomplete, or the slip was in its band
+    /// only for the last 10 % of the run (too short to call it settled).
+    pub slip_settle_time_front_s: Option<f64>,
     /// Same for the rear, s.
-    pub slip_settle_time_rear_s: f64,
+    pub slip_settle_time_rear_s: Option<f64>,
     /// Energy drawn from the source, J.
     pub energy_drawn_j: f64,
     /// Energy balance.
@@ -312,6 +314,14 @@ impl SettleHistory {
         self.last_t = t;
     }
 
+    /// [`SettleHistory::settle_time`] when the run is complete and the slip then stays in its
+    /// band for at least the last 10 % of the run; otherwise not settled.
+    fn settled(&self, w: usize, complete: bool) -> Option<f64> {
+        let first = self.first_t?;
+        let t = self.settle_time(w);
+        (complete && t <= first + 0.9 * (self.last_t - first)).then_some(t)
+    }
+
     /// The time the slip of wheel `w` (0 front, 1 rear) settles: after the last row outside
     /// 2 % of its final value (the first row's time if it never leaves the band).
     fn settle_time(&self, w: usize) -> f64 {
@@ -419,8 +429,8 @@ impl SummaryBuilder {
             peak_slip_rear: self.peak_r.0,
             peak_slip_front_time_s: self.peak_f.1,
             peak_slip_rear_time_s: self.peak_r.1,
-            slip_settle_time_front_s: self.slips.settle_time(0),
-            slip_settle_time_rear_s: self.slips.settle_time(1),
+            slip_settle_time_front_s: self.slips.settled(0, complete),
+            slip_settle_time_rear_s: self.slips.settled(1, complete),
             energy_drawn_j: e0,
             energy,
             lift_off: self.lift,

@@ -74,7 +74,7 @@ pub struct SurfaceMetric {
     /// Settled rear slip.
     pub slip_rear: f64,
     /// When the slips settle (2 % band), s (the later of the two).
-    pub settled_at_s: f64,
+    pub settled_at_s: Option<f64>,
 }
 
 /// A sensitivity or consistency finding, with the numbers behind it.
@@ -223,7 +223,8 @@ pub fn reproduce() -> Reproduction {
                 slip_rear: sum.final_slip_rear,
                 settled_at_s: sum
                     .slip_settle_time_front_s
-                    .max(sum.slip_settle_time_rear_s),
+                    .zip(sum.slip_settle_time_rear_s)
+                    .map(|(f, r)| f.max(r)),
             });
         }
     }
@@ -601,8 +602,14 @@ impl Reproduction {
         );
         for s in &self.surfaces {
             m.push_str(&format!(
-                "| {} | {} | {:.2} | {:.4} | {:.4} | {:.2} |\n",
-                s.preset, s.surface, s.speed_km_per_h, s.slip_front, s.slip_rear, s.settled_at_s
+                "| {} | {} | {:.2} | {:.4} | {:.4} | {} |\n",
+                s.preset,
+                s.surface,
+                s.speed_km_per_h,
+                s.slip_front,
+                s.slip_rear,
+                s.settled_at_s
+                    .map_or("not settled".into(), |t| format!("{t:.2}"))
             ));
         }
         m.push_str(
