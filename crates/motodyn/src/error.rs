@@ -143,6 +143,17 @@ impl Check {
         self.errors.push(ParamError::new(key, value, expected));
     }
 
+    /// Record a problem between two keys: both are named with their values, so the message
+    /// shows the one the user changed whichever it was.
+    pub fn fail_pair(&mut self, a: (&str, f64), b: (&str, f64), expected: &str) {
+        let (ka, kb) = (self.key(a.0), self.key(b.0));
+        self.errors.push(ParamError::new(
+            ka,
+            format!("{} and {kb} = {}", num(a.1), num(b.1)),
+            expected,
+        ));
+    }
+
     /// Finite and > 0.
     pub fn positive(&mut self, name: &str, v: f64) {
         if !(v.is_finite() && v > 0.0) {

@@ -49,10 +49,10 @@ impl RunOptions {
             && self.output_interval_s > 0.0
             && self.duration_s / self.output_interval_s > 1e8
         {
-            c.fail(
-                "output_interval_s",
-                self.output_interval_s,
-                "an interval giving at most 1e8 output rows (duration_s / output_interval_s)",
+            c.fail_pair(
+                ("duration_s", self.duration_s),
+                ("output_interval_s", self.output_interval_s),
+                "at most 1e8 output rows (duration_s / output_interval_s)",
             );
         }
         c.within("rtol", self.rtol, RTOL_RANGE.0, RTOL_RANGE.1);

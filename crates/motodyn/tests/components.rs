@@ -371,12 +371,25 @@ fn parameter_checks_name_the_key() {
     let errs = b.check("body").errors;
     let keys: Vec<&str> = errs.iter().map(|e| e.key.as_str()).collect();
     assert!(keys.contains(&"body.mass_kg"), "{keys:?}");
-    assert!(keys.contains(&"body.cg_to_rear_axle_m"), "{keys:?}");
+    // a constraint between two keys names both, with both values
+    let wheelbase = errs
+        .iter()
+        .find(|e| e.expected.contains("wheelbase"))
+        .unwrap();
+    assert_eq!(wheelbase.key, "body.cg_to_front_axle_m");
+    assert!(
+        wheelbase.value.contains("body.cg_to_rear_axle_m = 1"),
+        "{wheelbase}"
+    );
     let p = PwmParams {
         min_reference_voltage_v: 72.0,
         max_reference_voltage_v: 10.0,
     };
-    assert_eq!(p.check("pwm").errors[0].key, "pwm.max_reference_voltage_v");
+    let e = &p.check("pwm").errors[0];
+    assert_eq!(
+        e.to_string(),
+        "pwm.min_reference_voltage_v = 72 and pwm.max_reference_voltage_v = 10: expected min_reference_voltage_v < max_reference_voltage_v"
+    );
     let mut c = TorqueConverterParams::default();
     c.speed_ratio[3] = 0.55;
     assert_eq!(

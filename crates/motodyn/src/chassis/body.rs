@@ -76,9 +76,9 @@ impl BodyParams {
                 );
             }
             if self.cg_to_front_axle_m + self.cg_to_rear_axle_m <= 0.0 {
-                c.fail(
-                    "cg_to_rear_axle_m",
-                    self.cg_to_rear_axle_m,
+                c.fail_pair(
+                    ("cg_to_front_axle_m", self.cg_to_front_axle_m),
+                    ("cg_to_rear_axle_m", self.cg_to_rear_axle_m),
                     "a wheelbase cg_to_front_axle_m + cg_to_rear_axle_m > 0",
                 );
             }

@@ -89,10 +89,10 @@ impl EngineParams {
             && self.stall_speed_rpm.is_finite()
             && self.max_speed_rpm <= self.stall_speed_rpm
         {
-            c.fail(
-                "max_speed_rpm",
-                self.max_speed_rpm,
-                "a speed above stall_speed_rpm",
+            c.fail_pair(
+                ("stall_speed_rpm", self.stall_speed_rpm),
+                ("max_speed_rpm", self.max_speed_rpm),
+                "stall_speed_rpm < max_speed_rpm",
             );
         }
         let [p1, p2, p3] = self.coefficients();

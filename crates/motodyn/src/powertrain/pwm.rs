@@ -33,13 +33,10 @@ impl PwmParams {
             && self.min_reference_voltage_v.is_finite()
             && self.max_reference_voltage_v <= self.min_reference_voltage_v
         {
-            c.fail(
-                "max_reference_voltage_v",
-                self.max_reference_voltage_v,
-                &format!(
-                    "a voltage above min_reference_voltage_v ({})",
-                    self.min_reference_voltage_v
-                ),
+            c.fail_pair(
+                ("min_reference_voltage_v", self.min_reference_voltage_v),
+                ("max_reference_voltage_v", self.max_reference_voltage_v),
+                "min_reference_voltage_v < max_reference_voltage_v",
             );
         }
         c
