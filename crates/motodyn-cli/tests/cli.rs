@@ -630,7 +630,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 37, "rows of docs/errors.md");
+    assert_eq!(n, 38, "rows of docs/errors.md");
 }
 
 #[test]

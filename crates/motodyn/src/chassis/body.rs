@@ -64,14 +64,14 @@ impl BodyParams {
             if self.cg_to_front_axle_m < 0.0 {
                 c.fail(
                     "cg_to_front_axle_m",
-                    self.cg_to_front_axle_m,
+                    crate::error::num(self.cg_to_front_axle_m),
                     "a number >= 0 (CG behind the front axle)",
                 );
             }
             if self.cg_to_rear_axle_m < 0.0 {
                 c.fail(
                     "cg_to_rear_axle_m",
-                    self.cg_to_rear_axle_m,
+                    crate::error::num(self.cg_to_rear_axle_m),
                     "a number >= 0 (CG ahead of the rear axle)",
                 );
             }

@@ -49,7 +49,7 @@ impl BatteryParams {
         {
             c.fail(
                 "second_point_soc",
-                self.second_point_soc,
+                crate::error::num(self.second_point_soc),
                 "a number in (0, 1)",
             );
         } else if self.nominal_voltage_v.is_finite() && self.nominal_voltage_v > 0.0 {
@@ -58,10 +58,11 @@ impl BatteryParams {
             if !(v1.is_finite() && v1 > lo && v1 < self.nominal_voltage_v) {
                 c.fail(
                     "second_point_voltage_v",
-                    v1,
+                    crate::error::num(v1),
                     &format!(
-                        "a voltage in ({lo}, {}) (between V0*x1 and V0, so that 0 < beta < 1)",
-                        self.nominal_voltage_v
+                        "a voltage in ({}, {}) (between V0*x1 and V0, so that 0 < beta < 1)",
+                        crate::error::num(lo),
+                        crate::error::num(self.nominal_voltage_v)
                     ),
                 );
             }

@@ -75,7 +75,11 @@ impl TorqueConverterParams {
         }
         for (i, &r) in self.speed_ratio.iter().enumerate() {
             if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
-                c.fail(&format!("speed_ratio[{i}]"), r, "a number in [0, 1]");
+                c.fail(
+                    &format!("speed_ratio[{i}]"),
+                    crate::error::num(r),
+                    "a number in [0, 1]",
+                );
             }
         }
         for i in 1..n {
@@ -89,7 +93,11 @@ impl TorqueConverterParams {
         }
         for (i, &r) in self.torque_ratio.iter().enumerate() {
             if !(r.is_finite() && r > 0.0) {
-                c.fail(&format!("torque_ratio[{i}]"), r, "a finite number > 0");
+                c.fail(
+                    &format!("torque_ratio[{i}]"),
+                    crate::error::num(r),
+                    "a finite number > 0",
+                );
             }
         }
         for (i, &k) in self.capacity_factor.iter().enumerate() {

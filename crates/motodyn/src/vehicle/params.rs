@@ -139,7 +139,11 @@ impl ModelParams {
     pub fn check(&self) -> Check {
         let mut c = Check::new("");
         if !(self.throttle.is_finite() && (0.0..=1.0).contains(&self.throttle)) {
-            c.fail("throttle", self.throttle, "a number in [0, 1]");
+            c.fail(
+                "throttle",
+                crate::error::num(self.throttle),
+                "a number in [0, 1]",
+            );
         }
         c.absorb(self.surface.check("surface"));
         match self.powertrain {
