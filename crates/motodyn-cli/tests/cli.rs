@@ -630,7 +630,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 38, "rows of docs/errors.md");
+    assert_eq!(n, 39, "rows of docs/errors.md");
 }
 
 #[test]
@@ -1094,4 +1094,28 @@ fn a_slip_that_did_not_settle_is_reported_as_not_settled() {
     assert_eq!(cut["complete"], false);
     assert!(cut["slip_settle_time_front_s"].is_null(), "{cut}");
     assert!(cut["slip_settle_time_rear_s"].is_null(), "{cut}");
+}
+
+#[test]
+fn an_integral_float_is_accepted_for_an_integer_key() {
+    // the documented range of run.max_steps is [1, 1e9]: `1e3` is 1000 (issue 11 item 22)
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-em",
+            "--duration",
+            "0.5",
+            "--no-plots",
+            "--set",
+            "run.max_steps=1e3",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let params = std::fs::read_to_string(dir.path().join("o/parameters.toml")).unwrap();
+    assert!(params.contains("max_steps = 1000\n"), "{params}");
 }

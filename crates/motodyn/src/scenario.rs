@@ -181,6 +181,12 @@ fn check_tree(
             (Value::Float(_), Value::Integer(i)) => *v = Value::Float(*i as f64),
             (Value::Float(_), Value::Float(_)) => {}
             (Value::Integer(_), Value::Integer(i)) if *i >= 0 && *i <= u32::MAX as i64 => {}
+            // an integral number written as a float (`1e3`, `5000.0`) is that integer
+            (Value::Integer(_), Value::Float(f))
+                if f.is_finite() && f.fract() == 0.0 && *f >= 0.0 && *f <= u32::MAX as f64 =>
+            {
+                *v = Value::Integer(*f as i64)
+            }
             (Value::Integer(_), other) => {
                 errors.push(err(&key, show(other), "a non-negative integer"))
             }
