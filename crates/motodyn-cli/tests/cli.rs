@@ -922,8 +922,7 @@ fn concurrent_writers_leave_one_whole_result() {
                 .map(|v| v.trim().parse().unwrap())
         })
         .expect("mass in parameters.toml");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let in_dir = summary(&out);
     // the same mass alone gives the same final speed as the summary in the directory
     let alone = motodyn(
         &args(mass, "alone")
@@ -933,12 +932,9 @@ fn concurrent_writers_leave_one_whole_result() {
         dir.path(),
     );
     assert!(alone.status.success(), "{}", text(&alone));
-    let solo: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.path().join("alone/summary.json")).unwrap(),
-    )
-    .unwrap();
+    let solo = summary(&dir.path().join("alone"));
     assert_eq!(
-        summary["final_speed_km_per_h"], solo["final_speed_km_per_h"],
+        in_dir["final_speed_km_per_h"], solo["final_speed_km_per_h"],
         "mass {mass}"
     );
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
@@ -1017,9 +1013,7 @@ fn rows_fall_on_the_stated_interval() {
         .map(|l| l.split(',').next().unwrap())
         .collect();
     assert_eq!(times, ["0", "0.3", "0.6", "0.9", "1"]);
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/summary.json")).unwrap())
-            .unwrap();
+    let json = summary(&dir.path().join("o"));
     assert_eq!(json["output_interval_s"].as_f64(), Some(0.3));
 }
 
@@ -1053,10 +1047,7 @@ fn a_run_whose_ledger_overflows_is_not_a_success() {
             "{}",
             text(&o)
         );
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+        let json = summary(&dir.path().join(out));
         assert_eq!(json["complete"], false, "{key}");
     }
 }
@@ -1064,16 +1055,13 @@ fn a_run_whose_ledger_overflows_is_not_a_success() {
 #[test]
 fn a_slip_that_did_not_settle_is_reported_as_not_settled() {
     let dir = tempfile::tempdir().unwrap();
-    let summary = |args: &[&str], out: &str| -> serde_json::Value {
+    let run = |args: &[&str], out: &str| -> serde_json::Value {
         let o = motodyn(&[args, &["--no-plots", "--out", out]].concat(), dir.path());
         assert!(o.status.code().is_some_and(|c| c <= 1), "{}", text(&o));
-        serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap(),
-        )
-        .unwrap()
+        summary(&dir.path().join(out))
     };
     // dry: both slips settle within the run
-    let dry = summary(
+    let dry = run(
         &["run", "--preset", "paper-icem", "--surface", "dry"],
         "dry",
     );
@@ -1084,10 +1072,10 @@ fn a_slip_that_did_not_settle_is_reported_as_not_settled() {
         "{dry}"
     );
     // ice: the wheels spin to the end (the slip is still moving in the last 10 % of the run)
-    let ice = summary(&["run", "--preset", "paper-em", "--surface", "ice"], "ice");
+    let ice = run(&["run", "--preset", "paper-em", "--surface", "ice"], "ice");
     assert!(ice["slip_settle_time_front_s"].is_null(), "{ice}");
     // an aborted run has settled nothing
-    let cut = summary(
+    let cut = run(
         &["run", "--preset", "paper-icem", "--set", "run.max_steps=20"],
         "cut",
     );

@@ -454,14 +454,11 @@ impl TraceSampler {
             if t > s.t {
                 break;
             }
+            // times up to the previous row were taken when it came; before (or at) the first
+            // row, the first row's speed
             self.speeds[i] = match &self.prev {
-                // before (or at) the first row: the first row's speed
                 None => m_s_to_km_h(s.obs.vx_m_s),
-                Some(a) if t <= a.t => m_s_to_km_h(a.obs.vx_m_s),
-                Some(a) => {
-                    let w = (t - a.t) / (s.t - a.t);
-                    m_s_to_km_h(a.obs.vx_m_s + w * (s.obs.vx_m_s - a.obs.vx_m_s))
-                }
+                Some(a) => between(a, s, t),
             };
             self.next += 1;
         }
@@ -488,7 +485,11 @@ pub fn speed_at(samples: &[motodyn::simulate::Sample], t: f64) -> f64 {
     if i >= samples.len() {
         return m_s_to_km_h(samples[samples.len() - 1].obs.vx_m_s);
     }
-    let (a, b) = (&samples[i - 1], &samples[i]);
+    between(&samples[i - 1], &samples[i], t)
+}
+
+/// Speed (km/h) at `t` between rows `a` and `b` (`a.t < t ≤ b.t`), linearly.
+fn between(a: &motodyn::simulate::Sample, b: &motodyn::simulate::Sample, t: f64) -> f64 {
     let w = (t - a.t) / (b.t - a.t);
     m_s_to_km_h(a.obs.vx_m_s + w * (b.obs.vx_m_s - a.obs.vx_m_s))
 }

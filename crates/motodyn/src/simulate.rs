@@ -236,7 +236,6 @@ impl Summary {
     }
 }
 
-/// Builds a [`Summary`] from the stream of samples.
 /// The slip history the settle times need, in bounded memory: blocks of `stride` rows with
 /// the range of each slip, the time after the block and its row count. While a run has at most
 /// [`SettleHistory::CAP`] rows every block is one row and the settle time is exact; beyond,
@@ -270,10 +269,20 @@ impl SettleHistory {
             self.stride = 1;
             self.first_t = Some(t);
         }
-        if let Some(mut b) = self.cur.take() {
-            if b.rows >= self.stride {
+        self.last = k;
+        self.last_t = t;
+        match &mut self.cur {
+            Some(b) if b.rows < self.stride => {
+                for w in 0..2 {
+                    b.lo[w] = b.lo[w].min(k[w]);
+                    b.hi[w] = b.hi[w].max(k[w]);
+                }
+                b.rows += 1;
+                return;
+            }
+            Some(b) => {
                 b.t_next = t;
-                self.blocks.push(b);
+                self.blocks.push(*b);
                 if self.blocks.len() >= Self::CAP {
                     // merge neighbours pairwise, in place (no second buffer)
                     let n = self.blocks.len();
@@ -292,17 +301,8 @@ impl SettleHistory {
                     self.blocks.truncate(n.div_ceil(2));
                     self.stride *= 2;
                 }
-            } else {
-                for w in 0..2 {
-                    b.lo[w] = b.lo[w].min(k[w]);
-                    b.hi[w] = b.hi[w].max(k[w]);
-                }
-                b.rows += 1;
-                self.cur = Some(b);
-                self.last = k;
-                self.last_t = t;
-                return;
             }
+            None => {}
         }
         self.cur = Some(SlipBlock {
             lo: k,
@@ -310,8 +310,6 @@ impl SettleHistory {
             rows: 1,
             t_next: f64::NAN,
         });
-        self.last = k;
-        self.last_t = t;
     }
 
     /// [`SettleHistory::settle_time`] when the run is complete and the slip then stays in its
@@ -331,9 +329,8 @@ impl SettleHistory {
         let fin = self.last[w];
         let band = (0.02 * fin.abs()).max(1e-9);
         let outside = |b: &SlipBlock| b.lo[w] < fin - band || b.hi[w] > fin + band;
-        if let Some(b) = self.cur.as_ref().filter(|b| outside(b)) {
+        if self.cur.as_ref().is_some_and(outside) {
             // the last row itself is inside the band: the block's end is the last row's time
-            let _ = b;
             return self.last_t;
         }
         self.blocks
@@ -344,6 +341,7 @@ impl SettleHistory {
     }
 }
 
+/// Builds a [`Summary`] from the stream of samples.
 #[derive(Debug, Default)]
 struct SummaryBuilder {
     first: Option<Sample>,

@@ -431,5 +431,8 @@ fn the_step_budget_holds_across_event_restarts() {
     let y0 = v.initial_state();
     let end = drive(&v, 0.0, &y0, 20.0, SolverOptions::default(), |_, _| true).unwrap();
     assert_eq!(end.mode.seg, [400, 400, 400], "{:?}", end.stats);
-    assert!(end.stats.events >= 386, "{:?}", end.stats);
+    // distinct crossing instants, by hand: the CG crosses the 400 boundaries 0.1…40 m; the
+    // front's (1.5…40 m) fall on CG positions 0.1…38.6 m, i.e. on the CG's instants; the
+    // rear's fall on CG positions 1.7…41.6 m, of which 40.1…41.6 m (16) are new: 416
+    assert!(end.stats.events >= 416, "{:?}", end.stats);
 }

@@ -8,7 +8,7 @@
 
 pub mod published;
 
-use published::{PaperCase, Quantity, PRINTED_MOTOR_CONSTANT_V_PER_RPM, PUBLISHED};
+use published::{value as paper, PaperCase, Quantity, PRINTED_MOTOR_CONSTANT_V_PER_RPM, PUBLISHED};
 
 use crate::fit::{FitParam, FitProblem, Target};
 use crate::plot::{self, Curve3Chart, LineChart, PlotError, Row, Series, Series3, Stack, PALETTE};
@@ -130,11 +130,6 @@ fn model_value(c: &Case, quantity: Quantity) -> (f64, Option<f64>) {
         Quantity::PeakSlipFront => (s.peak_slip_front, Some(s.peak_slip_front_time_s)),
         Quantity::PeakSlipRear => (s.peak_slip_rear, Some(s.peak_slip_rear_time_s)),
     }
-}
-
-/// The published value of `case`/`q`.
-fn paper(case: PaperCase, q: Quantity) -> f64 {
-    published::value(case, q)
 }
 
 /// First time the rear slip falls to `level` after the start, by linear interpolation.

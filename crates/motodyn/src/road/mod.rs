@@ -7,12 +7,11 @@ pub mod surface;
 
 pub use route::{Route, Segment};
 
-/// A road grade β: the angle with its sine and cosine, computed once (a segment's grade is
-/// read by every right-hand side). Built from radians with `Grade::from(rad)`.
+/// A road grade β (uphill positive) as the laws use it: its sine and cosine, computed once
+/// (a segment's grade is read by every right-hand side). Built from radians with
+/// `Grade::from(rad)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grade {
-    /// β, rad (uphill positive).
-    pub rad: f64,
     /// sin β.
     pub sin: f64,
     /// cos β.
@@ -23,7 +22,6 @@ impl From<f64> for Grade {
     #[inline]
     fn from(rad: f64) -> Self {
         Self {
-            rad,
             sin: rad.sin(),
             cos: rad.cos(),
         }

@@ -11,16 +11,6 @@ pub struct Lu {
 }
 
 impl Lu {
-    /// Factorise `a` (first n rows/columns used). `None` if singular.
-    pub fn factor(a: [[f64; MAX_DYN]; MAX_DYN], n: usize) -> Option<Self> {
-        let mut lu = Self {
-            n,
-            a,
-            piv: [0; MAX_DYN],
-        };
-        lu.refactor(n).then_some(lu)
-    }
-
     /// An empty factorisation whose matrix [`Lu::matrix_mut`] fills before
     /// [`Lu::refactor`] (no copy of the matrix per step).
     pub fn zeroed() -> Self {

@@ -120,10 +120,11 @@ impl Driveline {
                 let dw = wg - wd;
                 let td = self.damper.torque(dw);
                 let t_in = self.gear.input_torque(td, wg);
+                let (tf, tr) = self.final_drive.axle_torques(td);
                 DrivelineResponse {
                     prime_accel: (prime_torque - t_in) / self.prime_inertia_kg_m2,
-                    front_accel: (self.final_drive.axle_torques(td).0 - self.n * load_f) / n_jw,
-                    rear_accel: (self.final_drive.axle_torques(td).1 - self.n * load_r) / n_jw,
+                    front_accel: (tf - self.n * load_f) / n_jw,
+                    rear_accel: (tr - self.n * load_r) / n_jw,
                     gear_input_torque_n_m: t_in,
                     final_drive_torque_n_m: td,
                     damper_torque_n_m: td,
@@ -198,10 +199,11 @@ impl Driveline {
         };
         // the final drive carries −TD (gear side free): T_fd + TD = 0
         let t_fd = -td;
+        let (tf, tr) = self.final_drive.axle_torques(t_fd);
         DrivelineResponse {
             prime_accel: prime_torque / self.prime_inertia_kg_m2,
-            front_accel: (self.final_drive.axle_torques(t_fd).0 - self.n * load_f) / n_jw,
-            rear_accel: (self.final_drive.axle_torques(t_fd).1 - self.n * load_r) / n_jw,
+            front_accel: (tf - self.n * load_f) / n_jw,
+            rear_accel: (tr - self.n * load_r) / n_jw,
             gear_input_torque_n_m: 0.0,
             final_drive_torque_n_m: t_fd,
             damper_torque_n_m: td,

@@ -438,24 +438,39 @@ impl Vehicle {
     /// The mode at the start of a run at `(t, y)`: first phase, the segments under each
     /// point, the lift-off the loads give.
     pub fn initial_mode(&self, t: f64, y: &[f64]) -> Mode {
-        let x = y[self.idx.x];
-        let b = &self.body;
         let mode = Mode {
             lift: LiftOff::None,
-            seg: [
-                self.route.index_at(x + b.a_m),
-                self.route.index_at(x),
-                self.route.index_at(x - b.b_m),
-            ],
+            seg: [0; 3],
             phase: 0,
             phase_start_s: t,
         };
         self.settle(mode, t, y)
     }
 
-    /// Make the lift-off mode consistent with the loads at `(t, y)` (after a start or any
-    /// other transition; at most a switch each way).
-    pub fn settle(&self, mut mode: Mode, t: f64, y: &[f64]) -> Mode {
+    /// Positions along the route of the front contact, the CG and the rear contact for the
+    /// CG at `x` (`docs/model.md` §4).
+    #[inline]
+    fn points(&self, x: f64) -> [f64; 3] {
+        [x + self.body.a_m, x, x - self.body.b_m]
+    }
+
+    /// Make the mode consistent with the state at `(t, y)` after a start or any transition:
+    /// each point on the segment under it, and the lift-off mode the loads give (at most a
+    /// switch each way). Every event function is then ≤ 0, so none that already crossed
+    /// (two crossings coinciding to rounding) is lost at the restart.
+    pub fn settle(&self, mode: Mode, t: f64, y: &[f64]) -> Mode {
+        self.settle_keeping(mode, t, y, None)
+    }
+
+    /// [`Vehicle::settle`], except that point `keep` keeps the segment its route event gave
+    /// it (its position may sit a rounding error short of the boundary after the cut, which
+    /// would count the crossing twice).
+    fn settle_keeping(&self, mut mode: Mode, t: f64, y: &[f64], keep: Option<usize>) -> Mode {
+        for (k, p) in self.points(y[self.idx.x]).into_iter().enumerate() {
+            if keep != Some(k) {
+                mode.seg[k] = self.route.index_at(p);
+            }
+        }
         for _ in 0..3 {
             let (c, _) = self.contact_at(t, y, &mode);
             let g = self.body.lift_event(mode.lift, &c.lt, self.grade(&mode));
@@ -463,11 +478,7 @@ impl Vehicle {
                 break;
             }
             mode.lift = match mode.lift {
-                LiftOff::None => match Body::lift_from_loads(&c.lt) {
-                    LiftOff::None if c.lt.resultant_n >= 0.0 => LiftOff::Front,
-                    LiftOff::None => LiftOff::Rear,
-                    l => l,
-                },
+                LiftOff::None => lifting_wheel(&c.lt),
                 _ => LiftOff::None,
             };
         }
@@ -583,13 +594,16 @@ impl Vehicle {
         let n = self.body.n;
         // derivatives go straight into `dy` when it is asked for
         let has_dy = dy.is_some();
-        let mut scratch = [0.0; MAX_STATES];
+        let mut scratch;
         let d: &mut [f64] = match dy {
             Some(dy) => {
                 dy.fill(0.0);
                 dy
             }
-            None => &mut scratch[..ix.dim],
+            None => {
+                scratch = [0.0; MAX_STATES];
+                &mut scratch[..ix.dim]
+            }
         };
         let omega_p_rigid = dl.rigid_prime_speed(wf, wr);
         let omega_p = match ix.prime {
@@ -738,7 +752,7 @@ impl Vehicle {
     ) {
         let x = y[self.idx.x];
         let b = &self.body;
-        for (k, p) in [x + b.a_m, x, x - b.b_m].into_iter().enumerate() {
+        for (k, p) in self.points(x).into_iter().enumerate() {
             let i = mode.seg[k];
             let next = self.route.next_start(i);
             g[event::ROUTE + 2 * k] = if next.is_finite() { p - next } else { -1.0 };
@@ -834,28 +848,12 @@ impl Vehicle {
                 } else {
                     m.seg[k] -= 1;
                 }
-                // the other points on the segment under them: two crossings that coincide to
-                // rounding (points a whole number of segment lengths apart) would otherwise
-                // leave the second one's event function already positive at the restart,
-                // never to rise through zero again. The point that fired keeps the
-                // transition's segment (its position may sit a rounding error short of the
-                // boundary after the cut, which would count the crossing twice).
-                let x = y[self.idx.x];
-                let b = &self.body;
-                for (j, p) in [x + b.a_m, x, x - b.b_m].into_iter().enumerate() {
-                    if j != k {
-                        m.seg[j] = self.route.index_at(p);
-                    }
-                }
+                return Transition::Continue(self.settle_keeping(m, t, y, Some(k)));
             }
             event::LIFT => {
                 let (c, _) = self.contact_at(t, y, &mode);
                 m.lift = match mode.lift {
-                    LiftOff::None => match Body::lift_from_loads(&c.lt) {
-                        LiftOff::None if c.lt.resultant_n >= 0.0 => LiftOff::Front,
-                        LiftOff::None => LiftOff::Rear,
-                        l => l,
-                    },
+                    LiftOff::None => lifting_wheel(&c.lt),
                     up => {
                         self.touch_down(up, t, y, &mode);
                         LiftOff::None
@@ -866,6 +864,16 @@ impl Vehicle {
             _ => return Transition::Terminate,
         }
         Transition::Continue(self.settle(m, t, y))
+    }
+}
+
+/// Which wheel lifts when both were down: the one whose load the both-wheels solution makes
+/// negative, else the one the sign of the resultant unloads (`docs/model.md` §11).
+fn lifting_wheel(lt: &crate::chassis::body::LoadTransfer) -> LiftOff {
+    match Body::lift_from_loads(lt) {
+        LiftOff::None if lt.resultant_n >= 0.0 => LiftOff::Front,
+        LiftOff::None => LiftOff::Rear,
+        l => l,
     }
 }
 
