@@ -39,6 +39,8 @@ enum Command {
     },
     /// List the built-in presets and surfaces.
     Presets,
+    /// Print the JSON Schema of scenario files (for editors: `motodyn schema > motodyn.schema.json`).
+    Schema,
     /// Run the study's four cases and write the reproduction report with Figures 2–5.
     Reproduce(study::ReproduceArgs),
     /// Suitable speeds per surface: paper metric, stopping distances with and without ABS,
@@ -81,6 +83,18 @@ fn main() -> ExitCode {
         Command::Fit(a) => study::fit_cmd(&a),
         Command::Advise(a) => study::advise_cmd(&a),
         Command::Sweep(a) => sweep::sweep_cmd(&a),
+        Command::Schema => {
+            let schema = motodyn::scenario::schema::json_schema();
+            match serde_json::to_string_pretty(&schema) {
+                Ok(text) => {
+                    println!("{text}");
+                    Ok(())
+                }
+                Err(e) => Err(CliError::Input(format!(
+                    "the schema does not serialise: {e}"
+                ))),
+            }
+        }
         Command::Presets => {
             for (name, desc) in motodyn::presets::list() {
                 println!("{name:<12} {desc}");

@@ -8,7 +8,6 @@ use motodyn::error::ParamErrors;
 use motodyn::output::{summary_table, TimeSeriesWriter};
 use motodyn::scenario::{self, Scenario};
 use motodyn::simulate::simulate_streaming_until;
-use motodyn::vehicle::Vehicle;
 use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -84,7 +83,11 @@ fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
                 .find(|(f, k)| *k == e.key && flags_used.contains(f))
                 .map(|(f, _)| format!(" (from {f})"))
                 .unwrap_or_default();
-            format!("{source}: {e}{flag}")
+            // `FILE:LINE:COLUMN: …` for a key written in the file (editors jump to it)
+            match e.at {
+                Some((line, col)) => format!("{source}:{line}:{col}: {}{flag}", e.message()),
+                None => format!("{source}: {}{flag}", e.message()),
+            }
         })
         .join("\n")
 }
@@ -92,13 +95,7 @@ fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
 /// Every parameter of a run and its run options, as a scenario file that reproduces it
 /// exactly (`motodyn run parameters.toml` gives the same rows).
 pub fn parameters_toml(sc: &Scenario) -> Result<String, CliError> {
-    let mut table = match toml::Value::try_from(&sc.params) {
-        Ok(toml::Value::Table(t)) => t,
-        _ => return Err(CliError::Input("parameters do not serialise".into())),
-    };
-    let run = toml::Value::try_from(sc.run).map_err(|e| CliError::Input(e.to_string()))?;
-    table.insert("run".into(), run);
-    let body = toml::to_string(&table).map_err(|e| CliError::Input(e.to_string()))?;
+    let body = toml::to_string(&sc.to_table()).map_err(|e| CliError::Input(e.to_string()))?;
     Ok(format!(
         "# every parameter of this run, with its run options: `motodyn run` on this file\n\
          # reproduces it exactly\nformat = {}\n{body}",
@@ -178,14 +175,18 @@ pub fn validate(path: &Path, set: &[String]) -> Result<(), CliError> {
     let text = read_file(path)?;
     match scenario::parse(&text, set) {
         Ok(s) => {
+            let road = s.road_name();
+            let rider = match &s.sections.rider {
+                Some(r) => format!(", a rider schedule of {} phases", r.phase.len()),
+                None => String::new(),
+            };
             println!(
-                "{}: ok ({} on {}, {} layout, {} s)",
+                "{}: ok ({} on {road}, {} layout{rider}, {} s)",
                 path.display(),
                 match s.params.powertrain {
                     motodyn::vehicle::PowertrainKind::Icem => "ICEM",
                     motodyn::vehicle::PowertrainKind::Em => "EM",
                 },
-                s.params.surface.name,
                 s.params.layout.name(),
                 s.run.duration_s
             );
@@ -218,8 +219,9 @@ fn progress(duration_s: f64) -> ProgressBar {
 
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
     let (sc, label) = load(a)?;
-    let vehicle =
-        Vehicle::new(&sc.params).map_err(|e| CliError::Input(describe(&e, &[], "scenario")))?;
+    let vehicle = sc
+        .vehicle()
+        .map_err(|e| CliError::Input(describe(&e, &[], "scenario")))?;
     if !(a.max_output_mb.is_finite() && a.max_output_mb > 0.0) {
         return Err(CliError::Input(format!(
             "--max-output-mb {}: expected a size in MB > 0",
@@ -306,7 +308,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let mut value = serde_json::json!({
             "scenario": label,
             "powertrain": sc.params.powertrain,
-            "surface": sc.params.surface.name,
+            "surface": sc.road_name(),
             "layout": sc.params.layout.name(),
             "initial_condition": sc.params.initial_condition.name(),
             "rtol": sc.run.rtol,
@@ -333,7 +335,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         }
         println!(
             "{label} on {} ({} layout, {} start), {} s:",
-            sc.params.surface.name,
+            sc.road_name(),
             sc.params.layout.name(),
             sc.params.initial_condition.name(),
             sc.run.duration_s

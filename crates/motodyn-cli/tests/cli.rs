@@ -630,7 +630,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 39, "rows of docs/errors.md");
+    assert_eq!(n, 45, "rows of docs/errors.md");
 }
 
 #[test]
@@ -1106,4 +1106,62 @@ fn an_integral_float_is_accepted_for_an_integer_key() {
     assert!(o.status.success(), "{}", text(&o));
     let params = std::fs::read_to_string(dir.path().join("o/parameters.toml")).unwrap();
     assert!(params.contains("max_steps = 1000\n"), "{params}");
+}
+
+#[test]
+fn schema_prints_the_json_schema_and_validate_locates_every_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(&["schema"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(printed, motodyn::scenario::schema::json_schema());
+    assert_eq!(
+        printed["properties"]["run"]["properties"]["rtol"]["maximum"],
+        0.01
+    );
+    // validate: one `FILE:LINE:COLUMN:` line per problem, all of them
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "format = 2\n[body]\nmass_kg = -1\n[battery]\ncapacity_ah = 5\n[[rider.phase]]\nthrottle = 3\n",
+    )
+    .unwrap();
+    let o = motodyn(&["validate", "bad.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    let t = text(&o);
+    for line in [
+        "bad.toml:3:1: body.mass_kg = -1",
+        "bad.toml:5:1: battery.capacity_ah = 5",
+        "bad.toml:7:1: rider.phase[0].throttle = 3",
+    ] {
+        assert!(t.contains(line), "{line} missing in\n{t}");
+    }
+    assert!(t.contains("3 problems found"), "{t}");
+}
+
+#[test]
+fn a_run_writes_a_parameters_file_of_format_2_that_reruns_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = scenarios_dir().join("throttle-brake-throttle.toml");
+    let o = motodyn(
+        &["run", src.to_str().unwrap(), "--no-plots", "--out", "a"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let params = std::fs::read_to_string(dir.path().join("a/parameters.toml")).unwrap();
+    assert!(
+        params.contains("format = 2") && params.contains("[[rider.phase]]"),
+        "{params}"
+    );
+    assert!(
+        !params.contains("[battery]"),
+        "keys without effect are left out:\n{params}"
+    );
+    let o = motodyn(
+        &["run", "a/parameters.toml", "--no-plots", "--out", "b"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let a = std::fs::read(dir.path().join("a/timeseries.csv")).unwrap();
+    let b = std::fs::read(dir.path().join("b/timeseries.csv")).unwrap();
+    assert!(a == b, "the re-run differs");
 }

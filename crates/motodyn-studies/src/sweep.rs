@@ -16,8 +16,10 @@
 
 use motodyn::error::{ParamError, ParamErrors};
 use motodyn::scenario::{self, FORMAT_VERSION};
+
+/// The format of sweep files (independent of the scenario format of their base).
+pub const SWEEP_FORMAT: i64 = 1;
 use motodyn::simulate::{simulate_streaming, Sample, Summary, SCALAR_FIELDS};
-use motodyn::vehicle::Vehicle;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use toml::{Table, Value};
@@ -172,11 +174,11 @@ impl Sweep {
         })?;
         let mut errors = Vec::new();
         match t.remove("format") {
-            Some(Value::Integer(FORMAT_VERSION)) => {}
+            Some(Value::Integer(SWEEP_FORMAT)) => {}
             other => errors.push(err(
                 "format",
                 other.map_or("missing".into(), |v| value_text(&v)),
-                format!("{FORMAT_VERSION}"),
+                format!("{SWEEP_FORMAT} (the sweep-file format)"),
             )),
         }
         let mut base = format!("format = {FORMAT_VERSION}\npreset = \"paper-icem\"\n");
@@ -317,7 +319,9 @@ impl Sweep {
     /// Run one case, streaming its rows to `sink`.
     pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
         let sc = self.scenario_of(case)?;
-        let v = Vehicle::new(&sc.params).map_err(|e| e.to_string().replace('\n', "; "))?;
+        let v = sc
+            .vehicle()
+            .map_err(|e| e.to_string().replace('\n', "; "))?;
         simulate_streaming(&v, &sc.run, sink).map_err(|b| format!("solver failed: {}", b.0))
     }
 

@@ -8,7 +8,6 @@
 
 use motodyn::scenario;
 use motodyn::simulate::{simulate, RunOptions};
-use motodyn::vehicle::Vehicle;
 use motodyn_studies::sweep::Sweep;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -104,7 +103,7 @@ fn check(input: &[u8]) -> Result<(), String> {
             return;
         };
         if let Ok(sc) = scenario::parse(text, &[]) {
-            let v = Vehicle::new(&sc.params).expect("parse accepted it, so it builds");
+            let v = sc.vehicle().expect("parse accepted it, so it builds");
             let opts = RunOptions {
                 duration_s: sc.run.duration_s.min(0.05),
                 output_interval_s: 0.01,

@@ -5,7 +5,6 @@ use thiserror::Error;
 
 /// One invalid parameter.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("{key} = {value}: expected {expected}")]
 pub struct ParamError {
     /// Dotted key path as used in scenario files, e.g. `body.mass_kg`.
     pub key: String,
@@ -13,6 +12,19 @@ pub struct ParamError {
     pub value: String,
     /// What is accepted.
     pub expected: String,
+    /// Line and column (from 1) of the key in its scenario file, when it is written there
+    /// (not for a preset's value or a `--set`).
+    pub at: Option<(usize, usize)>,
+}
+
+impl std::fmt::Display for ParamError {
+    /// `line 4, column 1: body.mass_kg = -5: expected …` (the location only when known).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some((line, col)) = self.at {
+            write!(f, "line {line}, column {col}: ")?;
+        }
+        f.write_str(&self.message())
+    }
 }
 
 /// Longest value echoed in a message, characters (a 50 MB string is not repeated back).
@@ -40,7 +52,13 @@ impl ParamError {
             key: clip(key.into()),
             value: clip(value.to_string()),
             expected: expected.into(),
+            at: None,
         }
+    }
+
+    /// The problem without its location: `body.mass_kg = -5: expected a finite number > 0`.
+    pub fn message(&self) -> String {
+        format!("{} = {}: expected {}", self.key, self.value, self.expected)
     }
 }
 

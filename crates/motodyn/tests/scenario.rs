@@ -10,7 +10,7 @@ fn messages(text: &str, overrides: &[&str]) -> Vec<String> {
         .expect_err("should fail")
         .0
         .iter()
-        .map(|e| e.to_string())
+        .map(|e| e.message())
         .collect()
 }
 
@@ -64,10 +64,17 @@ fn every_key_round_trips_through_toml() {
 #[test]
 fn every_documented_key_can_be_set() {
     // --set each numeric key to a value inside its range and see it arrive
-    let base = ModelParams::paper_icem();
-    let base_v = toml::Value::try_from(&base).unwrap();
+    const EM: [&str; 5] = ["battery", "pwm", "h_bridge", "motor", "gearbox"];
+    let icem = toml::Value::try_from(ModelParams::paper_icem()).unwrap();
+    let em = toml::Value::try_from(ModelParams::paper_em()).unwrap();
     for key in all_keys() {
-        let mut cur = &base_v;
+        let is_em = EM.iter().any(|s| key.starts_with(&format!("{s}.")));
+        let (preset, base_v) = if is_em {
+            ("paper-em", &em)
+        } else {
+            ("paper-icem", &icem)
+        };
+        let mut cur = base_v;
         for part in key.split('.') {
             cur = match cur.get(part) {
                 Some(v) => v,
@@ -80,7 +87,7 @@ fn every_documented_key_can_be_set() {
         }
         // nudge by 1 % (or to a small positive value from zero), staying in range
         let new = if x == 0.0 { 1e-3 } else { x * 0.99 };
-        let s = from_preset("paper-icem", &[format!("{key}={new:?}")])
+        let s = from_preset(preset, &[format!("{key}={new:?}")])
             .unwrap_or_else(|e| panic!("--set {key}={new}: {e}"));
         let v = toml::Value::try_from(&s.params).unwrap();
         let mut got = &v;
@@ -116,13 +123,13 @@ rtol = 1.0
 "#;
     let m = messages(text, &[]);
     let keys: Vec<&str> = m.iter().map(|s| s.split(' ').next().unwrap()).collect();
-    // names, types and ranges together
+    // names, types and ranges together, in the order of the file
     assert_eq!(
         keys,
         [
             "layout",
-            "body.cg_height_m",
             "body.mass_kg",
+            "body.cg_height_m",
             "tire.rolling_radius_m",
             "run.rtol"
         ],
@@ -151,13 +158,13 @@ rtol = 1.0
 #[test]
 fn format_surface_and_syntax_errors() {
     assert!(messages("[body]\nmass_kg = 1\n", &[])[0].starts_with("format = missing"));
-    assert!(messages("format = 2\n", &[])[0].starts_with("format = 2"));
+    assert!(messages("format = 3\n", &[])[0].starts_with("format = 3"));
     let m = messages("format = 1\nsurface = \"wett\"\n", &[]);
     assert!(m[0].contains("did you mean \"wet\""), "{m:?}");
     let m = messages("format = 1\n[surface]\nname = \"gravel\"\nb = 5\n", &[]);
     assert_eq!(m.len(), 3, "c, d, e missing: {m:?}");
     let m = messages("format = 1\n[body\n", &[]);
-    assert!(m[0].starts_with("(file) = line 2"), "{m:?}");
+    assert!(m[0].starts_with("(file) = line 2, column 6"), "{m:?}");
     let m = messages("format = 1\n", &["body.mass_kg"]);
     assert!(m[0].starts_with("--set"), "{m:?}");
     let m = messages("format = 1\n", &["body.mass_kg=heavy"]);

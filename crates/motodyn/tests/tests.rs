@@ -4,6 +4,7 @@ mod assembly;
 mod braking;
 mod common;
 mod components;
+mod format2;
 mod golden;
 mod properties;
 mod robustness;

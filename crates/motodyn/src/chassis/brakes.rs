@@ -52,6 +52,9 @@ impl BrakeParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AbsParams {
+    /// Whether the motorcycle has ABS on the brakes a rider's schedule applies (`run`); the
+    /// advisor's stops choose with and without ABS themselves.
+    pub enabled: bool,
     /// Target braking slip as a fraction of the surface's peak-friction slip κ*.
     pub target_slip_fraction: f64,
     /// Gain of the slip controller, 1/s.
@@ -63,6 +66,7 @@ pub struct AbsParams {
 impl Default for AbsParams {
     fn default() -> Self {
         Self {
+            enabled: false,
             target_slip_fraction: 0.85,
             gain_per_s: 60.0,
             min_speed_m_s: 1.0,

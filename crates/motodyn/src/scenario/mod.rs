@@ -1,45 +1,82 @@
 //! Scenario files (TOML): a format version, an optional base preset, the model parameters
-//! (units in the key names), the surface by name or by its own B/C/D/E, and the run options.
-//! Overrides `key.path=value` are applied as if written in the file. Every problem of a file
-//! is reported at once, each with its dotted key, the value and what is accepted.
+//! (units in the key names), the surface by name or by its own B/C/D/E, the run options, and
+//! (format 2) the rider's schedule, the route and the tire law. Overrides `key.path=value`
+//! are applied as if written in the file. Every problem of a file is reported at once, each
+//! with its dotted key, the value, what is accepted and the line and column of the key.
+//!
+//! Format 2 also rejects keys that have no effect (another powertrain's section, the power
+//! coefficients of a non-custom engine, the constant throttle under a rider's schedule, …);
+//! format 1 files load as before, those keys ignored.
+
+pub mod schema;
+pub mod sections;
+mod spans;
+
+pub use sections::{Sections, TireLawSpec};
 
 use crate::error::{ParamError, ParamErrors};
 use crate::road::{Surface, SURFACE_NAMES};
 use crate::simulate::RunOptions;
-use crate::vehicle::ModelParams;
+use crate::vehicle::{ModelParams, PowertrainKind, Setup, Vehicle};
 use std::sync::OnceLock;
 use toml::{Table, Value};
 
-/// The scenario format this build reads.
-pub const FORMAT_VERSION: i64 = 1;
+/// The scenario format this build writes (and the newest it reads).
+pub const FORMAT_VERSION: i64 = 2;
+
+/// The formats this build reads.
+pub const FORMATS_READ: [i64; 2] = [1, 2];
 
 /// Preset files shipped in `scenarios/` and embedded in the binary: (name, description, text).
 pub const PRESET_FILES: [(&str, &str, &str); 3] = [
     (
         "paper-icem",
         "the study's ICE motorcycle: 100 kW SI engine, torque converter, gFB 2, open differential to both wheels, 165 kg",
-        include_str!("../../../scenarios/paper-icem.toml"),
+        include_str!("../../../../scenarios/paper-icem.toml"),
     ),
     (
         "paper-em",
         "the study's electric motorcycle: 72 V 60 Ah battery, PWM, H-bridge, traction DC motor, gearbox 10, 80 kg",
-        include_str!("../../../scenarios/paper-em.toml"),
+        include_str!("../../../../scenarios/paper-em.toml"),
     ),
     (
         "scooter-125",
         "a realistic 125 cc automatic scooter (after the Honda PCX125): 9.2 kW, rear drive, 208 kg with rider",
-        include_str!("../../../scenarios/scooter-125.toml"),
+        include_str!("../../../../scenarios/scooter-125.toml"),
     ),
 ];
 
-/// Keys whose values are names from a fixed list.
-const ENUM_KEYS: [(&str, &[&str]); 5] = [
+/// Keys whose values are names from a fixed list (array elements written `[]`).
+pub const ENUM_KEYS: [(&str, &[&str]); 7] = [
     ("powertrain", &["icem", "em"]),
     ("layout", &["differential", "rear", "front"]),
     ("initial_condition", &["paper", "rest"]),
     ("engine.kind", &["spark-ignition", "diesel", "custom"]),
     ("damper.placement", &["series", "ground"]),
+    ("rider.phase[].drive", &["connected", "disconnected"]),
+    ("tire_law.kind", &["surface", "linear-load-sensitivity"]),
 ];
+
+/// `key` with its array indices dropped: `rider.phase[2].drive` → `rider.phase[].drive`.
+pub fn generic_key(key: &str) -> String {
+    let mut out = String::with_capacity(key.len());
+    let mut in_index = false;
+    for ch in key.chars() {
+        match ch {
+            '[' => {
+                in_index = true;
+                out.push('[');
+            }
+            ']' => {
+                in_index = false;
+                out.push(']');
+            }
+            _ if in_index => {}
+            _ => out.push(ch),
+        }
+    }
+    out
+}
 
 /// A parsed, validated scenario.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,13 +87,154 @@ pub struct Scenario {
     pub run: RunOptions,
     /// Base preset, if any.
     pub preset: Option<String>,
+    /// Rider, route and tire law (format 2; the study's when absent).
+    pub sections: Sections,
 }
 
-fn err(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ParamError {
+impl Scenario {
+    /// The vehicle's setup: the rider (the study's full throttle without a schedule), the
+    /// route (the uniform road of `surface` and `body.grade_deg` without one), ABS
+    /// (`abs.enabled`) and the tire law.
+    pub fn setup(&self) -> Setup {
+        Setup {
+            rider: self.sections.rider(self.params.throttle),
+            route: self.sections.route(),
+            abs: self.params.abs.enabled,
+            tire_law: self.sections.tire_law.law(),
+        }
+    }
+
+    /// The road in a few words: the surface's name, or `route dry → wet` (the segments'
+    /// surfaces in order).
+    pub fn road_name(&self) -> String {
+        match &self.sections.route {
+            None => self.params.surface.name.clone(),
+            Some(r) => {
+                let names: Vec<&str> = r.segment.iter().map(|s| s.surface.name.as_str()).collect();
+                format!("route {}", names.join(" → "))
+            }
+        }
+    }
+
+    /// The vehicle this scenario describes.
+    pub fn vehicle(&self) -> Result<Vehicle, ParamErrors> {
+        Vehicle::build(&self.params, self.setup())
+    }
+
+    /// Everything that reproduces this scenario, as one TOML table without the keys that
+    /// have no effect: the parameters, the sections and the run options (`format` and
+    /// `preset` are not included).
+    pub fn to_table(&self) -> Table {
+        let mut t = match Value::try_from(&self.params) {
+            Ok(Value::Table(t)) => t,
+            _ => unreachable!("parameters serialise to a table"),
+        };
+        for (key, _) in ineffective(&self.params, &self.sections) {
+            remove_path(&mut t, key);
+        }
+        for (k, v) in self.sections.to_table() {
+            t.insert(k, v);
+        }
+        if let Ok(v) = Value::try_from(self.run) {
+            t.insert("run".into(), v);
+        }
+        t
+    }
+}
+
+/// Keys that have no effect with these parameters and sections, each with the reason (the
+/// rule of format 2; `to_table` leaves them out).
+pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)> {
+    let mut out = Vec::new();
+    let (other, kind) = match p.powertrain {
+        PowertrainKind::Icem => (
+            &["battery", "pwm", "h_bridge", "motor", "gearbox"][..],
+            "icem",
+        ),
+        PowertrainKind::Em => (&["engine", "torque_converter", "gear"][..], "em"),
+    };
+    for sec in other {
+        out.push((
+            *sec,
+            format!("no [{sec}] with powertrain = \"{kind}\" (it has no effect there)"),
+        ));
+    }
+    if p.powertrain == PowertrainKind::Icem
+        && p.engine.kind != crate::powertrain::engine::EngineKind::Custom
+    {
+        out.push((
+            "engine.power_coefficients",
+            "no power_coefficients unless engine.kind = \"custom\" (the kind fixes them)".into(),
+        ));
+    }
+    if s.rider.is_some() {
+        out.push((
+            "throttle",
+            "no constant throttle with a [[rider.phase]] schedule (each phase sets its own)".into(),
+        ));
+    }
+    if s.route.is_some() {
+        out.push((
+            "surface",
+            "no top-level surface with a [[route.segment]] list (each segment sets its own)".into(),
+        ));
+        out.push((
+            "body.grade_deg",
+            "no body.grade_deg with a [[route.segment]] list (each segment sets grade_percent)"
+                .into(),
+        ));
+    }
+    let brakes = s.rider.as_ref().is_some_and(|r| {
+        r.phase
+            .iter()
+            .any(|ph| ph.brake_front > 0.0 || ph.brake_rear > 0.0)
+    });
+    if p.abs.enabled && !brakes {
+        out.push((
+            "abs.enabled",
+            "abs.enabled = true only with a [[rider.phase]] that brakes (without one nothing is braked; the advisor's stops choose ABS themselves)".into(),
+        ));
+    }
+    out
+}
+
+fn remove_path(t: &mut Table, key: &str) {
+    match key.split_once('.') {
+        None => {
+            t.remove(key);
+        }
+        Some((head, rest)) => {
+            if let Some(Value::Table(sub)) = t.get_mut(head) {
+                remove_path(sub, rest);
+            }
+        }
+    }
+}
+
+/// Dotted leaf keys of `t` (tables descended, arrays kept whole).
+fn written_keys(t: &Table, prefix: &str, out: &mut Vec<(String, String)>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(sub) if key != "surface" => written_keys(sub, &key, out),
+            _ => out.push((key, show(v))),
+        }
+    }
+}
+
+pub(crate) fn err(
+    key: &str,
+    value: impl std::fmt::Display,
+    expected: impl Into<String>,
+) -> ParamError {
     ParamError::new(key, value, expected)
 }
 
-fn show(v: &Value) -> String {
+pub(crate) fn show(v: &Value) -> String {
     match v {
         Value::String(s) => format!("\"{s}\""),
         Value::Table(_) => "a table".to_string(),
@@ -76,7 +254,8 @@ fn type_name(v: &Value) -> &'static str {
     }
 }
 
-/// Every dotted key of a reference table (leaves only).
+/// Every dotted key of a reference table (leaves only; the keys of an array of tables'
+/// elements as `rider.phase[].throttle`).
 fn leaf_keys(t: &Table, prefix: &str, out: &mut Vec<String>) {
     for (k, v) in t {
         let key = if prefix.is_empty() {
@@ -86,6 +265,10 @@ fn leaf_keys(t: &Table, prefix: &str, out: &mut Vec<String>) {
         };
         match v {
             Value::Table(sub) => leaf_keys(sub, &key, out),
+            Value::Array(items) => match items.first() {
+                Some(Value::Table(sub)) => leaf_keys(sub, &format!("{key}[]"), out),
+                _ => out.push(key),
+            },
             _ => out.push(key),
         }
     }
@@ -130,6 +313,7 @@ pub fn reference_table() -> &'static Table {
             "run".into(),
             Value::try_from(RunOptions::default()).expect("options serialise"),
         );
+        sections::reference_entries(&mut t);
         t
     })
 }
@@ -148,7 +332,7 @@ pub fn all_keys() -> &'static [String] {
 /// Check the user's table against the reference: unknown keys, wrong types, enum names.
 /// Integers are turned into floats where a number is expected. Offending entries are removed
 /// (after being reported) so that the rest of the file can still be checked for ranges.
-fn check_tree(
+pub(crate) fn check_tree(
     user: &mut Table,
     reference: &Table,
     prefix: &str,
@@ -180,6 +364,7 @@ fn check_tree(
             (Value::Table(_), other) => errors.push(err(&key, show(other), "a table of keys")),
             (Value::Float(_), Value::Integer(i)) => *v = Value::Float(*i as f64),
             (Value::Float(_), Value::Float(_)) => {}
+            (Value::Boolean(_), Value::Boolean(_)) => {}
             (Value::Integer(_), Value::Integer(i)) if *i >= 0 && *i <= u32::MAX as i64 => {}
             // an integral number written as a float (`1e3`, `5000.0`) is that integer
             (Value::Integer(_), Value::Float(f))
@@ -191,7 +376,8 @@ fn check_tree(
                 errors.push(err(&key, show(other), "a non-negative integer"))
             }
             (Value::String(_), Value::String(s)) => {
-                if let Some((_, allowed)) = ENUM_KEYS.iter().find(|e| e.0 == key) {
+                let generic = generic_key(&key);
+                if let Some((_, allowed)) = ENUM_KEYS.iter().find(|e| e.0 == generic) {
                     if !allowed.contains(&s.as_str()) {
                         errors.push(err(&key, show(v), format!("one of {}", allowed.join(", "))));
                     }
@@ -242,7 +428,12 @@ fn merge(base: &mut Table, user: &Table) {
     }
 }
 
-fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -> Option<Surface> {
+pub(crate) fn resolve_surface(
+    key: &str,
+    v: &Value,
+    current: &Surface,
+    errors: &mut Vec<ParamError>,
+) -> Option<Surface> {
     match v {
         Value::String(name) => match Surface::named(name) {
             Some(s) => Some(s),
@@ -252,7 +443,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
                     .find(|n| strsim::jaro_winkler(n, name) > 0.8)
                     .map_or(String::new(), |n| format!(" (did you mean \"{n}\"?)"));
                 errors.push(err(
-                    "surface",
+                    key,
                     show(v),
                     format!(
                         "one of {}{close}, or a table with name, b, c, d, e",
@@ -267,7 +458,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
             for k in t.keys() {
                 if !["name", "b", "c", "d", "e"].contains(&k.as_str()) {
                     errors.push(err(
-                        &format!("surface.{k}"),
+                        &format!("{key}.{k}"),
                         show(&t[k]),
                         "one of the keys name, b, c, d, e",
                     ));
@@ -282,7 +473,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
                             for c in ["b", "c", "d", "e"] {
                                 if !t.contains_key(c) {
                                     errors.push(err(
-                                        &format!("surface.{c}"),
+                                        &format!("{key}.{c}"),
                                         "missing",
                                         format!("a number: a custom surface (\"{name}\") needs all of b, c, d, e"),
                                     ));
@@ -290,7 +481,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
                             }
                         }
                     },
-                    other => errors.push(err("surface.name", show(other), "a string")),
+                    other => errors.push(err(&format!("{key}.name"), show(other), "a string")),
                 }
             }
             let mut num = |c: &str, slot: &mut f64| {
@@ -298,7 +489,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
                     match x {
                         Value::Float(f) => *slot = *f,
                         Value::Integer(i) => *slot = *i as f64,
-                        other => errors.push(err(&format!("surface.{c}"), show(other), "a number")),
+                        other => errors.push(err(&format!("{key}.{c}"), show(other), "a number")),
                     }
                 }
             };
@@ -312,7 +503,7 @@ fn resolve_surface(v: &Value, current: &Surface, errors: &mut Vec<ParamError>) -
         }
         other => {
             errors.push(err(
-                "surface",
+                key,
                 show(other),
                 "a surface name or a table with name, b, c, d, e",
             ));
@@ -379,18 +570,24 @@ fn set_path(t: &mut Table, key: &str, value: Value) -> Result<(), ParamError> {
     Ok(())
 }
 
-/// Parse a scenario from TOML text, then apply the overrides (`key.path=value`).
+/// Parse a scenario from TOML text, then apply the overrides (`key.path=value`). Every
+/// problem is reported, each key written in the text with its line and column.
 pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> {
     let mut errors = Vec::new();
     let mut user: Table = match toml::from_str(text) {
         Ok(t) => t,
         Err(e) => {
-            let msg = e.message().to_string();
+            let msg = e.message().trim().to_string();
             let at = e
                 .span()
                 .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}")
+                    let start = s.start.min(text.len());
+                    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+                    let line = text[..start].matches('\n').count() + 1;
+                    let col = text
+                        .get(line_start..start)
+                        .map_or(1, |t| t.chars().count() + 1);
+                    format!("line {line}, column {col}")
                 })
                 .unwrap_or_default();
             return Err(ParamErrors(vec![err(
@@ -400,25 +597,37 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
             )]));
         }
     };
+    let mut overridden = Vec::new();
     for o in overrides {
-        match parse_override(o).and_then(|(k, v)| set_path(&mut user, &k, v)) {
+        match parse_override(o).and_then(|(k, v)| {
+            overridden.push(k.clone());
+            set_path(&mut user, &k, v)
+        }) {
             Ok(()) => {}
             Err(e) => errors.push(e),
         }
     }
-    match user.remove("format") {
-        Some(Value::Integer(FORMAT_VERSION)) => {}
-        Some(other) => errors.push(err(
-            "format",
-            show(&other),
-            format!("{FORMAT_VERSION} (the scenario format this motodyn reads)"),
-        )),
-        None => errors.push(err(
-            "format",
-            "missing",
-            format!("format = {FORMAT_VERSION} at the top of the file"),
-        )),
-    }
+    let format = match user.remove("format") {
+        Some(Value::Integer(f)) if FORMATS_READ.contains(&f) => f,
+        Some(other) => {
+            errors.push(err(
+                "format",
+                show(&other),
+                format!(
+                    "{FORMAT_VERSION} (or 1, the previous format; see docs/scenario-format.md \"Format 1\")"
+                ),
+            ));
+            FORMAT_VERSION
+        }
+        None => {
+            errors.push(err(
+                "format",
+                "missing",
+                format!("format = {FORMAT_VERSION} at the top of the file"),
+            ));
+            FORMAT_VERSION
+        }
+    };
     let preset = match user.remove("preset") {
         None => None,
         Some(Value::String(s)) => Some(s),
@@ -440,10 +649,33 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
             _ => ModelParams::paper_icem(),
         },
     };
+    // the keys as written (before checks take bad ones out), for the format-2 rule
+    let mut written = Vec::new();
+    written_keys(&user, "", &mut written);
+    let sections = if format >= 2 {
+        Sections::take(
+            &mut user,
+            reference_table(),
+            all_keys(),
+            &base.surface,
+            &mut errors,
+        )
+    } else {
+        for sec in sections::SECTIONS {
+            if let Some(v) = user.remove(sec) {
+                errors.push(err(
+                    sec,
+                    show(&v),
+                    format!("format = 2 for a [{sec}] section (format 1 has none)"),
+                ));
+            }
+        }
+        Sections::default()
+    };
     let surface_value = user.remove("surface");
     check_tree(&mut user, reference_table(), "", all_keys(), &mut errors);
     let surface = match &surface_value {
-        Some(v) => resolve_surface(v, &base.surface, &mut errors),
+        Some(v) => resolve_surface("surface", v, &base.surface, &mut errors),
         None => Some(base.surface.clone()),
     };
     let run_user = match user.remove("run") {
@@ -459,7 +691,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Ok(p) => p,
         Err(e) => {
             errors.push(err("(scenario)", "", format!("consistent parameters: {e}")));
-            return Err(ParamErrors(errors));
+            return Err(located(errors, text, &overridden));
         }
     };
     if let Some(s) = surface {
@@ -474,21 +706,62 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Ok(r) => r,
         Err(e) => {
             errors.push(err("run", "", format!("valid run options: {e}")));
-            return Err(ParamErrors(errors));
+            return Err(located(errors, text, &overridden));
         }
     };
+    if format >= 2 {
+        let rules = ineffective(&params, &sections);
+        for (key, value) in &written {
+            if let Some((_, why)) = rules
+                .iter()
+                .find(|(r, _)| key == r || key.starts_with(&format!("{r}.")))
+            {
+                errors.push(err(key, value, why.clone()));
+            }
+        }
+    }
     let mut c = params.check();
     c.absorb(run.check("run"));
     errors.extend(c.errors);
+    if params.damper.placement == crate::powertrain::damper::DamperPlacement::Ground
+        && sections.rider(params.throttle).reconnects()
+    {
+        // the rule Vehicle::build enforces, found here so that `validate` reports it
+        errors.push(err(
+            "damper.placement",
+            "\"ground\"",
+            "placement = \"series\" for a rider who reconnects the drive (a rigid shaft cannot be reconnected at unequal speeds without a clutch model)",
+        ));
+    }
     if errors.is_empty() {
         Ok(Scenario {
             params,
             run,
             preset,
+            sections,
         })
     } else {
-        Err(ParamErrors(errors))
+        Err(located(errors, text, &overridden))
     }
+}
+
+/// The errors, each key written in `text` (and not set by an override) with its location.
+fn located(mut errors: Vec<ParamError>, text: &str, overridden: &[String]) -> ParamErrors {
+    let loc = spans::Locations::of(text);
+    for e in &mut errors {
+        let from_override = overridden.iter().any(|o| {
+            e.key == *o
+                || e.key.starts_with(&format!("{o}."))
+                || e.key.starts_with(&format!("{o}["))
+        });
+        if e.at.is_none() && !from_override && e.key != "(file)" {
+            e.at = loc.find(&e.key);
+        }
+    }
+    // in the order of the file; problems without a place (a preset's value, an override)
+    // after them in the order found
+    errors.sort_by_key(|e| e.at.unwrap_or((usize::MAX, 0)));
+    ParamErrors(errors)
 }
 
 /// Parameters of a shipped preset (parsed from its embedded file once, then shared).
