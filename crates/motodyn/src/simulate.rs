@@ -243,6 +243,8 @@ impl Summary {
 /// the last block that leaves the band — late by less than a block, never early.
 #[derive(Debug, Clone, Default)]
 struct SettleHistory {
+    /// Settle times located on the dense output (see [`SettleHistory::last_entry`]).
+    located: [Option<f64>; 2],
     blocks: Vec<SlipBlock>,
     cur: Option<SlipBlock>,
     stride: usize,
@@ -256,6 +258,8 @@ struct SlipBlock {
     lo: [f64; 2],
     hi: [f64; 2],
     rows: usize,
+    /// Time of the block's first row.
+    t: f64,
     /// Time of the row after the block.
     t_next: f64,
 }
@@ -308,15 +312,30 @@ impl SettleHistory {
             lo: k,
             hi: k,
             rows: 1,
+            t,
             t_next: f64::NAN,
         });
+    }
+
+    /// The final value and band of wheel `w`, and the interval `(t_out, t_in)` between the
+    /// last point outside the band and the next point, inside it — where the slip enters the
+    /// band for the last time — when it is known to one point (no block merged yet).
+    fn last_entry(&self, w: usize) -> Option<(f64, f64, f64, f64)> {
+        let fin = self.last[w];
+        let band = (0.02 * fin.abs()).max(1e-9);
+        let outside = |b: &SlipBlock| b.lo[w] < fin - band || b.hi[w] > fin + band;
+        if self.stride != 1 || self.cur.as_ref().is_some_and(outside) {
+            return None;
+        }
+        let b = self.blocks.iter().rev().find(|b| outside(b))?;
+        Some((fin, band, b.t, b.t_next))
     }
 
     /// [`SettleHistory::settle_time`] when the run is complete and the slip then stays in its
     /// band for at least the last 10 % of the run; otherwise not settled.
     fn settled(&self, w: usize, complete: bool) -> Option<f64> {
         let first = self.first_t?;
-        let t = self.settle_time(w);
+        let t = self.located[w].unwrap_or_else(|| self.settle_time(w));
         (complete && t <= first + 0.9 * (self.last_t - first)).then_some(t)
     }
 
@@ -341,7 +360,10 @@ impl SettleHistory {
     }
 }
 
-/// Builds a [`Summary`] from the stream of samples.
+/// Builds a [`Summary`] from the solution, never from the output rows: the points are the
+/// solver's step ends (and the start), speed crossings are located on each step's dense
+/// output, and a maximum of the speed or of a slip inside a step is found on the dense output
+/// too. The summary is therefore the same whatever the output interval (docs/model.md §16).
 #[derive(Debug, Default)]
 struct SummaryBuilder {
     first: Option<Sample>,
@@ -356,13 +378,25 @@ struct SummaryBuilder {
     lift_state: Option<LiftOff>,
 }
 
-fn crossing(prev: &Sample, cur: &Sample, level_m_s: f64) -> Option<f64> {
-    let (v0, v1) = (prev.obs.vx_m_s, cur.obs.vx_m_s);
-    (v0 < level_m_s && v1 >= level_m_s)
-        .then(|| prev.t + (cur.t - prev.t) * (level_m_s - v0) / (v1 - v0))
+/// Speed levels of the summary's crossing times, m/s.
+const CROSSINGS: [f64; 2] = [50.0 / 3.6, 100.0 / 3.6];
+
+/// Most steps kept for locating the settle times (792 bytes each: 3.2 MB); a longer run
+/// reports them to the resolution of its points.
+const KEPT_STEPS: usize = 4096;
+
+/// Golden-section iterations for a maximum inside a step (the interval shrinks by 0.618 per
+/// iteration: 40 reach 4e-9 of the step).
+const GOLDEN_ITERATIONS: usize = 40;
+
+/// The three quantities whose maxima the summary reports: speed, |front slip|, |rear slip|.
+#[inline]
+fn tracked(o: &Observables) -> [f64; 3] {
+    [o.vx_m_s, o.slip_front, o.slip_rear]
 }
 
 impl SummaryBuilder {
+    /// A point of the solution, in time order.
     fn push(&mut self, s: &Sample) {
         let v = s.obs.vx_m_s;
         if self.first.is_none() {
@@ -370,14 +404,6 @@ impl SummaryBuilder {
             self.max_speed = v;
             self.peak_f = (s.obs.slip_front, s.t);
             self.peak_r = (s.obs.slip_rear, s.t);
-        }
-        if let Some(prev) = &self.last {
-            if self.t50.is_none() {
-                self.t50 = crossing(prev, s, 50.0 / 3.6);
-            }
-            if self.t100.is_none() {
-                self.t100 = crossing(prev, s, 100.0 / 3.6);
-            }
         }
         self.max_speed = self.max_speed.max(v);
         if s.obs.slip_front.abs() > self.peak_f.0.abs() {
@@ -387,23 +413,117 @@ impl SummaryBuilder {
             self.peak_r = (s.obs.slip_rear, s.t);
         }
         self.slips.push(s.t, [s.obs.slip_front, s.obs.slip_rear]);
-        let lift = s.obs.lift_off;
+        self.last = Some(*s);
+    }
+
+    /// The lift-off state from `t` on (a mode change happens at a step's start: the step
+    /// before it was cut at the event).
+    fn lift_from(&mut self, t: f64, lift: LiftOff) {
         if self.lift_state != Some(lift) {
             if let Some(ev) = self.lift.last_mut() {
                 if ev.end_s.is_none() {
-                    ev.end_s = Some(s.t);
+                    ev.end_s = Some(t);
                 }
             }
             if lift != LiftOff::None {
                 self.lift.push(LiftOffEvent {
                     wheel: lift,
-                    start_s: s.t,
+                    start_s: t,
                     end_s: None,
                 });
             }
             self.lift_state = Some(lift);
         }
-        self.last = Some(*s);
+    }
+
+    /// What the step `[t0, t1]` between the points `prev` and `end` holds inside: a speed
+    /// maximum (the acceleration changes sign from + to −), a slip maximum above the peak so
+    /// far (seen at the midpoint), and, when the slips move by more than a quarter of their
+    /// settle band, the midpoint for the settle history. Each maximum is found by golden
+    /// section on the dense output.
+    fn inside(
+        &mut self,
+        prev: &Sample,
+        end: &Sample,
+        t0: f64,
+        t1: f64,
+        q: &mut impl FnMut(f64) -> [f64; 3],
+    ) {
+        if prev.obs.accel_m_s2 > 0.0 && end.obs.accel_m_s2 < 0.0 {
+            let (_, v) = golden_max(t0, t1, |t| {
+                let v = q(t)[0];
+                (v, v)
+            });
+            self.max_speed = self.max_speed.max(v);
+        }
+        let (ka, kb) = (tracked(&prev.obs), tracked(&end.obs));
+        let peaks = [self.peak_f.0.abs(), self.peak_r.0.abs()];
+        let near_peak = (1..3).any(|j| ka[j].abs().max(kb[j].abs()) >= 0.5 * peaks[j - 1]);
+        let dk = (kb[1] - ka[1]).abs().max((kb[2] - ka[2]).abs());
+        let band = (0.02 * kb[1].abs().min(kb[2].abs())).max(1e-9);
+        if !near_peak && dk <= 0.25 * band {
+            return;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let mid = q(tm);
+        self.slips.push(tm, [mid[1], mid[2]]);
+        for j in 1..3 {
+            let m = mid[j].abs();
+            if m > peaks[j - 1] && m > ka[j].abs().max(kb[j].abs()) {
+                let (t, k) = golden_max(t0, t1, |t| {
+                    let k = q(t)[j];
+                    (k.abs(), k)
+                });
+                let peak = if j == 1 {
+                    &mut self.peak_f
+                } else {
+                    &mut self.peak_r
+                };
+                if k.abs() > peak.0.abs() {
+                    *peak = (k, t);
+                }
+            }
+        }
+    }
+
+    /// One accepted step, ending in `end`: its crossings located on the dense output `y(t)`
+    /// (`vx` is the speed's state index), a maximum inside it found by golden section on
+    /// `q(t)` (the tracked quantities at `t`), then its end point pushed.
+    fn step(
+        &mut self,
+        step: &Step,
+        vx: usize,
+        end: &Sample,
+        mut q: impl FnMut(f64) -> [f64; 3],
+        mut y: impl FnMut(f64) -> f64,
+    ) {
+        // the end is the step's, or an earlier row where the sink stopped the run
+        let (t0, t1) = (step.t0, end.t);
+        let (v0, v1) = (step.start_state()[vx], end.obs.vx_m_s);
+        for (slot, level) in [&mut self.t50, &mut self.t100].into_iter().zip(CROSSINGS) {
+            if slot.is_none() && v0 < level && v1 >= level {
+                // bisection on the cubic dense output: the first time it reaches the level
+                let (mut a, mut b) = (t0, t1);
+                for _ in 0..60 {
+                    let m = 0.5 * (a + b);
+                    if m <= a || m >= b {
+                        break;
+                    }
+                    if y(m) >= level {
+                        b = m;
+                    } else {
+                        a = m;
+                    }
+                }
+                *slot = Some(b);
+            }
+        }
+        if let Some(prev) = self.last {
+            if t1 > t0 {
+                self.inside(&prev, end, t0, t1, &mut q);
+            }
+        }
+        self.push(end);
     }
 
     fn finish(self, duration_s: f64, complete: bool, solver: SolverStats) -> Summary {
@@ -437,6 +557,35 @@ impl SummaryBuilder {
             complete,
             solver,
         }
+    }
+}
+
+/// The maximum of `f` on `[a, b]` by golden section (f unimodal there): the time and the
+/// value `f` reports with it (`f` returns the quantity maximised and the value to keep).
+fn golden_max(mut a: f64, mut b: f64, mut f: impl FnMut(f64) -> (f64, f64)) -> (f64, f64) {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let mut c = b - R * (b - a);
+    let mut d = a + R * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..GOLDEN_ITERATIONS {
+        if fc.0 >= fd.0 {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - R * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + R * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc.0 >= fd.0 {
+        (c, fc.1)
+    } else {
+        (d, fd.1)
     }
 }
 
@@ -633,8 +782,15 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
         max_steps: opts.max_steps as usize,
         ..SolverOptions::default()
     };
+    builder.lift_from(0.0, first.obs.lift_off);
+    let mut last_row_t = Some(0.0);
+    // the steps with their modes, for locating the settle times afterwards (bounded)
+    let mut kept: Vec<(Step, Mode)> = Vec::new();
+    let vx = vehicle.idx.vx;
     let res = drive(vehicle, 0.0, &y0, opts.duration_s, options, |step, mode| {
         let t1 = step.t1();
+        builder.lift_from(step.t0, mode.lift);
+        let mut last_row = None;
         while go_on && k <= n_out {
             let tk = if k == n_out {
                 opts.duration_s
@@ -650,12 +806,69 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
                 step.interpolate(tk, &mut buf[..n]);
             }
             let s = sample(vehicle, tk, &buf[..n], mode);
-            builder.push(&s);
             go_on = sink(&s);
+            last_row = Some(s);
+            last_row_t = Some(tk);
             k += 1;
+        }
+        // the summary's point: the step's end, or the last row when the sink stopped the run
+        // inside this step (the summary then covers exactly the rows written)
+        let end = match last_row {
+            Some(r) if !go_on => r,
+            _ => sample(vehicle, t1, step.end_state(), mode),
+        };
+        let mut q_buf = [0.0; MAX_STATES];
+        let mut y_buf = [0.0; MAX_STATES];
+        builder.step(
+            step,
+            vx,
+            &end,
+            |t| {
+                step.interpolate(t, &mut q_buf[..n]);
+                tracked(&vehicle.evaluate(t, &q_buf[..n], mode, None))
+            },
+            |t| {
+                step.interpolate(t, &mut y_buf[..n]);
+                y_buf[vx]
+            },
+        );
+        if kept.len() < KEPT_STEPS {
+            kept.push((*step, *mode));
         }
         go_on
     });
+    // each settle time located on the dense output of the step where the slip last enters
+    // its band (bisection on |κ(t) − κ_final| − band)
+    for w in 0..2 {
+        let Some((fin, band, ta, tb)) = builder.slips.last_entry(w) else {
+            continue;
+        };
+        let Some((step, mode)) = kept
+            .iter()
+            .find(|(s, _)| s.t0 <= ta && tb <= s.t1() + 1e-12 * tb.abs().max(1.0))
+        else {
+            continue;
+        };
+        let mut outside = |t: f64| {
+            step.interpolate(t, &mut buf[..n]);
+            let o = vehicle.evaluate(t, &buf[..n], mode, None);
+            let k = if w == 0 { o.slip_front } else { o.slip_rear };
+            (k - fin).abs() > band
+        };
+        let (mut a, mut b) = (ta, tb);
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if outside(m) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        builder.slips.located[w] = Some(b);
+    }
     let t_last = builder.last.map_or(0.0, |s| s.t);
     match res {
         Ok(end) => {
@@ -683,10 +896,19 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
                 }
             }
         }
-        Err(f) => Err(Box::new((
-            f.error,
-            builder.finish(opts.duration_s, false, f.stats),
-        ))),
+        Err(f) => {
+            // the last state the solver reached closes the rows, so that they end where the
+            // summary does (`simulated_s`)
+            if let Some(end) = builder.last {
+                if go_on && last_row_t.is_some_and(|t| end.t > t) {
+                    sink(&end);
+                }
+            }
+            Err(Box::new((
+                f.error,
+                builder.finish(opts.duration_s, false, f.stats),
+            )))
+        }
     }
 }
 

@@ -10,4 +10,5 @@ mod properties;
 mod robustness;
 mod scenario;
 mod solver;
+mod summary;
 mod vehicle;

@@ -1,0 +1,143 @@
+//! The summary comes from the solution (issue 11 item 9): the same whatever the output
+//! interval, crossings located on the dense output, settle times and peaks matching a
+//! reference computed from a very fine, tight run by the definitions.
+
+use motodyn::presets::preset;
+use motodyn::rider::{Phase, Rider, Trigger};
+use motodyn::simulate::{simulate_streaming, RunOptions, Summary};
+use motodyn::vehicle::{Setup, Vehicle};
+
+fn summary(v: &Vehicle, interval: f64, rtol: f64) -> Summary {
+    simulate_streaming(
+        v,
+        &RunOptions {
+            output_interval_s: interval,
+            rtol,
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .unwrap()
+}
+
+fn vehicles() -> Vec<(String, Vehicle)> {
+    let mut out = Vec::new();
+    for name in ["paper-icem", "paper-em", "scooter-125"] {
+        for surface in ["dry", "wet", "snow"] {
+            let p = preset(name, surface).unwrap();
+            out.push((format!("{name} {surface}"), Vehicle::new(&p).unwrap()));
+        }
+    }
+    let p = preset("paper-icem", "dry").unwrap();
+    let rider = Rider::schedule(vec![
+        Phase::throttle(Trigger::Time(0.0), 1.0),
+        Phase::brake(Trigger::Time(8.0), 0.4, 0.2),
+        Phase::throttle(Trigger::Time(11.0), 1.0),
+    ])
+    .unwrap();
+    let setup = Setup {
+        rider,
+        route: None,
+        abs: false,
+        tire_law: motodyn::chassis::tire::TireLaw::Surface,
+    };
+    out.push((
+        "paper-icem throttle-brake-throttle".into(),
+        Vehicle::build(&p, setup).unwrap(),
+    ));
+    out
+}
+
+#[test]
+fn the_summary_does_not_depend_on_the_output_interval() {
+    for (name, v) in vehicles() {
+        let a = summary(&v, 0.01, 1e-6);
+        for interval in [0.3, 5.0, 20.0] {
+            let b = summary(&v, interval, 1e-6);
+            assert_eq!(
+                a, b,
+                "{name}: output interval {interval} s changes the summary"
+            );
+        }
+    }
+}
+
+#[test]
+fn crossings_peaks_and_settle_times_match_a_fine_tight_reference() {
+    for (name, v) in vehicles().into_iter().take(9) {
+        let s = summary(&v, 5.0, 1e-6);
+        // the reference: rtol 1e-10, rows every 1e-4 s, the definitions applied to the rows
+        let dt = 1e-4;
+        let mut rows: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(200_002);
+        simulate_streaming(
+            &v,
+            &RunOptions {
+                output_interval_s: dt,
+                rtol: 1e-10,
+                ..Default::default()
+            },
+            |r| rows.push((r.t, r.obs.vx_m_s, r.obs.slip_front, r.obs.slip_rear)),
+        )
+        .unwrap();
+        let cross = |level: f64| {
+            rows.windows(2)
+                .find(|w| w[0].1 < level && w[1].1 >= level)
+                .map(|w| w[0].0 + (w[1].0 - w[0].0) * (level - w[0].1) / (w[1].1 - w[0].1))
+        };
+        for (got, level) in [
+            (s.time_to_50_km_per_h_s, 50.0),
+            (s.time_to_100_km_per_h_s, 100.0),
+        ] {
+            let want = cross(level / 3.6);
+            match (got, want) {
+                (Some(g), Some(w)) => assert!((g - w).abs() < 2e-4, "{name}: t{level} {g} vs {w}"),
+                (None, None) => {}
+                other => panic!("{name}: t{level} {other:?}"),
+            }
+        }
+        let vmax = rows.iter().map(|r| r.1).fold(f64::MIN, f64::max);
+        assert!(
+            (s.max_speed_km_per_h / 3.6 - vmax).abs() <= 1e-5 * vmax,
+            "{name}: max speed {} vs {}",
+            s.max_speed_km_per_h / 3.6,
+            vmax
+        );
+        for (w, got_peak, got_settle) in [
+            (0, s.peak_slip_front, s.slip_settle_time_front_s),
+            (1, s.peak_slip_rear, s.slip_settle_time_rear_s),
+        ] {
+            let k = |r: &(f64, f64, f64, f64)| if w == 0 { r.2 } else { r.3 };
+            let peak = rows
+                .iter()
+                .map(k)
+                .fold(0.0f64, |a, b| if b.abs() > a.abs() { b } else { a });
+            assert!(
+                (got_peak - peak).abs() <= 1e-3 * peak.abs(),
+                "{name} wheel {w}: peak slip {got_peak} vs {peak}"
+            );
+            let fin = k(rows.last().unwrap());
+            let band = (0.02 * fin.abs()).max(1e-9);
+            let last_out = rows.iter().rposition(|r| (k(r) - fin).abs() > band);
+            let settle = last_out.map_or(0.0, |i| rows[(i + 1).min(rows.len() - 1)].0);
+            let end = rows.last().unwrap().0;
+            match got_settle {
+                Some(t) => assert!(
+                    (t - settle).abs() < 0.01,
+                    "{name} wheel {w}: settles at {t} s, reference {settle} s"
+                ),
+                None => assert!(
+                    settle > 0.9 * end,
+                    "{name} wheel {w}: not settled, reference {settle} s"
+                ),
+            }
+        }
+        eprintln!(
+            "{name}: t50 {:?} s, settle {:?}/{:?} s, peaks {:.4}/{:.4}",
+            s.time_to_50_km_per_h_s,
+            s.slip_settle_time_front_s,
+            s.slip_settle_time_rear_s,
+            s.peak_slip_front,
+            s.peak_slip_rear
+        );
+    }
+}
