@@ -1165,3 +1165,128 @@ fn a_run_writes_a_parameters_file_of_format_2_that_reruns_the_same() {
     let b = std::fs::read(dir.path().join("b/timeseries.csv")).unwrap();
     assert!(a == b, "the re-run differs");
 }
+
+#[test]
+fn a_changed_built_in_surface_is_labelled_and_advised_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-icem",
+            "--set",
+            "surface.d=0.6",
+            "--no-plots",
+            "--out",
+            "r",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("on dry (d = 0.6)"), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("r/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["surface"], "dry (d = 0.6)");
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-icem",
+            "--set",
+            "surface.d=0.6",
+            "--sight-distance",
+            "100",
+            "--out",
+            "a",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let advice: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("a/advice.json")).unwrap()).unwrap();
+    let names: Vec<&str> = advice["surfaces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["surface"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["dry", "wet", "snow", "ice", "dry (d = 0.6)"]);
+    // the changed surface is advised on with its own friction: between wet (0.82) and snow
+    let speed = |i: usize| {
+        advice["surfaces"][i]["safe"][0]["with_abs_km_per_h"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(speed(4) < speed(1) && speed(4) > speed(2), "{advice}");
+}
+
+#[test]
+fn advice_without_brakes_is_consistent_and_flags_what_is_not_a_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "scooter-125",
+            "--set",
+            "brakes.front_max_torque_n_m=0",
+            "--set",
+            "brakes.rear_max_torque_n_m=0",
+            "--sight-distance",
+            "50,100,150",
+            "--out",
+            "a",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let advice: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("a/advice.json")).unwrap()).unwrap();
+    assert_eq!(advice["search_limit_km_per_h"], 300);
+    for s in advice["surfaces"].as_array().unwrap() {
+        // coasting: the safe speed grows with the sight distance and is far below the limit
+        let safe: Vec<f64> = s["safe"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["with_abs_km_per_h"].as_f64().unwrap())
+            .collect();
+        assert!(
+            safe.windows(2).all(|w| w[1] > w[0]),
+            "{}: {safe:?}",
+            s["surface"]
+        );
+        assert!(safe.iter().all(|&v| v > 0.0 && v < 100.0), "{safe:?}");
+        // every point of the stopping curve is a stop (or flagged as none), and it grows
+        let curve: Vec<f64> = s["curve"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|p| p[1].as_f64())
+            .collect();
+        assert!(curve.windows(2).all(|w| w[1] > w[0]), "{curve:?}");
+        for p in s["stops"].as_array().unwrap() {
+            let r = &p["with_abs"];
+            assert_eq!(
+                r["stopped"].as_bool().unwrap(),
+                r["total_distance_m"].is_number(),
+                "{r}"
+            );
+        }
+    }
+    // the search limit is shown as a bound, not a value
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-icem",
+            "--sight-distance",
+            "10000",
+            "--out",
+            "b",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("\u{2265}300"), "{}", text(&o));
+}

@@ -7,7 +7,18 @@ use crate::plot::{self, LineChart, PlotError, Series, PALETTE};
 use motodyn::error::SimError;
 use motodyn::road::{Surface, SURFACE_NAMES};
 use motodyn::simulate::{simulate_streaming, RunOptions};
-use motodyn::stopping::{safe_speed_km_per_h, simulate_stop, StopResult};
+use motodyn::stopping::{
+    safe_speed_km_per_h, simulate_stop, StopResult, MAX_BRAKING_DISTANCE_M, MAX_SEARCH_KM_H,
+};
+
+/// A safe speed as shown: `≥300` at the search limit (not a real value), else the number.
+fn speed(v: f64) -> String {
+    if v >= MAX_SEARCH_KM_H as f64 {
+        format!("\u{2265}{MAX_SEARCH_KM_H}")
+    } else {
+        format!("{v:.0}")
+    }
+}
 use motodyn::vehicle::{ModelParams, Vehicle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -74,19 +85,27 @@ pub struct SurfaceAdvice {
 pub struct Advice {
     /// Reaction time, s.
     pub reaction_time_s: f64,
+    /// Highest speed the safe-speed search tries, km/h: a safe speed equal to it means "at
+    /// least this" (every speed searched stops in time), not a measured value.
+    pub search_limit_km_per_h: u32,
+    /// Longest braking distance simulated, m: a stop with `stopped: false` did not end within it
+    /// (its distances are `null`).
+    pub max_braking_distance_m: f64,
     /// Duration of the full-throttle run, s.
     pub run_duration_s: f64,
     /// Per surface.
     pub surfaces: Vec<SurfaceAdvice>,
 }
 
-/// The surfaces to advise on: the four built-in ones, plus the scenario's own if it is custom.
+/// The surfaces to advise on: the four built-in ones, plus the scenario's own if it is not
+/// one of them — a custom surface, or a built-in one with changed coefficients (shown by its
+/// [`Surface::label`], e.g. `dry (d = 0.6)`).
 pub fn surfaces_for(p: &ModelParams) -> Vec<Surface> {
     let mut v: Vec<Surface> = SURFACE_NAMES
         .iter()
         .filter_map(|n| Surface::named(n))
         .collect();
-    if !v.iter().any(|s| s.name == p.surface.name) {
+    if !v.contains(&p.surface) {
         v.push(p.surface.clone());
     }
     v
@@ -138,7 +157,7 @@ fn advise_surface(
         ));
     }
     Ok(SurfaceAdvice {
-        surface: surface.name.clone(),
+        surface: surface.label(),
         peak_friction,
         peak_slip,
         speed_at_end_km_per_h: summary.final_speed_km_per_h,
@@ -162,6 +181,8 @@ pub fn advise(base: &ModelParams, run: &RunOptions, sight: &[f64]) -> Result<Adv
         .map(|s| advise_surface(base, s, run, sight, rtol))
         .collect();
     Ok(Advice {
+        search_limit_km_per_h: MAX_SEARCH_KM_H,
+        max_braking_distance_m: MAX_BRAKING_DISTANCE_M,
         reaction_time_s: base.manoeuvre.reaction_time_s,
         run_duration_s: run.duration_s,
         surfaces: results?,
@@ -213,20 +234,25 @@ impl Advice {
                     }
                     f
                 };
+                // a stop that did not end within the simulated distance is said so, never
+                // shown as a number
+                let dist = |r: &StopResult| {
+                    if r.stopped {
+                        format!("{:.1}{}", r.total_distance_m, flag(r))
+                    } else {
+                        "none".to_string()
+                    }
+                };
                 o.push_str(&format!(
                     " {:>22}",
-                    format!(
-                        "{:.1}{} / {:.1}{} m",
-                        p.with_abs.total_distance_m,
-                        flag(&p.with_abs),
-                        p.without_abs.total_distance_m,
-                        flag(&p.without_abs)
-                    )
+                    format!("{} / {} m", dist(&p.with_abs), dist(&p.without_abs))
                 ));
             }
             o.push('\n');
         }
-        o.push_str("  (L: a wheel locked, S: stoppie)\n");
+        o.push_str(&format!(
+            "  (L: a wheel locked, S: stoppie; none: no stop within {MAX_BRAKING_DISTANCE_M:.0} m of braking)\n"
+        ));
         if let Some(first) = self.surfaces.first() {
             o.push_str("\nHighest speed that stops within the sight distance: ABS / no ABS (suitable speed with ABS)\n");
             o.push_str(&format!("  {:<14}", "surface"));
@@ -243,18 +269,18 @@ impl Advice {
                     o.push_str(&format!(
                         " {:>26}",
                         format!(
-                            "{} / {} km/h ({:.0})",
-                            x.with_abs_km_per_h,
-                            x.without_abs_km_per_h,
-                            x.suitable_with_abs_km_per_h
+                            "{} / {} km/h ({})",
+                            speed(x.with_abs_km_per_h as f64),
+                            speed(x.without_abs_km_per_h as f64),
+                            speed(x.suitable_with_abs_km_per_h)
                         )
                     ));
                 }
                 o.push('\n');
             }
-            o.push_str(
-                "  (suitable speed = the lower of the safe speed with ABS and the paper metric)\n",
-            );
+            o.push_str(&format!(
+                "  (suitable speed = the lower of the safe speed with ABS and the paper metric; \u{2265}{MAX_SEARCH_KM_H}: every speed searched stops in time)\n"
+            ));
         }
         o
     }

@@ -187,8 +187,25 @@ impl Figure for LineChart<'_> {
         let (y0, y1) = self
             .y_range
             .unwrap_or_else(|| axis_range(self.series, |s| &s.points, |p| p.1));
+        let leaves = self.series.iter().any(|s| {
+            s.points
+                .iter()
+                .any(|p| p.1.is_finite() && (p.1 < y0 || p.1 > y1))
+        });
+        let title = if leaves {
+            format!("{} — curves leave the axis", self.title)
+        } else {
+            self.title.to_string()
+        };
+        // a long title is set smaller so that it fits the figure's width
+        let n = title.chars().count() as f64;
+        let size = if n <= 60.0 {
+            30.0
+        } else {
+            (30.0 * 60.0 / n).max(16.0)
+        };
         let mut chart = ChartBuilder::on(area)
-            .caption(self.title, ("sans-serif", 30))
+            .caption(title, ("sans-serif", size))
             .margin(20)
             .x_label_area_size(60)
             .y_label_area_size(90)
@@ -205,25 +222,34 @@ impl Figure for LineChart<'_> {
             .map_err(&e)?;
         for s in self.series {
             let color = s.color;
-            let pts = s
-                .points
-                .iter()
-                .filter(|p| p.1.is_finite())
-                .map(|p| (p.0, p.1.clamp(y0, y1)));
+            // values beyond the axis are clipped (never drawn at its edge, which would show a
+            // false plateau); a non-finite value breaks the line
             if s.markers {
+                let pts = s
+                    .points
+                    .iter()
+                    .filter(|p| p.1.is_finite() && p.1 >= y0 && p.1 <= y1)
+                    .copied();
                 chart
                     .draw_series(pts.map(|p| Cross::new(p, 8, color.stroke_width(3))))
                     .map_err(&e)?
                     .label(s.label.as_str())
                     .legend(move |(x, y)| Cross::new((x + 15, y), 7, color.stroke_width(3)));
             } else {
-                chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(3)))
-                    .map_err(&e)?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
-                    });
+                let pieces = clip_polyline(&s.points, y0, y1);
+                for (i, piece) in pieces.iter().enumerate() {
+                    let drawn = chart
+                        .draw_series(LineSeries::new(
+                            piece.iter().copied(),
+                            color.stroke_width(3),
+                        ))
+                        .map_err(&e)?;
+                    if i == 0 {
+                        drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                        });
+                    }
+                }
             }
         }
         if self.series.len() > 1 || self.series.iter().any(|s| !s.label.is_empty()) {
@@ -245,6 +271,58 @@ impl Figure for LineChart<'_> {
                 .map_err(&e)?;
         }
         Ok(())
+    }
+}
+
+/// The pieces of a polyline inside `lo ≤ y ≤ hi`: a piece ends where the line leaves the band
+/// (at the crossing point, interpolated) or at a non-finite value, and a new one starts where it
+/// comes back.
+pub fn clip_polyline(points: &[(f64, f64)], lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>> {
+    let inside = |y: f64| y.is_finite() && y >= lo && y <= hi;
+    let at = |a: (f64, f64), b: (f64, f64), level: f64| {
+        let s = (level - a.1) / (b.1 - a.1);
+        (a.0 + s * (b.0 - a.0), level)
+    };
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for (i, &p) in points.iter().enumerate() {
+        let prev = i.checked_sub(1).map(|j| points[j]);
+        match (prev, inside(p.1)) {
+            (Some(a), true) if !inside(a.1) && a.1.is_finite() => {
+                // coming back into the band
+                cur.push(at(a, p, if a.1 > hi { hi } else { lo }));
+                cur.push(p);
+            }
+            (_, true) => cur.push(p),
+            (Some(a), false) => {
+                if inside(a.1) && p.1.is_finite() {
+                    cur.push(at(a, p, if p.1 > hi { hi } else { lo }));
+                } else if a.1.is_finite() && p.1.is_finite() && (a.1 - hi) * (p.1 - hi) < 0.0 {
+                    // jumps across the whole band (below to above or back): its inside part
+                    let (l1, l2) = if a.1 < lo { (lo, hi) } else { (hi, lo) };
+                    pieces.push(vec![at(a, p, l1), at(a, p, l2)]);
+                }
+                if !cur.is_empty() {
+                    pieces.push(std::mem::take(&mut cur));
+                }
+            }
+            (None, false) => {}
+        }
+    }
+    if !cur.is_empty() {
+        pieces.push(cur);
+    }
+    pieces
+}
+
+/// `y` of `points` `(x, y, z)` at `x`, linear between the neighbouring points.
+fn interpolate_y(points: &[(f64, f64, f64)], x: f64) -> f64 {
+    let i = points.partition_point(|p| p.0 < x);
+    match (i.checked_sub(1).map(|j| points[j]), points.get(i)) {
+        (Some(a), Some(b)) if b.0 > a.0 => a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0),
+        (_, Some(b)) => b.1,
+        (Some(a), None) => a.1,
+        (None, None) => 0.0,
     }
 }
 
@@ -292,16 +370,22 @@ impl Figure for Curve3Chart<'_> {
             .map_err(&e)?;
         for s in self.series {
             let color = s.color;
-            chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().map(|p| (p.0, p.2.clamp(zs.0, zs.1), p.1)),
-                    color.stroke_width(3),
-                ))
-                .map_err(&e)?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
-                });
+            // clipped at the z range like the 2-D charts: (x, z) pieces, y interpolated along
+            let xz: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.2)).collect();
+            let pieces = clip_polyline(&xz, zs.0, zs.1);
+            for (i, piece) in pieces.iter().enumerate() {
+                let pts = piece
+                    .iter()
+                    .map(|&(x, z)| (x, z, interpolate_y(&s.points, x)));
+                let drawn = chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(3)))
+                    .map_err(&e)?;
+                if i == 0 {
+                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                    });
+                }
+            }
         }
         chart
             .configure_series_labels()
@@ -485,4 +569,39 @@ pub fn run_figures(
         },
     )?);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip_polyline;
+
+    #[test]
+    fn a_line_beyond_the_axis_is_cut_at_the_crossing_never_drawn_at_the_edge() {
+        // rises through the top at x = 1.5, comes back at x = 3.5
+        let pts = [(0.0, 0.0), (1.0, 2.0), (2.0, 6.0), (3.0, 6.0), (4.0, 2.0)];
+        let pieces = clip_polyline(&pts, -1.0, 4.0);
+        assert_eq!(
+            pieces,
+            vec![
+                vec![(0.0, 0.0), (1.0, 2.0), (1.5, 4.0)],
+                vec![(3.5, 4.0), (4.0, 2.0)]
+            ]
+        );
+        // a jump across the whole band keeps its inside part; a non-finite value breaks it
+        let pts = [
+            (0.0, -2.0),
+            (1.0, 6.0),
+            (2.0, f64::INFINITY),
+            (3.0, 1.0),
+            (4.0, 2.0),
+        ];
+        let pieces = clip_polyline(&pts, 0.0, 4.0);
+        assert_eq!(
+            pieces,
+            vec![vec![(0.25, 0.0), (0.75, 4.0)], vec![(3.0, 1.0), (4.0, 2.0)]]
+        );
+        // every point inside: one piece, unchanged
+        let pts = [(0.0, 1.0), (1.0, 2.0)];
+        assert_eq!(clip_polyline(&pts, 0.0, 4.0), vec![pts.to_vec()]);
+    }
 }

@@ -19,6 +19,11 @@ use serde::Serialize;
 pub const STOP_SPEED_M_S: f64 = 0.05;
 /// Slip at or below which a braked wheel counts as locked.
 pub const LOCK_SLIP: f64 = -0.9;
+/// Longest braking distance simulated, m: a motorcycle that has not stopped by then (no
+/// brakes, a downhill grade) is reported as not stopping (`stopped = false`).
+pub const MAX_BRAKING_DISTANCE_M: f64 = 2000.0;
+/// Longest braking time simulated, s (a coast to rest from drag alone takes hours).
+pub const MAX_BRAKING_TIME_S: f64 = 600.0;
 /// Output grid for events and peak deceleration, s.
 const SAMPLE_S: f64 = 0.002;
 
@@ -155,12 +160,30 @@ pub fn simulate_stop_of(
     reaction_s: f64,
     rtol: f64,
 ) -> Result<StopResult, SimError> {
+    simulate_stop_within(
+        veh,
+        speed_km_per_h,
+        reaction_s,
+        rtol,
+        MAX_BRAKING_DISTANCE_M,
+    )
+}
+
+/// [`simulate_stop_of`], giving up (`stopped = false`, braking distance `∞`) once the braking
+/// distance exceeds `max_braking_m` or the braking time [`MAX_BRAKING_TIME_S`].
+pub fn simulate_stop_within(
+    veh: &Vehicle,
+    speed_km_per_h: f64,
+    reaction_s: f64,
+    rtol: f64,
+    max_braking_m: f64,
+) -> Result<StopResult, SimError> {
     let v0 = km_h_to_m_s(speed_km_per_h);
     let y0 = veh.cruise_state(v0);
     let mode0 = veh.initial_mode(0.0, &y0);
     let s0 = sample(veh, 0.0, &y0, &mode0);
-    let g = veh.env.gravity_m_s2;
-    let t_max = 5.0 + v0 / (0.02 * g);
+    let t_max = MAX_BRAKING_TIME_S;
+    let x_index = veh.idx.x;
     let options = SolverOptions {
         rtol,
         max_step_s: 0.05,
@@ -189,7 +212,7 @@ pub fn simulate_stop_of(
                 tr.push(next_sample, &o);
                 next_sample += SAMPLE_S;
             }
-            true
+            step.end_state()[x_index] <= max_braking_m
         })
         .map_err(|f| f.error)?;
         (end.stats, end.terminated, end.t, end.y, end.mode)
@@ -230,8 +253,16 @@ pub fn safe_speed_km_per_h(
     abs: bool,
     rtol: f64,
 ) -> Result<u32, SimError> {
+    let veh = stop_vehicle(p, abs)?;
+    let reaction = p.manoeuvre.reaction_time_s;
     let fits = |v: u32| -> Result<bool, SimError> {
-        Ok(simulate_stop(p, v as f64, abs, rtol)?.total_distance_m <= sight_m)
+        // a stop that has not ended within the sight distance is abandoned there
+        let braking_room = sight_m - km_h_to_m_s(v as f64) * reaction;
+        if braking_room <= 0.0 {
+            return Ok(false);
+        }
+        let r = simulate_stop_within(&veh, v as f64, reaction, rtol, braking_room + 1.0)?;
+        Ok(r.stopped && r.total_distance_m <= sight_m)
     };
     if !fits(1)? {
         return Ok(0);

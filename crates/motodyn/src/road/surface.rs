@@ -34,6 +34,31 @@ impl Surface {
         })
     }
 
+    /// The name as shown in summaries, tables and figure titles: the name, and for a built-in
+    /// name whose coefficients were changed, what was changed — `dry (d = 0.6)` — so that a
+    /// modified surface is never labelled as the built-in one.
+    pub fn label(&self) -> String {
+        let Some(built_in) = Surface::named(&self.name) else {
+            return self.name.clone();
+        };
+        let (a, b) = (self.coefficients, built_in.coefficients);
+        let changed: Vec<String> = [
+            ("b", a.b, b.b),
+            ("c", a.c, b.c),
+            ("d", a.d, b.d),
+            ("e", a.e, b.e),
+        ]
+        .into_iter()
+        .filter(|(_, x, y)| x != y)
+        .map(|(k, x, _)| format!("{k} = {}", crate::error::num(x)))
+        .collect();
+        if changed.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{} ({})", self.name, changed.join(", "))
+        }
+    }
+
     /// Check the coefficients (keys under `prefix`).
     pub fn check(&self, prefix: &str) -> Check {
         let mut c = Check::new(prefix);

@@ -104,13 +104,13 @@ impl Scenario {
         }
     }
 
-    /// The road in a few words: the surface's name, or `route dry → wet` (the segments'
-    /// surfaces in order).
+    /// The road in a few words: the surface's label (`dry`, or `dry (d = 0.6)` when a built-in
+    /// surface was changed), or `route dry → wet` (the segments' surfaces in order).
     pub fn road_name(&self) -> String {
         match &self.sections.route {
-            None => self.params.surface.name.clone(),
+            None => self.params.surface.label(),
             Some(r) => {
-                let names: Vec<&str> = r.segment.iter().map(|s| s.surface.name.as_str()).collect();
+                let names: Vec<String> = r.segment.iter().map(|s| s.surface.label()).collect();
                 format!("route {}", names.join(" → "))
             }
         }
