@@ -20,9 +20,6 @@ pub struct RunArgs {
     /// Built-in preset (see `motodyn presets`) when no scenario file is given.
     #[arg(long, conflicts_with = "scenario")]
     preset: Option<String>,
-    /// Road surface: dry, wet, snow or ice (same as --set surface=NAME).
-    #[arg(long)]
-    surface: Option<String>,
     /// Override any parameter with the key names of the scenario files, e.g.
     /// --set body.mass_kg=200 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -30,6 +27,25 @@ pub struct RunArgs {
     /// Output directory (created; must be empty or absent unless --force).
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    shorthands: Shorthands,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    force: bool,
+    /// Do not draw the figures.
+    #[arg(long)]
+    no_plots: bool,
+    /// Largest time series the run may write, MB (estimated before the run; default 1000).
+    #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_MB)]
+    max_output_mb: f64,
+}
+
+/// Flags that are shorthands for scenario keys, shared by `run`, `advise` and `fit`.
+#[derive(Args, Default)]
+pub struct Shorthands {
+    /// Road surface: dry, wet, snow or ice (same as --set surface=NAME).
+    #[arg(long)]
+    surface: Option<String>,
     /// Simulated time, s (same as --set run.duration_s=...).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
@@ -42,15 +58,64 @@ pub struct RunArgs {
     /// Initial condition: paper or rest (same as --set initial_condition=...).
     #[arg(long)]
     initial_condition: Option<String>,
-    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
-    #[arg(long)]
-    force: bool,
-    /// Do not draw the figures.
-    #[arg(long)]
-    no_plots: bool,
-    /// Largest time series the run may write, MB (estimated before the run; default 1000).
-    #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_MB)]
-    max_output_mb: f64,
+}
+
+impl Shorthands {
+    /// The overrides the flags stand for, and the flags used (for messages).
+    pub fn overrides(&self) -> (Vec<String>, Vec<&'static str>) {
+        let mut overrides = Vec::new();
+        let mut flags = Vec::new();
+        let quoted = |s: &Option<String>| s.as_ref().map(|s| format!("{s:?}"));
+        let number = |d: Option<f64>| d.map(|d| format!("{d:?}"));
+        for (flag, key, v) in [
+            ("--surface", "surface", quoted(&self.surface)),
+            ("--duration", "run.duration_s", number(self.duration)),
+            ("--rtol", "run.rtol", number(self.rtol)),
+            ("--layout", "layout", quoted(&self.layout)),
+            (
+                "--initial-condition",
+                "initial_condition",
+                quoted(&self.initial_condition),
+            ),
+        ] {
+            if let Some(v) = v {
+                overrides.push(format!("{key}={v}"));
+                flags.push(flag);
+            }
+        }
+        (overrides, flags)
+    }
+}
+
+/// A scenario file or a preset, with the overrides: the scenario and where it came from
+/// (`FILE` or `preset NAME`, for messages). Neither is an error that lists the presets.
+pub fn load_scenario(
+    file: Option<&Path>,
+    preset: Option<&str>,
+    overrides: &[String],
+    flags: &[&str],
+) -> Result<(Scenario, String), CliError> {
+    let (res, source) = match (file, preset) {
+        (Some(path), _) => (
+            scenario::parse(&read_file(path)?, overrides),
+            path.display().to_string(),
+        ),
+        (None, Some(name)) => (
+            scenario::from_preset(name, overrides),
+            format!("preset {name}"),
+        ),
+        (None, None) => {
+            let names: Vec<&str> = scenario::PRESET_FILES.iter().map(|p| p.0).collect();
+            return Err(CliError::Input(format!(
+                "no scenario: give a scenario file (FILE.toml) or --preset NAME, one of {} (`motodyn presets` describes them)",
+                names.join(", ")
+            )));
+        }
+    };
+    match res {
+        Ok(s) => Ok((s, source)),
+        Err(e) => Err(CliError::Input(describe(&e, flags, &source))),
+    }
 }
 
 /// Default limit of `--max-output-mb`: a 20 s run writes under 1 MB; 1000 MB is a 10 000 s run
@@ -75,7 +140,7 @@ const FLAG_KEYS: [(&str, &str); 5] = [
     ("--initial-condition", "initial_condition"),
 ];
 
-fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
+pub fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
     errors
         .lines(|e| {
             let flag = FLAG_KEYS
@@ -116,59 +181,22 @@ pub fn read_file(path: &Path) -> Result<String, CliError> {
 }
 
 fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
-    let mut overrides = Vec::new();
-    let mut flags = Vec::new();
-    let mut add = |flag: &'static str, key: &str, v: Option<String>| {
-        if let Some(v) = v {
-            overrides.push(format!("{key}={v}"));
-            flags.push(flag);
-        }
-    };
-    add(
-        "--surface",
-        "surface",
-        a.surface.as_ref().map(|s| format!("{s:?}")),
-    );
-    add(
-        "--duration",
-        "run.duration_s",
-        a.duration.map(|d| format!("{d:?}")),
-    );
-    add("--rtol", "run.rtol", a.rtol.map(|d| format!("{d:?}")));
-    add(
-        "--layout",
-        "layout",
-        a.layout.as_ref().map(|s| format!("{s:?}")),
-    );
-    add(
-        "--initial-condition",
-        "initial_condition",
-        a.initial_condition.as_ref().map(|s| format!("{s:?}")),
-    );
+    let (mut overrides, flags) = a.shorthands.overrides();
     overrides.extend(a.set.iter().cloned());
-    let (res, source, label) = match &a.scenario {
-        Some(path) => {
-            let text = read_file(path)?;
-            let label = path
-                .file_stem()
-                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
-            (
-                scenario::parse(&text, &overrides),
-                path.display().to_string(),
-                label,
-            )
-        }
-        None => {
-            let name = a.preset.clone().unwrap_or_else(|| "paper-icem".into());
-            (
-                scenario::from_preset(&name, &overrides),
-                format!("preset {name}"),
-                name,
-            )
-        }
+    let (sc, _) = load_scenario(
+        a.scenario.as_deref(),
+        a.preset.as_deref(),
+        &overrides,
+        &flags,
+    )?;
+    let label = match (&a.scenario, &a.preset) {
+        (Some(path), _) => path
+            .file_stem()
+            .map_or("scenario".into(), |s| s.to_string_lossy().into_owned()),
+        (None, Some(name)) => name.clone(),
+        (None, None) => unreachable!("load_scenario refuses it"),
     };
-    res.map(|s| (s, label))
-        .map_err(|e| CliError::Input(describe(&e, &flags, &source)))
+    Ok((sc, label))
 }
 
 pub fn validate(path: &Path, set: &[String]) -> Result<(), CliError> {

@@ -73,6 +73,8 @@ pub struct FitArgs {
     /// Override a parameter before fitting (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    #[command(flatten)]
+    shorthands: crate::run::Shorthands,
     /// Parameter to fit with its bounds: KEY=LO:HI or KEY=LO:HI:START (repeatable).
     #[arg(long = "param", value_name = "KEY=LO:HI[:START]", required = true)]
     params: Vec<String>,
@@ -85,12 +87,17 @@ pub struct FitArgs {
 }
 
 pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
-    let scenario = match &a.scenario {
-        Some(p) => read_file(p)?,
-        None => format!(
-            "format = {FORMAT_VERSION}\npreset = \"{}\"\n",
-            a.preset.clone().unwrap_or_else(|| "paper-icem".into())
+    let scenario = match (&a.scenario, &a.preset) {
+        (Some(p), _) => read_file(p)?,
+        (None, Some(name)) => format!(
+            "format = {FORMAT_VERSION}\npreset = {}\n",
+            toml::Value::String(name.clone())
         ),
+        (None, None) => {
+            // the same message as `run`
+            crate::run::load_scenario(None, None, &[], &[])?;
+            unreachable!("load_scenario refuses a missing scenario")
+        }
     };
     let mut errors = Vec::new();
     let params: Vec<FitParam> = a
@@ -123,7 +130,11 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     }
     let problem = FitProblem {
         scenario,
-        overrides: a.set.clone(),
+        overrides: {
+            let (mut o, _) = a.shorthands.overrides();
+            o.extend(a.set.iter().cloned());
+            o
+        },
         params,
         targets,
     };
@@ -157,6 +168,8 @@ pub struct AdviseArgs {
     /// Override a parameter (repeatable), e.g. --set surface.d=0.6 adds a custom surface.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    #[command(flatten)]
+    shorthands: crate::run::Shorthands,
     /// Sight distances, m, comma-separated.
     #[arg(
         long,
@@ -177,16 +190,17 @@ pub struct AdviseArgs {
 }
 
 pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
-    use motodyn::scenario;
-    let mut overrides = a.set.clone();
+    let (mut overrides, flags) = a.shorthands.overrides();
+    overrides.extend(a.set.iter().cloned());
     if let Some(t) = a.reaction_time {
         overrides.push(format!("manoeuvre.reaction_time_s={t:?}"));
     }
-    let sc = match &a.scenario {
-        Some(p) => scenario::parse(&read_file(p)?, &overrides),
-        None => scenario::from_preset(a.preset.as_deref().unwrap_or("paper-icem"), &overrides),
-    }
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    let (sc, _) = crate::run::load_scenario(
+        a.scenario.as_deref(),
+        a.preset.as_deref(),
+        &overrides,
+        &flags,
+    )?;
     let bad: Vec<String> = a
         .sight_distance
         .iter()

@@ -236,25 +236,87 @@ fn bad_input_exits_2_names_the_key_and_writes_nothing() {
             "paper-icem, paper-em",
         ),
         (
-            vec!["run", "--surface", "mud", "--out", "o"],
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--surface",
+                "mud",
+                "--out",
+                "o",
+            ],
             "dry, wet, snow, ice",
         ),
-        (vec!["run", "--duration", "-1", "--out", "o"], "--duration"),
-        (vec!["run", "--rtol", "NaN", "--out", "o"], "run.rtol"),
         (
-            vec!["run", "--set", "body.mass_kg=-1", "--out", "o"],
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--duration",
+                "-1",
+                "--out",
+                "o",
+            ],
+            "--duration",
+        ),
+        (
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--rtol",
+                "NaN",
+                "--out",
+                "o",
+            ],
+            "run.rtol",
+        ),
+        (
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--set",
+                "body.mass_kg=-1",
+                "--out",
+                "o",
+            ],
             "body.mass_kg",
         ),
         (
-            vec!["run", "--set", "body.mass_kg=-1", "--out", "empty"],
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--set",
+                "body.mass_kg=-1",
+                "--out",
+                "empty",
+            ],
             "body.mass_kg",
         ),
         (
-            vec!["run", "--set", "tire.radius=0.3", "--out", "o"],
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--set",
+                "tire.radius=0.3",
+                "--out",
+                "o",
+            ],
             "tire.rolling_radius_m",
         ),
         (
-            vec!["run", "--set", "layout=sideways", "--out", "o"],
+            vec![
+                "run",
+                "--preset",
+                "paper-icem",
+                "--set",
+                "layout=sideways",
+                "--out",
+                "o",
+            ],
             "differential, rear, front",
         ),
         (vec!["run", "bad.toml", "--out", "o"], "body.mass_kgg"),
@@ -279,12 +341,32 @@ fn existing_output_is_not_clobbered_without_force() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("o")).unwrap();
     std::fs::write(dir.path().join("o/keep.txt"), "mine").unwrap();
-    let o = motodyn(&["run", "--out", "o", "--duration", "0.5"], dir.path());
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-icem",
+            "--out",
+            "o",
+            "--duration",
+            "0.5",
+        ],
+        dir.path(),
+    );
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--force"));
     assert!(!dir.path().join("o/timeseries.csv").exists());
     let o = motodyn(
-        &["run", "--out", "o", "--duration", "0.5", "--force"],
+        &[
+            "run",
+            "--preset",
+            "paper-icem",
+            "--out",
+            "o",
+            "--duration",
+            "0.5",
+            "--force",
+        ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -404,6 +486,10 @@ fn fit_reports_values_and_fails_cleanly() {
         ),
         (vec!["fit", "--param", "body.mass_kg=50:100"], "--target"),
     ] {
+        let mut args = args;
+        if !args.contains(&"--preset") {
+            args.splice(1..1, ["--preset", "paper-icem"]);
+        }
         let o = motodyn(&args, dir.path());
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
         assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
@@ -481,7 +567,10 @@ fn advise_prints_table_and_writes_json_and_plot() {
     );
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("gravel"));
-    let o = motodyn(&["advise", "--sight-distance", "-5"], dir.path());
+    let o = motodyn(
+        &["advise", "--preset", "paper-icem", "--sight-distance", "-5"],
+        dir.path(),
+    );
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
@@ -630,7 +719,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 45, "rows of docs/errors.md");
+    assert_eq!(n, 46, "rows of docs/errors.md");
 }
 
 #[test]
@@ -1289,4 +1378,58 @@ fn advice_without_brakes_is_consistent_and_flags_what_is_not_a_value() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("\u{2265}300"), "{}", text(&o));
+}
+
+#[test]
+fn every_command_needs_a_scenario_and_takes_the_same_shorthands() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["run", "--out", "o"],
+        vec!["advise", "--out", "o"],
+        vec![
+            "fit",
+            "--param",
+            "body.mass_kg=100:200",
+            "--target",
+            "final_speed_km_per_h=80",
+        ],
+    ] {
+        let o = motodyn(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(
+            text(&o).contains(
+                "no scenario: give a scenario file (FILE.toml) or --preset NAME, one of paper-icem"
+            ),
+            "{args:?}: {}",
+            text(&o)
+        );
+        assert!(!dir.path().join("o").exists());
+    }
+    // advise takes --duration (and the other shorthands of run) as the same keys
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-icem",
+            "--duration",
+            "5",
+            "--layout",
+            "rear",
+            "--sight-distance",
+            "50",
+            "--out",
+            "a",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let advice: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("a/advice.json")).unwrap()).unwrap();
+    assert_eq!(advice["run_duration_s"], 5.0);
+    let o = motodyn(
+        &["advise", "--preset", "paper-icem", "--surface", "mud"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("(from --surface)"), "{}", text(&o));
 }
