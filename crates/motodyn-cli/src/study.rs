@@ -27,7 +27,12 @@ pub fn reproduce_cmd(a: &ReproduceArgs) -> Result<(), CliError> {
         let prefix = "reproduction-";
         rep.figures(&staging.dir, prefix)
             .map_err(|e| CliError::Input(e.to_string()))?;
-        staging.write("reproduction.md", rep.markdown(prefix).as_bytes())?;
+        let command = format!(
+            "motodyn reproduce --out {}{}",
+            a.out.display(),
+            if a.force { " --force" } else { "" }
+        );
+        staging.write("reproduction.md", rep.markdown(prefix, &command).as_bytes())?;
         let json = serde_json::to_string_pretty(&rep.json()).expect("JSON") + "\n";
         staging.write("reproduction.json", json.as_bytes())?;
         println!(

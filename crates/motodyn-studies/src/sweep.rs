@@ -76,6 +76,86 @@ fn num(v: &Value) -> Option<f64> {
 }
 
 /// Expand an axis given as a list or a range table.
+/// Whether the base scenario (from `file`, or a preset) with the base overrides is valid;
+/// if not, its problems are pushed under `base.*` — for a file, described without its values.
+fn base_is_valid(
+    base: &str,
+    file: Option<&str>,
+    overrides: &[String],
+    errors: &mut Vec<ParamError>,
+) -> bool {
+    if let Some(path) = file {
+        let what =
+            "a scenario file (TOML with `format = 2` and the keys of docs/scenario-format.md)";
+        let problem = match toml::from_str::<Table>(base) {
+            Err(e) => {
+                let line = e
+                    .span()
+                    .map(|s| base[..s.start.min(base.len())].matches('\n').count() + 1);
+                Some(format!(
+                    "{what}; this file is not valid TOML{}",
+                    line.map_or(String::new(), |l| format!(" (line {l})"))
+                ))
+            }
+            Ok(t) if !t.contains_key("format") => {
+                Some(format!("{what}; this file has no `format` key, so it is not one"))
+            }
+            Ok(_) => match scenario::parse(base, &[]) {
+                Err(e) => Some(format!(
+                    "a valid scenario file; it has {} problem{} (`motodyn validate {path}` lists them)",
+                    e.0.len(),
+                    if e.0.len() == 1 { "" } else { "s" }
+                )),
+                Ok(_) => None,
+            },
+        };
+        if let Some(expected) = problem {
+            errors.push(err("base.scenario", format!("\"{path}\""), expected));
+            return false;
+        }
+    }
+    match scenario::parse(base, overrides) {
+        Ok(_) => true,
+        Err(e) => {
+            let key = if overrides.is_empty() {
+                "base.preset"
+            } else {
+                "base.set"
+            };
+            for p in e.0 {
+                errors.push(err(key, p.key.clone() + " = " + &p.value, p.expected));
+            }
+            false
+        }
+    }
+}
+
+/// A range value without the noise of its arithmetic: rounded to 13 significant digits
+/// (`0.1 + 2·0.1` is written `0.3`, not `0.30000000000000004`), then in its shortest form.
+fn clean(v: f64) -> String {
+    let r: f64 = format!("{v:.12e}").parse().unwrap_or(v);
+    format!("{r:?}")
+}
+
+/// How many values an axis has, before any is made (`NaN` when the axis is malformed; its
+/// values report why).
+fn axis_len(v: &Value) -> f64 {
+    match v {
+        Value::Array(a) => a.len() as f64,
+        Value::Table(t) => {
+            let get = |n: &str| t.get(n).and_then(num);
+            match (get("from"), get("to"), get("step"), get("count")) {
+                (Some(from), Some(to), Some(step), None) if step > 0.0 => {
+                    ((to - from).abs() / step + 1e-9).floor() + 1.0
+                }
+                (Some(_), Some(_), None, Some(count)) => count,
+                _ => f64::NAN,
+            }
+        }
+        _ => f64::NAN,
+    }
+}
+
 fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String> {
     let k = format!("axes.\"{key}\"");
     match v {
@@ -126,7 +206,7 @@ fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String
                     let n = n_f as usize;
                     let dir = if to >= from { 1.0 } else { -1.0 };
                     (0..n)
-                        .map(|i| format!("{:?}", from + dir * step * i as f64))
+                        .map(|i| clean(from + dir * step * i as f64))
                         .collect()
                 }
                 (None, Some(count)) => {
@@ -139,7 +219,7 @@ fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String
                         return vec![format!("{from:?}")];
                     }
                     (0..n)
-                        .map(|i| format!("{:?}", from + (to - from) * i as f64 / (n - 1) as f64))
+                        .map(|i| clean(from + (to - from) * i as f64 / (n - 1) as f64))
                         .collect()
                 }
                 _ => {
@@ -183,6 +263,7 @@ impl Sweep {
         }
         let mut base = format!("format = {FORMAT_VERSION}\npreset = \"paper-icem\"\n");
         let mut base_overrides = Vec::new();
+        let mut base_file: Option<String> = None;
         match t.remove("base") {
             Some(Value::Table(b)) => {
                 for (k, v) in &b {
@@ -194,7 +275,10 @@ impl Sweep {
                             )
                         }
                         ("scenario", Value::String(p)) => match read_scenario(p) {
-                            Ok(s) => base = s,
+                            Ok(s) => {
+                                base = s;
+                                base_file = Some(p.clone());
+                            }
                             Err(e) => errors.push(err(
                                 "base.scenario",
                                 format!("\"{p}\""),
@@ -216,8 +300,28 @@ impl Sweep {
             Some(other) => errors.push(err("base", value_text(&other), "a table")),
             None => {}
         }
+        // the base must be whole before any axis is probed against it, so that its problems are
+        // never blamed on an axis; a file that is not a valid scenario is described, never
+        // echoed (its values may be anything, e.g. a token)
+        let base_ok = errors.is_empty()
+            && base_is_valid(&base, base_file.as_deref(), &base_overrides, &mut errors);
         let mut axes = Vec::new();
-        match t.remove("axes") {
+        // the product is counted before any value is made (1e21 cases must not allocate)
+        let axes_value = t.remove("axes");
+        let product: f64 = match &axes_value {
+            Some(Value::Table(a)) => a.values().map(axis_len).filter(|n| n.is_finite()).product(),
+            _ => 0.0,
+        };
+        let too_many = product > MAX_CASES as f64;
+        if too_many {
+            errors.push(err(
+                "axes",
+                format!("{} cases", motodyn::error::num(product)),
+                "at most 1e7 cases in the product",
+            ));
+        }
+        match axes_value {
+            Some(Value::Table(_)) if too_many => {}
             Some(Value::Table(a)) => {
                 for (k, v) in &a {
                     let vals = axis_values(k, v, &mut errors);
@@ -228,7 +332,7 @@ impl Sweep {
                     } else {
                         vals.iter().collect()
                     };
-                    for val in probe {
+                    for val in probe.into_iter().filter(|_| base_ok) {
                         let mut o = base_overrides.clone();
                         o.push(format!("{k}={val}"));
                         if let Err(e) = scenario::parse(&base, &o) {

@@ -153,7 +153,7 @@ fn reproduction_report_values_are_fresh_runs() {
     .unwrap();
     assert_eq!(
         committed,
-        rep.markdown("reproduction-"),
+        rep.markdown("reproduction-", "motodyn reproduce --out docs --force"),
         "docs/reproduction.md is stale: run `motodyn reproduce --out docs --force`"
     );
 }

@@ -105,9 +105,69 @@ fn bad_sweeps_name_the_key() {
         ("format = 1\n[axes]\nsurface = []\n", "non-empty"),
         ("format = 1\n[axes]\n\"body.mass_kg\" = { from = 60.0, to = 90.0, count = 3000 }\n\"tire.rolling_radius_m\" = { from = 0.2, to = 0.4, count = 3000 }\n\"gear.ratio\" = { from = 1.0, to = 3.0, count = 3000 }\n", "at most 1e7 cases"),
         // found by the fuzzer: a range so long that counting its values overflowed
-        ("format = 1\n[axes]\n\"body.mass_kg\" = { from = 60.0, to = 9e21, step = 10.0 }\n", "at most 1e7 values"),
+        ("format = 1\n[axes]\n\"body.mass_kg\" = { from = 60.0, to = 9e21, step = 10.0 }\n", "9e20 cases: expected at most 1e7 cases"),
     ] {
         let e = Sweep::parse(text, no_files).unwrap_err().to_string();
         assert!(e.contains(needle), "{text}: {e}");
     }
+}
+
+#[test]
+fn a_base_that_is_not_a_scenario_is_described_never_echoed_nor_blamed_on_an_axis() {
+    let files = |p: &str| -> Result<String, String> {
+        match p {
+            "secrets.toml" => Ok("api_token = \"SECRET123\"\nname = \"x\"\n".into()),
+            "binary.dat" => Ok("\u{1}\u{2}SECRET123 = =".into()),
+            "broken.toml" => Ok("format = 2\n[body]\nmass_kg = -5\n".into()),
+            _ => Err("no such file".into()),
+        }
+    };
+    for (file, needle) in [
+        ("secrets.toml", "has no `format` key"),
+        ("binary.dat", "not valid TOML"),
+        (
+            "broken.toml",
+            "1 problem (`motodyn validate broken.toml` lists them)",
+        ),
+    ] {
+        let text = format!(
+            "format = 1\n[base]\nscenario = \"{file}\"\n[axes]\nsurface = [\"dry\", \"wet\"]\n"
+        );
+        let e = Sweep::parse(&text, files).unwrap_err();
+        let msg = e.to_string();
+        assert_eq!(e.0.len(), 1, "{msg}");
+        assert_eq!(e.0[0].key, "base.scenario", "{msg}");
+        assert!(msg.contains(needle), "{msg}");
+        assert!(!msg.contains("SECRET") && !msg.contains("axes"), "{msg}");
+    }
+    // a bad base override is the base's, not an axis's
+    let e = Sweep::parse(
+        "format = 1\n[base]\nset = [\"body.mass_kg=-1\"]\n[axes]\nsurface = [\"dry\"]\n",
+        files,
+    )
+    .unwrap_err();
+    assert!(e.0.iter().all(|p| p.key == "base.set"), "{e}");
+}
+
+#[test]
+fn ranges_are_written_without_float_noise_and_huge_products_are_refused_before_allocating() {
+    let s = Sweep::parse(
+        "format = 1\n[axes]\nthrottle = { from = 0.1, to = 0.5, step = 0.1 }\n\"body.mass_kg\" = { from = 100, to = 101, count = 4 }\n",
+        |_| Err("none".into()),
+    )
+    .unwrap();
+    let values: Vec<Vec<String>> = s.axes.iter().map(|a| a.1.clone()).collect();
+    assert_eq!(values[0], ["0.1", "0.2", "0.3", "0.4", "0.5"]);
+    assert_eq!(
+        values[1],
+        ["100.0", "100.3333333333", "100.6666666667", "101.0"]
+    );
+    // 1e21 cases: refused with the real count (each axis alone is allowed), counted before
+    // any value is made
+    let e = Sweep::parse(
+        "format = 1\n[axes]\n\"body.mass_kg\" = { from = 100, to = 200, count = 10000000 }\n\"tire.rolling_radius_m\" = { from = 0.2, to = 0.4, count = 10000000 }\nthrottle = { from = 0, to = 1, count = 10000000 }\n",
+        |_| Err("none".into()),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("axes = 1e21 cases"), "{e}");
 }
