@@ -58,6 +58,9 @@ pub enum CliError {
     Input(String),
     /// The simulation failed: exit 1.
     Simulation(String),
+    /// The command ran but did not achieve what it was asked (a fit that missed its
+    /// targets): exit 1, its results written.
+    Unmet(String),
 }
 
 fn main() -> ExitCode {
@@ -111,6 +114,10 @@ fn main() -> ExitCode {
         }
         Err(CliError::Simulation(msg)) => {
             eprintln!("simulation failed: {msg}");
+            ExitCode::from(1)
+        }
+        Err(CliError::Unmet(msg)) => {
+            eprintln!("failed: {msg}");
             ExitCode::from(1)
         }
     }

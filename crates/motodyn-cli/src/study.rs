@@ -89,6 +89,13 @@ pub struct FitArgs {
     /// Measured speed trace: CSV with the columns time_s and speed_km_per_h.
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Write fit.json (values, residuals, convergence) and parameters.toml (the fitted
+    /// scenario) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
@@ -143,9 +150,20 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
         params,
         targets,
     };
-    let r = problem
-        .solve()
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    // the output directory is checked before the (long) fit
+    let staging = match &a.out {
+        Some(dir) => Some(Staging::new(dir, a.force)?),
+        None => None,
+    };
+    let r = match problem.solve() {
+        Ok(r) => r,
+        Err(e) => {
+            if let Some(s) = staging {
+                s.abort();
+            }
+            return Err(CliError::Input(e.to_string()));
+        }
+    };
     println!(
         "fitted in {} simulations ({} Nelder–Mead iterations):",
         r.simulations, r.iterations
@@ -160,7 +178,84 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
             res.name, res.model, res.target, res.relative
         );
     }
-    Ok(())
+    let worst = r
+        .residuals
+        .iter()
+        .max_by(|a, b| a.relative.abs().total_cmp(&b.relative.abs()));
+    let failure = if !r.no_effect.is_empty() {
+        Some(format!(
+            "{} {} no effect on the targets between {} bounds: the fit cannot use {}",
+            r.no_effect.join(", "),
+            if r.no_effect.len() == 1 {
+                "has"
+            } else {
+                "have"
+            },
+            if r.no_effect.len() == 1 {
+                "its"
+            } else {
+                "their"
+            },
+            if r.no_effect.len() == 1 { "it" } else { "them" },
+        ))
+    } else if !r.converged {
+        worst.map(|w| {
+            format!(
+                "the fit did not reach its targets: {} is {:.5} against {:.5} ({:+.1} %), beyond the tolerance of {} (relative); the values above are the closest found",
+                w.name,
+                w.model,
+                w.target,
+                100.0 * w.relative,
+                motodyn_studies::fit::FIT_TOLERANCE
+            )
+        })
+    } else {
+        None
+    };
+    if let Some(staging) = staging {
+        let result = (|| -> Result<(), CliError> {
+            let json = serde_json::json!({
+                "converged": r.converged,
+                "tolerance_relative": motodyn_studies::fit::FIT_TOLERANCE,
+                "values": r.values.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+                "residuals": r.residuals.iter().map(|x| serde_json::json!({
+                    "name": x.name, "model": x.model, "target": x.target, "relative": x.relative
+                })).collect::<Vec<_>>(),
+                "no_effect": r.no_effect,
+                "simulations": r.simulations,
+                "iterations": r.iterations,
+                "failure": failure,
+            });
+            staging.write(
+                "fit.json",
+                (serde_json::to_string_pretty(&json).expect("JSON") + "\n").as_bytes(),
+            )?;
+            let x: Vec<f64> = r.values.iter().map(|v| v.1).collect();
+            if let Ok(sc) = problem.scenario_at(&x) {
+                staging.write(
+                    "parameters.toml",
+                    crate::run::parameters_toml(&sc)?.as_bytes(),
+                )?;
+            }
+            Ok(())
+        })();
+        match result {
+            Ok(()) => {
+                staging.commit()?;
+                if let Some(dir) = &a.out {
+                    println!("wrote {}: fit.json, parameters.toml", dir.display());
+                }
+            }
+            Err(e) => {
+                staging.abort();
+                return Err(e);
+            }
+        }
+    }
+    match failure {
+        None => Ok(()),
+        Some(msg) => Err(CliError::Unmet(msg)),
+    }
 }
 
 #[derive(Args)]

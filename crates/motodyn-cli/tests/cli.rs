@@ -745,7 +745,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 46, "rows of docs/errors.md");
+    assert_eq!(n, 48, "rows of docs/errors.md");
 }
 
 #[test]
@@ -1458,4 +1458,103 @@ fn every_command_needs_a_scenario_and_takes_the_same_shorthands() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("(from --surface)"), "{}", text(&o));
+}
+
+#[test]
+fn a_fit_says_when_it_fails_and_writes_its_result_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    // an unreachable target: the closest values are written, the exit code is 1
+    let o = motodyn(
+        &[
+            "fit",
+            "--preset",
+            "paper-em",
+            "--param",
+            "body.mass_kg=50:200",
+            "--target",
+            "final_speed_km_per_h=300",
+            "--out",
+            "miss",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("the fit did not reach its targets"),
+        "{}",
+        text(&o)
+    );
+    let fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("miss/fit.json")).unwrap()).unwrap();
+    assert_eq!(fit["converged"], false);
+    assert!(fit["residuals"][0]["relative"].as_f64().unwrap() < -0.5);
+    // the written scenario is the fitted one: running it gives the reported model value
+    let o = motodyn(
+        &[
+            "run",
+            "miss/parameters.toml",
+            "--no-plots",
+            "--out",
+            "rerun",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("rerun/summary.json")).unwrap())
+            .unwrap();
+    let model = fit["residuals"][0]["model"].as_f64().unwrap();
+    assert!((s["final_speed_km_per_h"].as_f64().unwrap() - model).abs() < 1e-9 * model);
+    // a parameter without effect: exit 1, named
+    let o = motodyn(
+        &[
+            "fit",
+            "--preset",
+            "paper-em",
+            "--param",
+            "brakes.front_max_torque_n_m=100:2000",
+            "--target",
+            "final_speed_km_per_h=70",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("brakes.front_max_torque_n_m has no effect on the targets"),
+        "{}",
+        text(&o)
+    );
+    // the same key twice, and a target of 0: refused before any run
+    for (args, needle) in [
+        (
+            vec![
+                "fit",
+                "--preset",
+                "paper-em",
+                "--param",
+                "body.mass_kg=50:200",
+                "--param",
+                "body.mass_kg=60:100",
+                "--target",
+                "final_speed_km_per_h=70",
+            ],
+            "expected each key once",
+        ),
+        (
+            vec![
+                "fit",
+                "--preset",
+                "paper-em",
+                "--param",
+                "body.mass_kg=50:200",
+                "--target",
+                "final_speed_km_per_h=0",
+            ],
+            "a non-zero value",
+        ),
+    ] {
+        let o = motodyn(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(needle), "{}", text(&o));
+    }
 }

@@ -10,7 +10,6 @@ use motodyn::error::{ParamError, ParamErrors};
 use motodyn::scenario::{self, Scenario};
 use motodyn::simulate::{simulate_streaming, SCALAR_FIELDS};
 use motodyn::units::m_s_to_km_h;
-use motodyn::vehicle::Vehicle;
 use std::cell::Cell;
 
 /// A parameter to fit: a numeric scenario key and its bounds.
@@ -95,6 +94,11 @@ impl Target {
         let value: f64 = v.trim().parse().map_err(|_| bad("a number after ="))?;
         if !value.is_finite() {
             return Err(bad("a finite number after ="));
+        }
+        if value == 0.0 {
+            return Err(bad(
+                "a non-zero value after = (residuals are relative to the target)",
+            ));
         }
         let field = f.trim().to_string();
         if !scalar_fields().contains(&field) {
@@ -194,7 +198,14 @@ pub struct FitResult {
     pub simulations: usize,
     /// Nelder–Mead iterations.
     pub iterations: u64,
+    /// Whether every residual is within [`FIT_TOLERANCE`] (relative).
+    pub converged: bool,
+    /// Parameters that change no target between their bounds (the fit cannot use them).
+    pub no_effect: Vec<String>,
 }
+
+/// A fit has converged when every target is met to this relative residual.
+pub const FIT_TOLERANCE: f64 = 1e-3;
 
 /// A calibration problem on a scenario (TOML text plus overrides).
 #[derive(Debug, Clone)]
@@ -235,7 +246,15 @@ impl FitProblem {
             ));
         }
         let reference = toml::Value::Table(scenario::reference_table().clone());
-        for p in &self.params {
+        for (i, p) in self.params.iter().enumerate() {
+            if self.params[..i].iter().any(|q| q.key == p.key) {
+                errors.push(ParamError::new(
+                    "--param",
+                    &p.key,
+                    "each key once (it is given twice)",
+                ));
+                continue;
+            }
             let mut cur = Some(&reference);
             for part in p.key.split('.') {
                 cur = cur.and_then(|c| c.get(part));
@@ -305,7 +324,7 @@ impl FitProblem {
         }) {
             run.duration_s = run.duration_s.max(t_end);
         }
-        let v = Vehicle::new(&sc.params).ok()?;
+        let v = sc.vehicle().ok()?;
         // the speeds at the trace's times are taken from the rows as they stream by, so
         // memory does not grow with the duration
         let mut traces: Vec<TraceSampler> = self
@@ -360,10 +379,40 @@ impl FitProblem {
         Some(out)
     }
 
+    /// The parameters that change no residual between their bounds (the others at their
+    /// start values): the fit cannot move the targets with them.
+    fn without_effect(&self, sims: &Cell<usize>) -> Vec<String> {
+        let start: Vec<f64> = self
+            .params
+            .iter()
+            .map(|p| p.start.unwrap_or(0.5 * (p.lo + p.hi)))
+            .collect();
+        let mut out = Vec::new();
+        for (i, p) in self.params.iter().enumerate() {
+            let at = |v: f64| {
+                let mut x = start.clone();
+                x[i] = v;
+                sims.set(sims.get() + 1);
+                self.residuals(&x)
+            };
+            if let (Some(a), Some(b)) = (at(p.lo), at(p.hi)) {
+                let same = a
+                    .iter()
+                    .zip(&b)
+                    .all(|(a, b)| (a.model - b.model).abs() <= 1e-12 * a.model.abs().max(1e-300));
+                if same {
+                    out.push(p.key.clone());
+                }
+            }
+        }
+        out
+    }
+
     /// Run the fit.
     pub fn solve(&self) -> Result<FitResult, ParamErrors> {
         self.check()?;
         let sims = Cell::new(0usize);
+        let no_effect = self.without_effect(&sims);
         let cost = Cost {
             problem: self,
             sims: &sims,
@@ -416,9 +465,11 @@ impl FitProblem {
         Ok(FitResult {
             values: self.params.iter().map(|p| p.key.clone()).zip(x).collect(),
             cost: residuals.iter().map(|r| r.relative * r.relative).sum(),
+            converged: residuals.iter().all(|r| r.relative.abs() <= FIT_TOLERANCE),
             residuals,
             simulations: sims.get() + 1,
             iterations: state.get_iter(),
+            no_effect,
         })
     }
 }
@@ -530,7 +581,7 @@ mod tests {
     #[test]
     fn the_streamed_trace_equals_interpolating_the_stored_run() {
         let p = motodyn::presets::preset("paper-icem", "dry").expect("preset");
-        let v = Vehicle::new(&p).expect("valid");
+        let v = motodyn::vehicle::Vehicle::new(&p).expect("valid");
         let opts = motodyn::simulate::RunOptions {
             duration_s: 3.0,
             ..Default::default()
