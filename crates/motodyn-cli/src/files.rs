@@ -122,6 +122,17 @@ impl Staging {
     /// Check `dest` (absent, or an empty directory, or anything with `force`), take its
     /// lock, clear stale staging, and create the staging directory.
     pub fn new(dest: &Path, force: bool) -> Result<Self, CliError> {
+        if let Ok(meta) = fs::symlink_metadata(dest) {
+            if meta.file_type().is_symlink() && !dest.exists() {
+                let target = fs::read_link(dest)
+                    .map(|t| t.display().to_string())
+                    .unwrap_or_else(|_| "?".into());
+                return Err(CliError::Input(format!(
+                    "--out {}: a symbolic link to {target}, which does not exist; create the directory it points to, remove the link, or give another --out",
+                    dest.display()
+                )));
+            }
+        }
         if dest.exists() {
             if !dest.is_dir() {
                 return Err(CliError::Input(format!(

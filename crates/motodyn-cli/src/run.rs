@@ -168,12 +168,18 @@ pub fn parameters_toml(sc: &Scenario) -> Result<String, CliError> {
     ))
 }
 
+/// A scenario (or sweep) file as text.
 pub fn read_file(path: &Path) -> Result<String, CliError> {
+    read_text(path, "scenario and sweep files are UTF-8 TOML")
+}
+
+/// A text file; `kind` says what such files are when this one is not UTF-8.
+pub fn read_text(path: &Path, kind: &str) -> Result<String, CliError> {
     let bytes = fs::read(path)
         .map_err(|e| CliError::Input(format!("{}: cannot read: {e}", path.display())))?;
     String::from_utf8(bytes).map_err(|e| {
         CliError::Input(format!(
-            "{}: not UTF-8 text (invalid byte at offset {}); scenario files are UTF-8 TOML",
+            "{}: not UTF-8 text (invalid byte at offset {}); {kind}",
             path.display(),
             e.utf8_error().valid_up_to()
         ))
@@ -190,10 +196,10 @@ fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
         &flags,
     )?;
     let label = match (&a.scenario, &a.preset) {
-        (Some(path), _) => path
-            .file_stem()
-            .map_or("scenario".into(), |s| s.to_string_lossy().into_owned()),
-        (None, Some(name)) => name.clone(),
+        (Some(path), _) => path.file_stem().map_or("scenario".into(), |s| {
+            motodyn::error::printable(&s.to_string_lossy())
+        }),
+        (None, Some(name)) => motodyn::error::printable(name),
         (None, None) => unreachable!("load_scenario refuses it"),
     };
     Ok((sc, label))

@@ -131,7 +131,10 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
         })
         .collect();
     if let Some(path) = &a.trace {
-        let text = read_file(path)?;
+        let text = crate::run::read_text(
+            path,
+            "trace files are UTF-8 CSV with the columns time_s and speed_km_per_h",
+        )?;
         match Target::parse_trace(&text, &path.display().to_string()) {
             Ok(t) => targets.push(t),
             Err(e) => errors.push(format!("{}: expected {}", e.key, e.expected)),

@@ -1558,3 +1558,102 @@ fn a_fit_says_when_it_fails_and_writes_its_result_when_asked() {
         assert!(text(&o).contains(needle), "{}", text(&o));
     }
 }
+
+#[test]
+fn links_newlines_escapes_and_encodings_get_plain_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    // a dangling symbolic link as --out
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("/nonexistent-motodyn/target", dir.path().join("dangling"))
+            .unwrap();
+        let o = motodyn(
+            &[
+                "run",
+                "--preset",
+                "paper-icem",
+                "--no-plots",
+                "--out",
+                "dangling",
+            ],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            text(&o)
+                .contains("a symbolic link to /nonexistent-motodyn/target, which does not exist"),
+            "{}",
+            text(&o)
+        );
+        assert!(!text(&o).contains("File exists"), "{}", text(&o));
+    }
+    // a newline and an escape sequence in a --set value are shown, escaped, not obeyed
+    let o = motodyn(
+        &[
+            "run",
+            "--preset",
+            "paper-icem",
+            "--set",
+            "body.mass_kg=200\nrm -rf",
+            "--set",
+            "layout=\u{1b}[31mred",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let t = text(&o);
+    assert!(
+        t.contains(r#"body.mass_kg = "200\nrm -rf": expected a number"#),
+        "{t}"
+    );
+    assert!(t.contains(r#"layout = "\u{1b}[31mred""#), "{t}");
+    assert!(
+        !t.contains('\u{1b}'),
+        "a raw escape reached the terminal: {t:?}"
+    );
+    // a surface name with an OSC sequence (valid TOML) is refused, escaped
+    std::fs::write(
+        dir.path().join("esc.toml"),
+        "format = 2\n[surface]\nname = \"\\u001b]0;pwned\\u0007x\"\nb = 10\nc = 1.9\nd = 1\ne = 0.97\n",
+    )
+    .unwrap();
+    let o = motodyn(&["run", "esc.toml", "--no-plots", "--out", "o"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        !text(&o).contains('\u{1b}') && !text(&o).contains('\u{7}'),
+        "{:?}",
+        text(&o)
+    );
+    assert!(
+        text(&o).contains("esc.toml:3:1: surface.name"),
+        "{}",
+        text(&o)
+    );
+    // a trace that is not UTF-8 is called a trace, not a scenario
+    std::fs::write(
+        dir.path().join("bad.csv"),
+        b"time_s,speed_km_per_h\n0,\xff\n",
+    )
+    .unwrap();
+    let o = motodyn(
+        &[
+            "fit",
+            "--preset",
+            "paper-em",
+            "--param",
+            "body.mass_kg=50:200",
+            "--trace",
+            "bad.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("trace files are UTF-8 CSV"),
+        "{}",
+        text(&o)
+    );
+    assert!(!dir.path().join("o").exists());
+}

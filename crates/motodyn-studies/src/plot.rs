@@ -123,10 +123,10 @@ pub struct LineChart<'a> {
     pub legend: Option<SeriesLabelPosition>,
 }
 
-fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> PlotError + '_ {
+fn draw_err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> PlotError + '_ {
     move |e| PlotError {
         path: path.display().to_string(),
-        message: format!("{e:?}"),
+        message: e.to_string(),
     }
 }
 
@@ -409,7 +409,30 @@ impl Figure for Curve3Chart<'_> {
     }
 }
 
-/// Render `fig` to `stem.png` and `stem.svg` (both at `size`); returns the two paths.
+/// The fonts the PNG rasteriser knows: the embedded DejaVu Sans as `sans-serif` (loaded once).
+fn font_db() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static DB: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = resvg::usvg::fontdb::Database::new();
+        db.load_font_data(FONT.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        std::sync::Arc::new(db)
+    })
+    .clone()
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> PlotError + '_ {
+    move |e| PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Render `fig` to `stem.svg` and `stem.png` (both at `size`); returns the two paths. The
+/// figure is drawn once, as SVG; the PNG is that SVG rasterised with anti-aliasing (resvg),
+/// so the two are the same picture. Files are written here (not by the drawing backends), so
+/// an error says what the system said.
 pub fn render<F: Figure>(
     stem: &Path,
     size: (u32, u32),
@@ -418,18 +441,34 @@ pub fn render<F: Figure>(
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
+    let mut text = String::new();
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err(&png))?;
-        fig.draw(&root, &png)?;
-        root.present().map_err(draw_err(&png))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err(&svg))?;
         fig.draw(&root, &svg)?;
         root.present().map_err(draw_err(&svg))?;
     }
+    std::fs::write(&svg, &text).map_err(io_err(&svg))?;
+    let opt = resvg::usvg::Options {
+        font_family: "DejaVu Sans".into(),
+        fontdb: font_db(),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(&text, &opt).map_err(draw_err(&png))?;
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.0, size.1).ok_or_else(|| PlotError {
+        path: png.display().to_string(),
+        message: format!(
+            "a figure of {}×{} pixels cannot be allocated",
+            size.0, size.1
+        ),
+    })?;
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::default(),
+        &mut pixmap.as_mut(),
+    );
+    let bytes = pixmap.encode_png().map_err(draw_err(&png))?;
+    std::fs::write(&png, bytes).map_err(io_err(&png))?;
     Ok(vec![png, svg])
 }
 
@@ -574,6 +613,30 @@ pub fn run_figures(
 #[cfg(test)]
 mod tests {
     use super::clip_polyline;
+
+    #[test]
+    fn a_figure_that_cannot_be_written_says_why_in_words() {
+        let p = motodyn::presets::preset("paper-icem", "dry").unwrap();
+        let v = motodyn::vehicle::Vehicle::new(&p).unwrap();
+        let opts = motodyn::simulate::RunOptions {
+            duration_s: 0.1,
+            ..Default::default()
+        };
+        let r = motodyn::simulate::simulate(&v, &opts).unwrap();
+        let dir = std::path::Path::new("/nonexistent-motodyn-dir/sub");
+        let e = super::run_figures(dir, &[(String::new(), &r.samples)]).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("cannot draw /nonexistent-motodyn-dir/sub/"),
+            "{msg}"
+        );
+        // the operating system's words, not a Debug dump of the error types
+        assert!(
+            !msg.contains("BackendError") && !msg.contains("Os {"),
+            "{msg}"
+        );
+        assert!(msg.contains("No such file or directory"), "{msg}");
+    }
 
     #[test]
     fn a_line_beyond_the_axis_is_cut_at_the_crossing_never_drawn_at_the_edge() {

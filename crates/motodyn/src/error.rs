@@ -33,8 +33,28 @@ pub const MAX_VALUE_CHARS: usize = 80;
 /// Most problems a message lists; the rest are counted.
 pub const MAX_PROBLEMS_SHOWN: usize = 100;
 
-/// `text` cut to [`MAX_VALUE_CHARS`] characters, saying how long it was.
+/// `text` safe for a terminal: control characters (escape sequences, newlines) written as
+/// escapes (`\u{1b}`, `\n`), so that a value from a file can neither move the cursor nor
+/// retitle the terminal nor hide the rest of a message.
+pub fn printable(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// `text` cut to [`MAX_VALUE_CHARS`] characters, saying how long it was, with its control
+/// characters escaped ([`printable`]).
 pub fn clip(text: String) -> String {
+    let text = printable(&text);
     match text.char_indices().nth(MAX_VALUE_CHARS) {
         None => text,
         Some((cut, _)) => format!("{}… ({} characters)", &text[..cut], text.chars().count()),

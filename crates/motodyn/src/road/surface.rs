@@ -71,6 +71,13 @@ impl Surface {
         c.within("e", self.coefficients.e, -10.0, 1.0);
         if self.name.trim().is_empty() {
             c.fail("name", "\"\"", "a non-empty surface name");
+        } else if self.name.chars().any(char::is_control) || self.name.chars().count() > 80 {
+            // the name is printed in tables, summaries and figure titles
+            c.fail(
+                "name",
+                format!("\"{}\"", self.name),
+                "a name of at most 80 printable characters (no control characters)",
+            );
         }
         c
     }
