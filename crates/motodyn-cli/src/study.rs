@@ -172,13 +172,16 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
         r.simulations, r.iterations
     );
     for (k, v) in &r.values {
-        println!("  {k} = {v:.6}");
+        println!("  {k} = {}", fixed(*v, 6));
     }
     println!("residuals:");
     for res in &r.residuals {
         println!(
-            "  {:<36} model {:>12.5}  target {:>12.5}  relative {:+.2e}",
-            res.name, res.model, res.target, res.relative
+            "  {:<36} model {:>12}  target {:>12}  relative {:+.2e}",
+            res.name,
+            fixed(res.model, 5),
+            fixed(res.target, 5),
+            res.relative
         );
     }
     let worst = r
@@ -204,10 +207,10 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     } else if !r.converged {
         worst.map(|w| {
             format!(
-                "the fit did not reach its targets: {} is {:.5} against {:.5} ({:+.1} %), beyond the tolerance of {} (relative); the values above are the closest found",
+                "the fit did not reach its targets: {} is {} against {} ({:+.1} %), beyond the tolerance of {} (relative); the values above are the closest found",
                 w.name,
-                w.model,
-                w.target,
+                fixed(w.model, 5),
+                fixed(w.target, 5),
                 100.0 * w.relative,
                 motodyn_studies::fit::FIT_TOLERANCE
             )
@@ -308,7 +311,12 @@ pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
         .sight_distance
         .iter()
         .filter(|s| !(s.is_finite() && **s > 0.0 && **s <= 10_000.0))
-        .map(|s| format!("--sight-distance {s}: expected distances in (0, 10000] m"))
+        .map(|s| {
+            format!(
+                "--sight-distance {}: expected distances in (0, 10000] m",
+                motodyn::error::num(*s)
+            )
+        })
         .collect();
     if !bad.is_empty() {
         return Err(CliError::Input(bad.join("\n")));
@@ -354,4 +362,14 @@ pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// `v` with `decimals` decimals, or in exponent form when that would print more than a dozen
+/// digits before the point (`1e300` is not written out in full).
+fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() >= 1e12 {
+        format!("{v:.decimals$e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
 }

@@ -745,7 +745,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 48, "rows of docs/errors.md");
+    assert_eq!(n, 49, "rows of docs/errors.md");
 }
 
 #[test]
@@ -1656,4 +1656,40 @@ fn links_newlines_escapes_and_encodings_get_plain_messages() {
         text(&o)
     );
     assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn huge_numbers_are_printed_short_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-icem",
+            "--sight-distance",
+            "1e300",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("--sight-distance 1e300: expected"),
+        "{}",
+        text(&o)
+    );
+    let o = motodyn(
+        &[
+            "fit",
+            "--preset",
+            "paper-em",
+            "--param",
+            "body.mass_kg=1e299:1e300",
+            "--target",
+            "final_speed_km_per_h=1e300",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("target  1.00000e300"), "{}", text(&o));
+    assert!(text(&o).lines().all(|l| l.len() < 260), "{}", text(&o));
 }

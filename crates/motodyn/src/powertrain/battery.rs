@@ -56,13 +56,16 @@ impl BatteryParams {
             let lo = self.nominal_voltage_v * self.second_point_soc;
             let v1 = self.second_point_voltage_v;
             if !(v1.is_finite() && v1 > lo && v1 < self.nominal_voltage_v) {
-                c.fail(
-                    "second_point_voltage_v",
-                    crate::error::num(v1),
+                // the bound comes from nominal_voltage_v: both keys are named, so the message
+                // shows the one the user changed
+                c.fail_pair(
+                    ("second_point_voltage_v", v1),
+                    ("nominal_voltage_v", self.nominal_voltage_v),
                     &format!(
-                        "a voltage in ({}, {}) (between V0*x1 and V0, so that 0 < beta < 1)",
+                        "second_point_voltage_v in (V0*x1, V0) = ({}, {}) with second_point_soc x1 = {} (so that 0 < beta < 1)",
                         crate::error::num(lo),
-                        crate::error::num(self.nominal_voltage_v)
+                        crate::error::num(self.nominal_voltage_v),
+                        crate::error::num(self.second_point_soc)
                     ),
                 );
             }
