@@ -295,12 +295,11 @@ impl Advice {
                 s.curve.iter().map(|p| (p.0, p.1)).collect(),
                 c,
             ));
-            series.push(Series {
-                label: format!("{} no ABS", s.surface),
-                points: s.curve.iter().map(|p| (p.0, p.2)).collect(),
-                color: c,
-                markers: true,
-            });
+            series.push(Series::markers(
+                format!("{} no ABS", s.surface),
+                s.curve.iter().map(|p| (p.0, p.2)).collect(),
+                c,
+            ));
         }
         let title = format!(
             "Total stopping distance (reaction {:.1} s + braking; axis ends at 400 m)",

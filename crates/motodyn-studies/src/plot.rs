@@ -41,6 +41,8 @@ pub struct Series {
     pub color: RGBColor,
     /// Draw as markers (published values) instead of a line.
     pub markers: bool,
+    /// A dashed line (told apart in grayscale too).
+    pub dashed: bool,
 }
 
 impl Series {
@@ -51,6 +53,23 @@ impl Series {
             points,
             color,
             markers: false,
+            dashed: false,
+        }
+    }
+
+    /// A dashed line.
+    pub fn dashed(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            dashed: true,
+            ..Self::line(label, points, color)
+        }
+    }
+
+    /// Markers (e.g. published values).
+    pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            markers: true,
+            ..Self::line(label, points, color)
         }
     }
 }
@@ -238,15 +257,22 @@ impl Figure for LineChart<'_> {
             } else {
                 let pieces = clip_polyline(&s.points, y0, y1);
                 for (i, piece) in pieces.iter().enumerate() {
-                    let drawn = chart
-                        .draw_series(LineSeries::new(
-                            piece.iter().copied(),
-                            color.stroke_width(3),
-                        ))
-                        .map_err(&e)?;
+                    let style = color.stroke_width(3);
+                    let drawn = if s.dashed {
+                        chart
+                            .draw_series(DashedLineSeries::new(piece.iter().copied(), 10, 7, style))
+                            .map_err(&e)?
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(piece.iter().copied(), style))
+                            .map_err(&e)?
+                    };
                     if i == 0 {
+                        let gap = if s.dashed { 8 } else { 0 };
                         drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                            EmptyElement::at((x, y))
+                                + PathElement::new(vec![(0, 0), (11, 0)], style)
+                                + PathElement::new(vec![(11 + gap, 0), (30, 0)], style)
                         });
                     }
                 }
@@ -395,16 +421,25 @@ impl Figure for Curve3Chart<'_> {
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(&e)?;
-        // axis names: plotters has no 3-D axis titles, so write them as a legend line
-        area.draw(&Text::new(
-            format!(
-                "axes: {} (horizontal), {} (depth), {} (vertical)",
-                self.labels.0, self.labels.2, self.labels.1
-            ),
-            (30, 55),
-            ("sans-serif", 22).into_font(),
-        ))
-        .map_err(&e)?;
+        // axis titles: plotters has none for 3-D charts, so each is written as text at a point
+        // beyond the middle of its axis, outside the tick labels
+        let (dx, dy, dz) = (xs.1 - xs.0, ys.1 - ys.0, zs.1 - zs.0);
+        let font = ("sans-serif", 22).into_font();
+        for (text, at) in [
+            // chart coordinates are (time, slip, speed); the time and slip ticks sit on the
+            // edges at the highest speed, the speed ticks on the edge at the latest time
+            (self.labels.0, (xs.0 + 0.45 * dx, zs.0, ys.1 + 0.3 * dy)),
+            (self.labels.2, (xs.1 + 0.28 * dx, zs.0, ys.0 + 0.5 * dy)),
+            (self.labels.1, (xs.0, zs.1 + 0.06 * dz, ys.1)),
+        ] {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text.to_string(),
+                    at,
+                    font.clone(),
+                )))
+                .map_err(&e)?;
+        }
         Ok(())
     }
 }
@@ -491,6 +526,8 @@ pub fn run_figures(
                 .collect(),
             color: PALETTE[i % PALETTE.len()],
             markers: false,
+            // every other run dashed, so that runs read apart in grayscale too
+            dashed: i % 2 == 1,
         })
         .collect();
     files.extend(render(
@@ -514,7 +551,7 @@ pub fn run_figures(
             rows.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
             PALETTE[(2 * i) % PALETTE.len()],
         ));
-        slips.push(Series::line(
+        slips.push(Series::dashed(
             format!("{label}{sep}rear"),
             rows.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
             PALETTE[(2 * i + 1) % PALETTE.len()],
@@ -546,6 +583,7 @@ pub fn run_figures(
                 .collect(),
             color: s.color,
             markers: s.markers,
+            dashed: s.dashed,
         })
         .collect();
     let top_title = format!("Wheel slip ratio (axis fitted to t >= {settle_from:.2} s)");
@@ -666,5 +704,42 @@ mod tests {
         // every point inside: one piece, unchanged
         let pts = [(0.0, 1.0), (1.0, 2.0)];
         assert_eq!(clip_polyline(&pts, 0.0, 4.0), vec![pts.to_vec()]);
+    }
+}
+
+#[cfg(test)]
+mod style_tests {
+    use super::{render, LineChart, Series, PALETTE};
+
+    #[test]
+    fn a_dashed_series_is_drawn_in_dashes_and_reads_apart_from_a_solid_one() {
+        let dir = std::env::temp_dir().join(format!("motodyn-dash-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pts: Vec<(f64, f64)> = (0..200)
+            .map(|i| (i as f64, (i as f64 / 20.0).sin()))
+            .collect();
+        let count = |series: Vec<Series>, name: &str| {
+            render(
+                &dir.join(name),
+                (800, 600),
+                &LineChart {
+                    title: "t",
+                    x_label: "x",
+                    y_label: "y",
+                    series: &series,
+                    y_range: None,
+                    x_range: None,
+                    legend: None,
+                },
+            )
+            .unwrap();
+            let svg = std::fs::read_to_string(dir.join(format!("{name}.svg"))).unwrap();
+            svg.matches("<polyline").count()
+        };
+        let solid = count(vec![Series::line("a", pts.clone(), PALETTE[0])], "solid");
+        let dashed = count(vec![Series::dashed("a", pts, PALETTE[0])], "dashed");
+        // the same chart (grid, axes); the solid curve is one polyline, the dashed one many
+        assert!(dashed >= solid + 20, "solid {solid}, dashed {dashed}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

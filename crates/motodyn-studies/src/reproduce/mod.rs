@@ -631,24 +631,23 @@ impl Reproduction {
     pub fn figures(&self, dir: &Path, prefix: &str) -> Result<Vec<PathBuf>, PlotError> {
         let by = |n: &str| self.cases.iter().find(|c| c.name == n).expect("case");
         let mut files = Vec::new();
-        let slip_series = |surface: &str| -> Vec<Series> {
-            let mut v = Vec::new();
-            for (i, kind) in ["ICEM", "EM"].iter().enumerate() {
-                let c = by(&format!("{kind} {surface}"));
-                v.push(Series::line(
-                    format!("{kind} front"),
+        // Figure 2: one panel per road and powertrain (the EM slips are a hundredth of the
+        // ICEM's and would be squeezed into a few pixels beside them); rear wheels dashed
+        let slip_series = |case: &str, i: usize| -> Vec<Series> {
+            let c = by(case);
+            vec![
+                Series::line(
+                    "front",
                     c.samples.iter().map(|s| (s.t, s.obs.slip_front)).collect(),
                     PALETTE[2 * i],
-                ));
-                v.push(Series::line(
-                    format!("{kind} rear"),
+                ),
+                Series::dashed(
+                    "rear",
                     c.samples.iter().map(|s| (s.t, s.obs.slip_rear)).collect(),
                     PALETTE[2 * i + 1],
-                ));
-            }
-            v
+                ),
+            ]
         };
-        let (dry, wet) = (slip_series("dry"), slip_series("wet"));
         let fit_range = |series: &[Series]| {
             let hi = series
                 .iter()
@@ -656,56 +655,62 @@ impl Reproduction {
                 .fold(0.0, f64::max);
             (-0.05 * hi, 1.1 * hi)
         };
-        let icem_start = by("ICEM dry").samples[0].obs.slip_front;
-        let title_dry = format!(
-            "(a) dry road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at {icem_start:.2})"
-        );
-        let title_wet = format!(
-            "(b) wet road — slip ratio (axis fitted to t >= 0.1 s; the ICEM starts at {icem_start:.2})"
-        );
+        let panels: Vec<(String, Vec<Series>)> = [
+            ("(a)", "dry", "ICEM", 0),
+            ("(b)", "dry", "EM", 1),
+            ("(c)", "wet", "ICEM", 0),
+            ("(d)", "wet", "EM", 1),
+        ]
+        .iter()
+        .map(|&(tag, surface, kind, i)| {
+            let series = slip_series(&format!("{kind} {surface}"), i);
+            let start = by(&format!("{kind} {surface}")).samples[0].obs.slip_front;
+            (
+                format!("{tag} {kind}, {surface} road (axis fitted to t >= 0.1 s; starts at {start:.2})"),
+                series,
+            )
+        })
+        .collect();
+        fn chart<'a>(p: &'a (String, Vec<Series>), y_range: (f64, f64)) -> LineChart<'a> {
+            LineChart {
+                title: &p.0,
+                x_label: "time (s)",
+                y_label: "slip ratio (-)",
+                series: &p.1,
+                y_range: Some(y_range),
+                x_range: None,
+                legend: None,
+            }
+        }
+        let ranges: Vec<(f64, f64)> = panels.iter().map(|p| fit_range(&p.1)).collect();
+        let top = [chart(&panels[0], ranges[0]), chart(&panels[1], ranges[1])];
+        let bottom = [chart(&panels[2], ranges[2]), chart(&panels[3], ranges[3])];
         files.extend(plot::render(
             &dir.join(format!("{prefix}fig2-slip")),
-            (1200, 1100),
-            &Stack(&[
-                LineChart {
-                    title: &title_dry,
-                    x_label: "time (s)",
-                    y_label: "slip ratio (-)",
-                    series: &dry,
-                    y_range: Some(fit_range(&dry)),
-                    x_range: None,
-                    legend: None,
-                },
-                LineChart {
-                    title: &title_wet,
-                    x_label: "time (s)",
-                    y_label: "slip ratio (-)",
-                    series: &wet,
-                    y_range: Some(fit_range(&wet)),
-                    x_range: None,
-                    legend: None,
-                },
-            ]),
+            (1600, 1100),
+            &Stack(&[plot::Row(&top), plot::Row(&bottom)]),
         )?);
         let speed_series = |surface: &str| -> Vec<Series> {
             let mut v = Vec::new();
             for (i, kind) in ["ICEM", "EM"].iter().enumerate() {
                 let c = by(&format!("{kind} {surface}"));
-                v.push(Series::line(
-                    format!("{kind} model"),
-                    c.samples
-                        .iter()
-                        .map(|s| (s.t, m_s_to_km_h(s.obs.vx_m_s)))
-                        .collect(),
+                // EM dashed: the two read apart in grayscale too
+                let points = c
+                    .samples
+                    .iter()
+                    .map(|s| (s.t, m_s_to_km_h(s.obs.vx_m_s)))
+                    .collect();
+                v.push(if i == 0 {
+                    Series::line(format!("{kind} model"), points, PALETTE[i])
+                } else {
+                    Series::dashed(format!("{kind} model"), points, PALETTE[i])
+                });
+                let paper = published::value(c.id, Quantity::SpeedAt20s);
+                v.push(Series::markers(
+                    format!("{kind} paper at 20 s"),
+                    vec![(20.0, paper)],
                     PALETTE[i],
                 ));
-                let paper = published::value(c.id, Quantity::SpeedAt20s);
-                v.push(Series {
-                    label: format!("{kind} paper at 20 s"),
-                    points: vec![(20.0, paper)],
-                    color: PALETTE[i],
-                    markers: true,
-                });
             }
             v
         };
