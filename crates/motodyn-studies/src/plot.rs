@@ -387,11 +387,22 @@ impl Figure for Curve3Chart<'_> {
             p.scale = 0.85;
             p.into_matrix()
         });
+        // the speed axis (depth) leaves out its label at the front corner, where the time
+        // axis's last label stands
+        let front = ys.1;
+        let depth_label = move |v: &f64| {
+            if *v > front - 0.1 * (front - ys.0).abs() {
+                String::new()
+            } else {
+                format!("{v:.1}")
+            }
+        };
         chart
             .configure_axes()
             .label_style(("sans-serif", 18))
             .light_grid_style(RGBColor(230, 230, 230))
             .max_light_lines(3)
+            .z_formatter(&depth_label)
             .draw()
             .map_err(&e)?;
         for s in self.series {
