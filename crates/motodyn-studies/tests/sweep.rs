@@ -162,6 +162,16 @@ fn ranges_are_written_without_float_noise_and_huge_products_are_refused_before_a
         values[1],
         ["100.0", "100.3333333333", "100.6666666667", "101.0"]
     );
+    // a range over an integer key gives integral values the key accepts
+    let s = Sweep::parse(
+        "format = 1\n[axes]\n\"run.max_steps\" = { from = 100000, to = 300000, step = 100000 }\n",
+        |_| Err("none".into()),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.axes[0].1, ["100000.0", "200000.0", "300000.0"]);
+    for i in 0..s.len() {
+        s.scenario_of(&s.case(i)).unwrap();
+    }
     // 1e21 cases: refused with the real count (each axis alone is allowed), counted before
     // any value is made
     let e = Sweep::parse(
