@@ -332,7 +332,9 @@ pub fn outputs_markdown() -> String {
 pub struct TimeSeriesWriter<W: Write> {
     kind: PowertrainKind,
     csv: csv::Writer<W>,
-    buf: String,
+    /// Shortest round-trip formatting of numbers (Ryū; the same digits `{}` gives, 4–5×
+    /// faster — the CSV was 72 % of a whole `motodyn run`, docs/performance.md).
+    numbers: ryu::Buffer,
 }
 
 impl<W: Write> TimeSeriesWriter<W> {
@@ -344,24 +346,24 @@ impl<W: Write> TimeSeriesWriter<W> {
         Ok(Self {
             kind,
             csv,
-            buf: String::new(),
+            numbers: ryu::Buffer::new(),
         })
     }
 
     /// Append one row.
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
-        use std::fmt::Write as _;
         for c in channels(self.kind) {
-            self.buf.clear();
-            match c.value {
-                // shortest representation that round-trips
+            let field: &str = match c.value {
+                // shortest representation that round-trips (`NaN`, `inf` spelled as Rust
+                // does); integral values without ".0", as before (`3`, not `3.0`)
                 Value::Number(f) => {
-                    let _ = write!(self.buf, "{}", f(s));
+                    let text = self.numbers.format(f(s));
+                    text.strip_suffix(".0").unwrap_or(text)
                 }
-                Value::Text(f) => self.buf.push_str(f(s)),
-            }
+                Value::Text(f) => f(s),
+            };
             self.csv
-                .write_field(self.buf.as_bytes())
+                .write_field(field.as_bytes())
                 .map_err(std::io::Error::other)?;
         }
         self.csv

@@ -160,3 +160,37 @@ fn a_solver_that_gives_up_keeps_the_rows_so_far() {
     assert!((f.summary.simulated_s - f.samples.last().unwrap().t).abs() < 1e-12);
     assert!(f.samples.last().unwrap().t <= f.error.time_s());
 }
+
+#[test]
+fn every_csv_number_reads_back_as_the_exact_value_written() {
+    use motodyn::output::{row_values, TimeSeriesWriter};
+    for name in ["paper-icem", "paper-em"] {
+        let p = motodyn::presets::preset(name, "wet").unwrap();
+        let v = motodyn::vehicle::Vehicle::new(&p).unwrap();
+        let r = motodyn::simulate::simulate(&v, &Default::default()).unwrap();
+        let mut w = TimeSeriesWriter::new(p.powertrain, Vec::new()).unwrap();
+        for s in &r.samples {
+            w.write(s).unwrap();
+        }
+        let text = String::from_utf8(w.finish().unwrap()).unwrap();
+        let mut rows = text.lines().skip(1);
+        let mut numbers = 0;
+        for s in &r.samples {
+            let fields: Vec<&str> = rows.next().unwrap().split(',').collect();
+            let want = row_values(p.powertrain, s);
+            let got: Vec<f64> = fields
+                .iter()
+                .filter_map(|f| f.parse::<f64>().ok())
+                .collect();
+            assert_eq!(got.len(), want.len(), "{name}: numeric columns");
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    g.to_bits() == w.to_bits() || (*g == 0.0 && *w == 0.0),
+                    "{name}: {g} vs {w}"
+                );
+                numbers += 1;
+            }
+        }
+        assert!(numbers > 50_000, "{numbers}");
+    }
+}
