@@ -90,6 +90,26 @@ pub enum TireLaw {
 }
 
 impl TireLaw {
+    /// Check the law's parameters (keys under `prefix`, as in `[tire_law]`).
+    pub fn check(&self, prefix: &str) -> Check {
+        let mut c = Check::new(prefix);
+        if let TireLaw::LinearLoadSensitivity {
+            nominal_load_n,
+            sensitivity,
+        } = *self
+        {
+            c.within("nominal_load_n", nominal_load_n, 1.0, 1e6);
+            if !(sensitivity.is_finite() && (0.0..1.0).contains(&sensitivity)) {
+                c.fail(
+                    "sensitivity",
+                    crate::error::num(sensitivity),
+                    "a number in [0, 1)",
+                );
+            }
+        }
+        c
+    }
+
     /// Whether `Fx/Fz` is independent of `Fz` (then the closed-form load transfer holds).
     #[inline]
     pub fn load_independent(&self) -> bool {

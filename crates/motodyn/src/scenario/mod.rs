@@ -723,23 +723,18 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
     let mut c = params.check();
     c.absorb(run.check("run"));
     errors.extend(c.errors);
-    if params.damper.placement == crate::powertrain::damper::DamperPlacement::Ground
-        && sections.rider(params.throttle).reconnects()
-    {
-        // the rule Vehicle::build enforces, found here so that `validate` reports it
-        errors.push(err(
-            "damper.placement",
-            "\"ground\"",
-            "placement = \"series\" for a rider who reconnects the drive (a rigid shaft cannot be reconnected at unequal speeds without a clutch model)",
-        ));
+    let sc = Scenario {
+        params,
+        run,
+        preset,
+        sections,
+    };
+    if errors.is_empty() {
+        // the rules between the setup and the parameters, as `Vehicle::build` checks them
+        errors.extend(sc.setup().check(&sc.params).errors);
     }
     if errors.is_empty() {
-        Ok(Scenario {
-            params,
-            run,
-            preset,
-            sections,
-        })
+        Ok(sc)
     } else {
         Err(located(errors, text, &overridden))
     }

@@ -142,21 +142,6 @@ impl TireLawSpec {
             },
         }
     }
-
-    fn check(&self) -> Check {
-        let mut c = Check::new("tire_law");
-        if let TireLawSpec::LinearLoadSensitivity {
-            nominal_load_n,
-            sensitivity,
-        } = *self
-        {
-            c.within("nominal_load_n", nominal_load_n, 1.0, 1e6);
-            if !(sensitivity.is_finite() && (0.0..1.0).contains(&sensitivity)) {
-                c.fail("sensitivity", num(sensitivity), "a number in [0, 1)");
-            }
-        }
-        c
-    }
 }
 
 /// The example entries the key checks compare a user's sections with (their keys, types and
@@ -591,7 +576,7 @@ fn tire_law(v: Value, reference: &Value, errors: &mut Vec<ParamError>) -> Option
             return None;
         }
     };
-    let c = spec.check();
+    let c = spec.law().check("tire_law");
     let ok = c.errors.is_empty();
     errors.extend(c.errors);
     ok.then_some(spec)

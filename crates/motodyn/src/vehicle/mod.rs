@@ -22,7 +22,7 @@ use crate::chassis::body::{Body, LiftOff};
 use crate::chassis::brakes::{Abs, AbsParams, Brakes};
 use crate::chassis::contact::{contact, Contact, Ground, Motion};
 use crate::chassis::tire::{Tire, TireLaw};
-use crate::error::{ParamError, ParamErrors};
+use crate::error::{Check, ParamErrors};
 use crate::powertrain::battery::Battery;
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::dc_motor::DcMotor;
@@ -161,6 +161,24 @@ pub struct Setup {
     pub tire_law: TireLaw,
 }
 
+impl Setup {
+    /// The rules between the setup and the parameters (keys as in scenario files): a rider who
+    /// reconnects the drive needs the series damper, and the tire law's own ranges.
+    /// `Vehicle::build` and the scenario parser both check them here.
+    pub fn check(&self, p: &ModelParams) -> Check {
+        let mut c = Check::new("");
+        if p.damper.placement == DamperPlacement::Ground && self.rider.reconnects() {
+            c.fail(
+                "damper.placement",
+                "\"ground\"",
+                "placement = \"series\" for a rider who reconnects the drive (a rigid shaft cannot be reconnected at unequal speeds without a clutch model)",
+            );
+        }
+        c.absorb(self.tire_law.check("tire_law"));
+        c
+    }
+}
+
 /// Event functions, by index (see [`Vehicle::events`]).
 pub mod event {
     /// Front contact point reaches the next segment (forward), or its own segment's start
@@ -285,33 +303,7 @@ impl Vehicle {
             n: body.n,
         };
         let series = damper.placement == DamperPlacement::Series;
-        if !series && setup.rider.reconnects() {
-            return Err(ParamErrors(vec![ParamError::new(
-                "damper.placement",
-                "\"ground\"",
-                "placement = \"series\" for a rider who reconnects the drive (a rigid shaft cannot be reconnected at unequal speeds without a clutch model)",
-            )]));
-        }
-        if let TireLaw::LinearLoadSensitivity {
-            nominal_load_n,
-            sensitivity,
-        } = setup.tire_law
-        {
-            if !(nominal_load_n.is_finite() && nominal_load_n > 0.0) {
-                return Err(ParamErrors(vec![ParamError::new(
-                    "tire_law.nominal_load_n",
-                    nominal_load_n,
-                    "a finite number > 0",
-                )]));
-            }
-            if !(sensitivity.is_finite() && (0.0..1.0).contains(&sensitivity)) {
-                return Err(ParamErrors(vec![ParamError::new(
-                    "tire_law.sensitivity",
-                    sensitivity,
-                    "a number in [0, 1)",
-                )]));
-            }
-        }
+        setup.check(p).finish()?;
         let has_throttle_state =
             matches!(powertrain, Powertrain::Icem { engine, .. } if engine.tau_s > 0.0);
         let brakes_used = setup.rider.uses_brakes();
