@@ -91,7 +91,7 @@ fn base_is_valid(
             Err(e) => {
                 let line = e
                     .span()
-                    .map(|s| base[..s.start.min(base.len())].matches('\n').count() + 1);
+                    .map(|s| scenario::spans::line_col(base, s.start).0);
                 Some(format!(
                     "{what}; this file is not valid TOML{}",
                     line.map_or(String::new(), |l| format!(" (line {l})"))

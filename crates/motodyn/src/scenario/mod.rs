@@ -10,7 +10,7 @@
 
 pub mod schema;
 pub mod sections;
-mod spans;
+pub mod spans;
 
 pub use sections::{Sections, TireLawSpec};
 
@@ -581,12 +581,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
             let at = e
                 .span()
                 .map(|s| {
-                    let start = s.start.min(text.len());
-                    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-                    let line = text[..start].matches('\n').count() + 1;
-                    let col = text
-                        .get(line_start..start)
-                        .map_or(1, |t| t.chars().count() + 1);
+                    let (line, col) = spans::line_col(text, s.start);
                     format!("line {line}, column {col}")
                 })
                 .unwrap_or_default();

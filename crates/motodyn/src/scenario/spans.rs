@@ -38,6 +38,11 @@ impl Locations {
     }
 }
 
+/// Line and column (from 1, the column in characters) of byte `offset` in `text`.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    LineStarts::new(text).position(offset.min(text.len()))
+}
+
 /// Line starts of a text, to turn byte offsets into (line, character column).
 struct LineStarts<'t> {
     text: &'t str,
