@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use motodyn::presets::preset;
 use motodyn::simulate::{simulate_streaming, RunOptions};
-use motodyn::solver::OdeSystem;
+use motodyn::solver::{JacobianKind, OdeSystem, MAX_DYN, MAX_STATES};
 use motodyn::vehicle::{Running, Vehicle};
 use std::hint::black_box;
 
@@ -35,6 +35,21 @@ fn runs(c: &mut Criterion) {
                 })
             })
         });
+        // the same with the finite-difference Jacobian (the method before the exact one)
+        let fd = RunOptions {
+            jacobian: JacobianKind::FiniteDifference,
+            ..solve_only
+        };
+        c.bench_function(
+            &format!("{name} dry 20 s, rtol 1e-6, solve only, FD Jacobian"),
+            |b| {
+                b.iter(|| {
+                    simulate_streaming(black_box(&v), &fd, |s| {
+                        black_box(s);
+                    })
+                })
+            },
+        );
     }
 }
 
@@ -64,6 +79,10 @@ fn kernels(c: &mut Criterion) {
         };
         c.bench_function(&format!("{name} right-hand side"), |b| {
             b.iter(|| sys.rhs(0.0, black_box(&y), &mut dy))
+        });
+        let mut jac = [[0.0; MAX_STATES]; MAX_DYN];
+        c.bench_function(&format!("{name} exact Jacobian (dual numbers)"), |b| {
+            b.iter(|| sys.jacobian(0.0, black_box(&y), &mut dy, &mut jac))
         });
     }
 }

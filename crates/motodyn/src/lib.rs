@@ -31,6 +31,7 @@ pub mod error;
 pub mod output;
 pub mod powertrain;
 pub mod presets;
+pub mod real;
 pub mod rider;
 pub mod road;
 pub mod scenario;

@@ -4,7 +4,7 @@
 use crate::chassis::body::LiftOff;
 use crate::error::{Check, SimError};
 use crate::solver::rodas4::Failure;
-use crate::solver::{End, Rodas4, SolverOptions, SolverStats, Step, MAX_STATES};
+use crate::solver::{End, JacobianKind, Rodas4, SolverOptions, SolverStats, Step, MAX_STATES};
 use crate::units::m_s_to_km_h;
 use crate::vehicle::{Entry, Mode, Observables, Running, Transition, Vehicle};
 use serde::Serialize;
@@ -24,6 +24,9 @@ pub struct RunOptions {
     pub rtol: f64,
     /// Step budget of the integrator (accepted + rejected); the run fails when it is spent.
     pub max_steps: u64,
+    /// How the solver forms the Jacobian: exact (automatic differentiation of the model,
+    /// the default) or by finite differences.
+    pub jacobian: JacobianKind,
 }
 
 impl Default for RunOptions {
@@ -34,6 +37,7 @@ impl Default for RunOptions {
             output_interval_s: 0.01,
             rtol: 1e-6,
             max_steps: 5_000_000,
+            jacobian: JacobianKind::Exact,
         }
     }
 }
@@ -780,6 +784,7 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     let options = SolverOptions {
         rtol: opts.rtol,
         max_steps: opts.max_steps as usize,
+        jacobian: opts.jacobian,
         ..SolverOptions::default()
     };
     builder.lift_from(0.0, first.obs.lift_off);

@@ -6,6 +6,7 @@ mod common;
 mod components;
 mod format2;
 mod golden;
+mod jacobian;
 mod properties;
 mod robustness;
 mod scenario;

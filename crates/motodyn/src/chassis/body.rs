@@ -2,6 +2,7 @@
 //! docs/model.md §11, paper eqs. (17)–(22).
 
 use crate::error::Check;
+use crate::real::Real;
 use crate::road::Grade;
 use serde::{Deserialize, Serialize};
 
@@ -115,21 +116,37 @@ pub enum LiftOff {
 
 /// Solution of the load-transfer loop Fz ↔ Fx ↔ dvx/dt (docs/model.md §11).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoadTransfer {
+pub struct LoadTransfer<S = f64> {
     /// Normal load per front wheel, N.
-    pub fz_front_n: f64,
+    pub fz_front_n: S,
     /// Normal load per rear wheel, N.
-    pub fz_rear_n: f64,
+    pub fz_rear_n: S,
     /// Ground force per front wheel, N.
-    pub fx_front_n: f64,
+    pub fx_front_n: S,
     /// Ground force per rear wheel, N.
-    pub fx_rear_n: f64,
+    pub fx_rear_n: S,
     /// Longitudinal acceleration dvx/dt, m/s².
-    pub accel_m_s2: f64,
+    pub accel_m_s2: S,
     /// Lift-off state.
     pub lift_off: LiftOff,
     /// Resultant ground force `S = n·(Fxf + Fxr)`, N.
-    pub resultant_n: f64,
+    pub resultant_n: S,
+}
+
+impl<S: Real> LoadTransfer<S> {
+    /// The values (derivatives dropped).
+    #[inline]
+    pub fn values(&self) -> LoadTransfer {
+        LoadTransfer {
+            fz_front_n: self.fz_front_n.re(),
+            fz_rear_n: self.fz_rear_n.re(),
+            fx_front_n: self.fx_front_n.re(),
+            fx_rear_n: self.fx_rear_n.re(),
+            accel_m_s2: self.accel_m_s2.re(),
+            lift_off: self.lift_off,
+            resultant_n: self.resultant_n.re(),
+        }
+    }
 }
 
 /// A validated body (SI). Gravity, air density, wind and grade belong to the road
@@ -156,10 +173,10 @@ pub struct Body {
 
 /// Resultant `S = Fd + m·g·sin β + m·dvx/dt = n·(Fxf + Fxr)` and the loads it gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Resultant {
-    s: f64,
-    fz_front: f64,
-    fz_rear: f64,
+struct Resultant<S> {
+    s: S,
+    fz_front: S,
+    fz_rear: S,
 }
 
 impl Body {
@@ -180,9 +197,9 @@ impl Body {
     /// Aerodynamic drag `Fd = ½·Cd·ρ·A·(vx + vw)²·sgn(vx + vw)` — paper eq. (19) with the ½
     /// and the headwind sign (`docs/model.md` §Body).
     #[inline]
-    pub fn drag_force(&self, vx: f64) -> f64 {
+    pub fn drag_force<S: Real>(&self, vx: S) -> S {
         let va = vx + self.headwind_m_s;
-        self.drag_factor_kg_m * va * va.abs()
+        va * self.drag_factor_kg_m * va.abs()
     }
 
     /// Grade resistance `m·g·sin β`, N.
@@ -200,13 +217,13 @@ impl Body {
     /// Normal loads per wheel from `S = Fd + m·g·sin β + m·dvx/dt` — paper eqs. (20)–(21)
     /// with `a` in the rear numerator (`docs/model.md` §Load transfer), before any lift-off.
     #[inline]
-    pub fn normal_loads(&self, s: f64, grade: impl Into<Grade>) -> (f64, f64) {
+    pub fn normal_loads<S: Real>(&self, s: S, grade: impl Into<Grade>) -> (S, S) {
         let grade: Grade = grade.into();
         let w = self.normal_weight(grade);
         let den = self.n * (self.a_m + self.b_m);
         (
-            (-self.h_m * s + self.b_m * w) / den,
-            (self.h_m * s + self.a_m * w) / den,
+            (-(s * self.h_m) + self.b_m * w) / den,
+            (s * self.h_m + self.a_m * w) / den,
         )
     }
 
@@ -237,16 +254,16 @@ impl Body {
         }
     }
 
-    fn finish(
+    fn finish<S: Real>(
         &self,
-        r: Resultant,
-        fxf: f64,
-        fxr: f64,
-        drag_n: f64,
+        r: Resultant<S>,
+        fxf: S,
+        fxr: S,
+        drag_n: S,
         grade: Grade,
         mode: LiftOff,
-    ) -> LoadTransfer {
-        let accel = (self.n * (fxf + fxr) - drag_n - self.grade_force(grade)) / self.mass_kg;
+    ) -> LoadTransfer<S> {
+        let accel = ((fxf + fxr) * self.n - drag_n - self.grade_force(grade)) / self.mass_kg;
         LoadTransfer {
             fz_front_n: r.fz_front,
             fz_rear_n: r.fz_rear,
@@ -254,7 +271,7 @@ impl Body {
             fx_rear_n: fxr,
             accel_m_s2: accel,
             lift_off: mode,
-            resultant_n: self.n * (fxf + fxr),
+            resultant_n: (fxf + fxr) * self.n,
         }
     }
 
@@ -265,20 +282,20 @@ impl Body {
     /// Which mode holds is decided by events on [`Body::lift_event`], not here, so the
     /// right-hand side is smooth between events.
     #[inline(always)]
-    pub fn solve_load_transfer(
+    pub fn solve_load_transfer<S: Real>(
         &self,
-        mu_front: f64,
-        mu_rear: f64,
-        drag_n: f64,
+        mu_front: S,
+        mu_rear: S,
+        drag_n: S,
         grade: impl Into<Grade>,
         mode: LiftOff,
-    ) -> LoadTransfer {
+    ) -> LoadTransfer<S> {
         let grade: Grade = grade.into();
         let w = self.normal_weight(grade);
         let (a, b, h) = (self.a_m, self.b_m, self.h_m);
         let r = match mode {
             LiftOff::None => {
-                let den = a + b + h * (mu_front - mu_rear);
+                let den = (mu_front - mu_rear) * h + (a + b);
                 let num = mu_front * b + mu_rear * a;
                 // Both loads are ≥ 0 for S in [−a·W/h, b·W/h]; beyond, a wheel has lifted and
                 // the lift event (located before) changes the mode. The closed form has a
@@ -291,12 +308,12 @@ impl Body {
                 } else {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 };
-                let s = if den > 0.0 {
-                    (w * num / den).clamp(s_lo, s_hi)
-                } else if num >= 0.0 {
-                    s_hi
+                let s = if den.re() > 0.0 {
+                    (num * w / den).clamp(s_lo, s_hi)
+                } else if num.re() >= 0.0 {
+                    S::cst(s_hi)
                 } else {
-                    s_lo
+                    S::cst(s_lo)
                 };
                 let (fzf, fzr) = self.normal_loads(s, grade);
                 Resultant {
@@ -306,23 +323,23 @@ impl Body {
                 }
             }
             LiftOff::Front => Resultant {
-                s: 0.0,
-                fz_front: 0.0,
-                fz_rear: w / self.n,
+                s: S::cst(0.0),
+                fz_front: S::cst(0.0),
+                fz_rear: S::cst(w / self.n),
             },
             LiftOff::Rear => Resultant {
-                s: 0.0,
-                fz_front: w / self.n,
-                fz_rear: 0.0,
+                s: S::cst(0.0),
+                fz_front: S::cst(w / self.n),
+                fz_rear: S::cst(0.0),
             },
         };
         let fxf = if mode == LiftOff::Front {
-            0.0
+            S::cst(0.0)
         } else {
             r.fz_front * mu_front
         };
         let fxr = if mode == LiftOff::Rear {
-            0.0
+            S::cst(0.0)
         } else {
             r.fz_rear * mu_rear
         };
@@ -334,57 +351,77 @@ impl Body {
     /// on `S − n·(Fxf(Fzf(S)) + Fxr(Fzr(S))) = 0` from the closed form at the static-load
     /// friction (`docs/model.md` §Load transfer, general tire). For a load-independent law it
     /// reproduces [`Body::solve_load_transfer`] to rounding.
-    pub fn solve_load_transfer_general(
+    pub fn solve_load_transfer_general<S: Real>(
         &self,
-        front: impl Fn(f64) -> (f64, f64),
-        rear: impl Fn(f64) -> (f64, f64),
-        drag_n: f64,
+        front: impl Fn(S) -> (S, S),
+        rear: impl Fn(S) -> (S, S),
+        drag_n: S,
         grade: impl Into<Grade>,
         mode: LiftOff,
-    ) -> LoadTransfer {
+    ) -> LoadTransfer<S> {
         let grade: Grade = grade.into();
         let w = self.normal_weight(grade);
         let n = self.n;
         match mode {
             LiftOff::Front => {
-                let fzr = w / n;
+                let fzr = S::cst(w / n);
                 let r = Resultant {
-                    s: 0.0,
-                    fz_front: 0.0,
+                    s: S::cst(0.0),
+                    fz_front: S::cst(0.0),
                     fz_rear: fzr,
                 };
-                return self.finish(r, 0.0, front_or(&rear, fzr), drag_n, grade, mode);
+                return self.finish(r, S::cst(0.0), rear(fzr).0, drag_n, grade, mode);
             }
             LiftOff::Rear => {
-                let fzf = w / n;
+                let fzf = S::cst(w / n);
                 let r = Resultant {
-                    s: 0.0,
+                    s: S::cst(0.0),
                     fz_front: fzf,
-                    fz_rear: 0.0,
+                    fz_rear: S::cst(0.0),
                 };
-                return self.finish(r, front_or(&front, fzf), 0.0, drag_n, grade, mode);
+                return self.finish(r, front(fzf).0, S::cst(0.0), drag_n, grade, mode);
             }
             LiftOff::None => {}
         }
-        let (f0, r0) = self.normal_loads(0.0, grade);
-        let mu = |f: &dyn Fn(f64) -> (f64, f64), fz: f64| if fz > 0.0 { f(fz).0 / fz } else { 0.0 };
+        let (f0, r0) = self.normal_loads(S::cst(0.0), grade);
+        let mu = |f: &dyn Fn(S) -> (S, S), fz: S| {
+            if fz.re() > 0.0 {
+                f(fz).0 / fz
+            } else {
+                S::cst(0.0)
+            }
+        };
         let start = self.solve_load_transfer(mu(&front, f0), mu(&rear, r0), drag_n, grade, mode);
         let mut s = start.resultant_n;
         let k = self.h_m / (n * (self.a_m + self.b_m)); // dFzr/dS = −dFzf/dS
         let scale = w.abs().max(1.0);
+        // Newton in the number type: a dual's derivatives lag its value by one step, so it
+        // takes one more step after the value has converged, which gives the derivatives of
+        // the root exactly (implicit function theorem) and keeps the converged value, so the
+        // value part is the f64 solve's bit for bit
+        let mut converged = false;
         for _ in 0..50 {
             let (fzf, fzr) = self.normal_loads(s, grade);
             let (xf, dxf) = front(fzf);
             let (xr, dxr) = rear(fzr);
-            let res = s - n * (xf + xr);
-            let slope = 1.0 - n * (-dxf * k + dxr * k);
-            if !(slope.is_finite() && slope != 0.0) {
+            let res = s - (xf + xr) * n;
+            let slope = ((-dxf * k) + dxr * k) * n;
+            let slope = slope.sub_from(1.0);
+            if !(slope.re().is_finite() && slope.re() != 0.0) {
                 break;
             }
             let ds = res / slope;
-            s -= ds;
-            if ds.abs() <= 1e-15 * scale {
+            if converged {
+                // (duals only) the step after convergence: derivatives only
+                s = (s - ds).with_value(s.re());
                 break;
+            }
+            s -= ds;
+            if ds.re().abs() <= 1e-15 * scale {
+                if !S::DUAL {
+                    break;
+                }
+                converged = true;
             }
         }
         let (fzf, fzr) = self.normal_loads(s, grade);
@@ -402,8 +439,4 @@ impl Body {
             mode,
         )
     }
-}
-
-fn front_or(f: &impl Fn(f64) -> (f64, f64), fz: f64) -> f64 {
-    f(fz).0
 }

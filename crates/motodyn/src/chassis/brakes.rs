@@ -2,6 +2,7 @@
 
 use super::tire::MagicFormula;
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Brake parameters as written in scenario files.
@@ -146,14 +147,14 @@ impl Brakes {
     /// `cap·tanh(ω/ω_hold)`. Continuous, so a stopped wheel is held (it creeps at most at
     /// `ω_hold·atanh(T/cap)` under a torque T < cap) instead of chattering.
     #[inline]
-    pub fn friction_torque(&self, cap: f64, omega: f64) -> f64 {
+    pub fn friction_torque<S: Real>(&self, cap: S, omega: S) -> S {
         cap * (omega / self.hold_speed).tanh()
     }
 
     /// Actuation lag `dp/dt = (lever − p)/τ`.
     #[inline]
-    pub fn actuation_rate(&self, p: f64, lever: f64) -> f64 {
-        (lever - p) / self.tau_s
+    pub fn actuation_rate<S: Real>(&self, p: S, lever: f64) -> S {
+        p.sub_from(lever) / self.tau_s
     }
 }
 
@@ -193,15 +194,15 @@ impl Abs {
     /// (e > 0) and `G·e·m` when it slips too much (e < 0), so m stays in [0, 1] without
     /// clamping. Below `min_speed` the modulation returns to full brake.
     #[inline]
-    pub fn modulation_rate(&self, m: f64, slip: f64, vx: f64) -> f64 {
-        if vx.abs() < self.min_speed {
-            return self.gain * (1.0 - m);
+    pub fn modulation_rate<S: Real>(&self, m: S, slip: S, vx: S) -> S {
+        if vx.re().abs() < self.min_speed {
+            return m.sub_from(1.0) * self.gain;
         }
         let e = (slip - self.target_slip) / self.peak_slip;
-        if e > 0.0 {
-            self.gain * e * (1.0 - m)
+        if e.re() > 0.0 {
+            e * self.gain * m.sub_from(1.0)
         } else {
-            self.gain * e * m
+            e * self.gain * m
         }
     }
 }

@@ -3,63 +3,64 @@
 
 use super::body::{Body, LiftOff, LoadTransfer};
 use super::tire::{Tire, TireLaw};
+use crate::real::Real;
 use crate::road::{Grade, RoadCondition};
 
 /// Everything the ground does to the motorcycle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Contact {
+pub struct Contact<S = f64> {
     /// Kinematic front slip.
-    pub slip_front: f64,
+    pub slip_front: S,
     /// Kinematic rear slip.
-    pub slip_rear: f64,
+    pub slip_rear: S,
     /// Loads, forces, acceleration, lift-off.
-    pub lt: LoadTransfer,
+    pub lt: LoadTransfer<S>,
     /// Rolling-resistance torque per front wheel, N·m.
-    pub rolling_front_n_m: f64,
+    pub rolling_front_n_m: S,
     /// Rolling-resistance torque per rear wheel, N·m.
-    pub rolling_rear_n_m: f64,
+    pub rolling_rear_n_m: S,
     /// Aerodynamic drag, N.
-    pub drag_n: f64,
+    pub drag_n: S,
 }
 
-impl Contact {
+impl<S: Real> Contact<S> {
     /// Ground reaction torque on a front wheel, `r·Fxf + Trf`, N·m.
     #[inline]
-    pub fn load_front(&self, tire: &Tire) -> f64 {
-        tire.radius_m * self.lt.fx_front_n + self.rolling_front_n_m
+    pub fn load_front(&self, tire: &Tire) -> S {
+        self.lt.fx_front_n * tire.radius_m + self.rolling_front_n_m
     }
 
     /// Ground reaction torque on a rear wheel, `r·Fxr + Trr`, N·m.
     #[inline]
-    pub fn load_rear(&self, tire: &Tire) -> f64 {
-        tire.radius_m * self.lt.fx_rear_n + self.rolling_rear_n_m
+    pub fn load_rear(&self, tire: &Tire) -> S {
+        self.lt.fx_rear_n * tire.radius_m + self.rolling_rear_n_m
     }
 
     /// Power dissipated by tire slip, `n·Σ Fx·(r·ω − vx)`, W.
     #[inline]
-    pub fn slip_power(&self, body: &Body, tire: &Tire, wf: f64, wr: f64, vx: f64) -> f64 {
+    pub fn slip_power(&self, body: &Body, tire: &Tire, wf: S, wr: S, vx: S) -> S {
         let r = tire.radius_m;
-        body.n * (self.lt.fx_front_n * (r * wf - vx) + self.lt.fx_rear_n * (r * wr - vx))
+        (self.lt.fx_front_n * (wf * r - vx) + self.lt.fx_rear_n * (wr * r - vx)) * body.n
     }
 
     /// Power dissipated by rolling resistance, W.
     #[inline]
-    pub fn rolling_power(&self, body: &Body, wf: f64, wr: f64) -> f64 {
-        body.n * (self.rolling_front_n_m * wf + self.rolling_rear_n_m * wr)
+    pub fn rolling_power(&self, body: &Body, wf: S, wr: S) -> S {
+        (self.rolling_front_n_m * wf + self.rolling_rear_n_m * wr) * body.n
     }
 }
 
 /// The motion the contact depends on.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Motion {
+pub struct Motion<S = f64> {
     /// Vehicle speed, m/s.
-    pub vx: f64,
+    pub vx: S,
     /// Front wheel speed, rad/s.
-    pub omega_front: f64,
+    pub omega_front: S,
     /// Rear wheel speed, rad/s.
-    pub omega_rear: f64,
+    pub omega_rear: S,
     /// Relaxed slips κ'f, κ'r the forces use when the relaxation length is on.
-    pub lagged: Option<(f64, f64)>,
+    pub lagged: Option<(S, S)>,
 }
 
 /// Where the wheels touch the road at one instant: the condition under each wheel, the
@@ -80,7 +81,13 @@ pub struct Ground<'a> {
 /// road under each wheel, the load-transfer loop (closed form for load-independent laws,
 /// Newton otherwise), drag and rolling resistance.
 #[inline(always)]
-pub fn contact(body: &Body, tire: &Tire, law: &TireLaw, ground: Ground<'_>, m: Motion) -> Contact {
+pub fn contact<S: Real>(
+    body: &Body,
+    tire: &Tire,
+    law: &TireLaw,
+    ground: Ground<'_>,
+    m: Motion<S>,
+) -> Contact<S> {
     let (vx, wf, wr) = (m.vx, m.omega_front, m.omega_rear);
     let kf = tire.slip_ratio(wf, vx);
     let kr = tire.slip_ratio(wr, vx);

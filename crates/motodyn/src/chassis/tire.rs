@@ -1,6 +1,7 @@
 //! Magic Formula tire and wheel — docs/model.md §8, paper eq. (23).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Reference speed of the rolling-resistance sign regularisation, m/s (docs/model.md §8).
@@ -24,9 +25,9 @@ impl MagicFormula {
     /// Friction coefficient `μ(κ) = D·sin(C·atan(B·κ − E·(B·κ − atan(B·κ))))` — eq. (23)
     /// in its full form with E (the paper prints it without E).
     #[inline]
-    pub fn friction_coefficient(&self, kappa: f64) -> f64 {
-        let bk = self.b * kappa;
-        self.d * (self.c * (bk - self.e * (bk - bk.atan())).atan()).sin()
+    pub fn friction_coefficient<S: Real>(&self, kappa: S) -> S {
+        let bk = kappa * self.b;
+        ((bk - (bk - bk.atan()) * self.e).atan() * self.c).sin() * self.d
     }
 
     /// Slip ratio `κ* ∈ (0, 1]` of the peak of `μ(κ)` for driving, and the peak `μ(κ*)`.
@@ -63,9 +64,9 @@ impl MagicFormula {
 
 /// Longitudinal tire force `Fx = Fz·μ(κ)`; zero for a wheel off the ground (`Fz ≤ 0`) — eq. (23).
 #[inline]
-pub fn longitudinal_force(mf: &MagicFormula, normal_load_n: f64, kappa: f64) -> f64 {
-    if normal_load_n <= 0.0 {
-        0.0
+pub fn longitudinal_force<S: Real>(mf: &MagicFormula, normal_load_n: S, kappa: S) -> S {
+    if normal_load_n.re() <= 0.0 {
+        S::cst(0.0)
     } else {
         normal_load_n * mf.friction_coefficient(kappa)
     }
@@ -121,16 +122,16 @@ impl TireLaw {
 
     /// Friction coefficient `Fx/Fz` of a load-independent law at slip `κ`.
     #[inline]
-    pub fn friction(&self, kappa: f64, road: &crate::road::RoadCondition) -> f64 {
-        road.friction_scale * road.mf.friction_coefficient(kappa)
+    pub fn friction<S: Real>(&self, kappa: S, road: &crate::road::RoadCondition) -> S {
+        road.mf.friction_coefficient(kappa) * road.friction_scale
     }
 
     /// Force `Fx` at slip `κ` and normal load `Fz`, and `∂Fx/∂Fz`; zero for a wheel off
     /// the ground (`Fz ≤ 0`).
     #[inline]
-    pub fn force(&self, kappa: f64, fz: f64, road: &crate::road::RoadCondition) -> (f64, f64) {
-        if fz <= 0.0 {
-            return (0.0, 0.0);
+    pub fn force<S: Real>(&self, kappa: S, fz: S, road: &crate::road::RoadCondition) -> (S, S) {
+        if fz.re() <= 0.0 {
+            return (S::cst(0.0), S::cst(0.0));
         }
         let mu = self.friction(kappa, road);
         match *self {
@@ -139,8 +140,8 @@ impl TireLaw {
                 nominal_load_n: f0,
                 sensitivity: k,
             } => (
-                fz * mu * (1.0 - k * (fz - f0) / f0),
-                mu * (1.0 - k * (2.0 * fz - f0) / f0),
+                fz * mu * ((fz - f0) * k / f0).sub_from(1.0),
+                mu * ((fz * 2.0 - f0) * k / f0).sub_from(1.0),
             ),
         }
     }
@@ -223,44 +224,43 @@ impl Tire {
     /// Speed that divides the slip velocity: `|vx|` above vth, `(vth + vx²/vth)/2` below
     /// (docs/model.md §8 low-speed slip, continuous at vth and never zero).
     #[inline]
-    pub fn slip_reference_speed(&self, vx: f64) -> f64 {
+    pub fn slip_reference_speed<S: Real>(&self, vx: S) -> S {
         let v = vx.abs();
-        if v >= self.vth_m_s {
+        if v.re() >= self.vth_m_s {
             v
         } else {
-            0.5 * (self.vth_m_s + v * v / self.vth_m_s)
+            (v * v / self.vth_m_s + self.vth_m_s) * 0.5
         }
     }
 
     /// Slip ratio `κ = (r·ω − vx)/|vx|`, with the low-speed law
     /// `κ = 2·(r·ω − vx)/(vth + vx²/vth)` for `|vx| < vth` (docs/model.md §1, §3.8).
     #[inline]
-    pub fn slip_ratio(&self, omega: f64, vx: f64) -> f64 {
-        (self.radius_m * omega - vx) / self.slip_reference_speed(vx)
+    pub fn slip_ratio<S: Real>(&self, omega: S, vx: S) -> S {
+        (omega * self.radius_m - vx) / self.slip_reference_speed(vx)
     }
 
     /// Rate of the lagged slip κ' of the relaxation-length model,
     /// `σ·dκ'/dt = (r·ω − vx) − v_ref·κ'` (docs/model.md §8; `v_ref` = [`Self::slip_reference_speed`]
     /// so that the steady state equals the low-speed slip law). Zero when relaxation is off.
     #[inline]
-    pub fn lagged_slip_rate(&self, kappa_lag: f64, omega: f64, vx: f64) -> f64 {
+    pub fn lagged_slip_rate<S: Real>(&self, kappa_lag: S, omega: S, vx: S) -> S {
         match self.relaxation_m {
             Some(sigma) => {
-                ((self.radius_m * omega - vx) - self.slip_reference_speed(vx) * kappa_lag) / sigma
+                ((omega * self.radius_m - vx) - self.slip_reference_speed(vx) * kappa_lag) / sigma
             }
-            None => 0.0,
+            None => S::cst(0.0),
         }
     }
 
     /// Rolling-resistance torque on the wheel `Tr = r·Crr·Fz·tanh(4·vx/vr)` (docs/model.md §8).
     #[inline]
-    pub fn rolling_resistance_torque(&self, normal_load_n: f64, vx: f64) -> f64 {
-        if self.crr == 0.0 || normal_load_n <= 0.0 {
-            return 0.0;
+    pub fn rolling_resistance_torque<S: Real>(&self, normal_load_n: S, vx: S) -> S {
+        if self.crr == 0.0 || normal_load_n.re() <= 0.0 {
+            return S::cst(0.0);
         }
-        self.radius_m
-            * self.crr
-            * normal_load_n
-            * (4.0 * vx / ROLLING_RESISTANCE_REFERENCE_SPEED_M_S).tanh()
+        normal_load_n
+            * (self.radius_m * self.crr)
+            * (vx * 4.0 / ROLLING_RESISTANCE_REFERENCE_SPEED_M_S).tanh()
     }
 }

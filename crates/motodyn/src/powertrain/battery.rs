@@ -1,6 +1,7 @@
 //! Generic battery with state of charge — docs/model.md §12, paper eq. (24).
 
 use crate::error::Check;
+use crate::real::Real;
 use crate::units::C_PER_AH;
 use serde::{Deserialize, Serialize};
 
@@ -106,19 +107,19 @@ impl Battery {
 
     /// State of charge x = q/capacity, clamped to [0, 1].
     #[inline]
-    pub fn soc(&self, charge_c: f64) -> f64 {
+    pub fn soc<S: Real>(&self, charge_c: S) -> S {
         (charge_c / self.capacity_c).clamp(0.0, 1.0)
     }
 
     /// Open-circuit voltage `V(x) = V0·x/(1 − β·(1 − x))` — eq. (24) with α = 1 − β.
     #[inline]
-    pub fn open_circuit_voltage(&self, soc: f64) -> f64 {
-        self.v0 * soc / (1.0 - self.beta * (1.0 - soc))
+    pub fn open_circuit_voltage<S: Real>(&self, soc: S) -> S {
+        soc * self.v0 / (-(-soc + 1.0) * self.beta + 1.0)
     }
 
     /// Terminal voltage `V(x) − Rb·ib` for battery current `ib` (discharge positive).
     #[inline]
-    pub fn terminal_voltage(&self, soc: f64, current_a: f64) -> f64 {
-        self.open_circuit_voltage(soc) - self.resistance_ohm * current_a
+    pub fn terminal_voltage<S: Real>(&self, soc: S, current_a: S) -> S {
+        self.open_circuit_voltage(soc) - current_a * self.resistance_ohm
     }
 }

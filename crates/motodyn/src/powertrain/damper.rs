@@ -1,6 +1,7 @@
 //! Nonlinear rotational damper — docs/model.md §7, paper eq. (15).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Where the damper sits in the driveline (docs/model.md §7).
@@ -74,10 +75,10 @@ impl Damper {
 
     /// `TD(Δω) = b1·Δω + sign(Δω)·b2·Δω² + b3·Δω³ + sign(Δω)·b4·Δω⁴ + b5·Δω⁵` — eq. (15), N·m.
     #[inline]
-    pub fn torque(&self, dw: f64) -> f64 {
+    pub fn torque<S: Real>(&self, dw: S) -> S {
         let a = dw.abs();
         let [b1, b2, b3, b4, b5] = self.b;
         // Horner in |Δω|, then the sign: every term is odd in Δω
-        dw * (b1 + a * (b2 + a * (b3 + a * (b4 + a * b5))))
+        dw * (a * (a * (a * (a * b5 + b4) + b3) + b2) + b1)
     }
 }

@@ -1,6 +1,7 @@
 //! DC motor — docs/model.md §12, paper eqs. (27)–(31).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// DC-motor parameters as written in scenario files.
@@ -80,25 +81,25 @@ impl DcMotor {
 
     /// Back-EMF `vb = k·ω` — eq. (27).
     #[inline]
-    pub fn back_emf(&self, omega: f64) -> f64 {
-        self.k * omega
+    pub fn back_emf<S: Real>(&self, omega: S) -> S {
+        omega * self.k
     }
 
     /// Electromagnetic torque `TE = k·i` — eqs. (28), (31).
     #[inline]
-    pub fn torque(&self, current_a: f64) -> f64 {
-        self.k * current_a
+    pub fn torque<S: Real>(&self, current_a: S) -> S {
+        current_a * self.k
     }
 
     /// Armature current rate `di/dt = (V − Ra·i − k·ω)/La`.
     #[inline]
-    pub fn current_rate(&self, voltage: f64, current_a: f64, omega: f64) -> f64 {
-        (voltage - self.ra_ohm * current_a - self.back_emf(omega)) / self.la_h
+    pub fn current_rate<S: Real>(&self, voltage: S, current_a: S, omega: S) -> S {
+        (voltage - current_a * self.ra_ohm - self.back_emf(omega)) / self.la_h
     }
 
     /// Shaft torque available to the load after viscous friction: `TE − Bm·ω`.
     #[inline]
-    pub fn shaft_torque(&self, current_a: f64, omega: f64) -> f64 {
-        self.torque(current_a) - self.bm * omega
+    pub fn shaft_torque<S: Real>(&self, current_a: S, omega: S) -> S {
+        self.torque(current_a) - omega * self.bm
     }
 }

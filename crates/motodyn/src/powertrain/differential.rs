@@ -1,6 +1,7 @@
 //! Open differential — docs/model.md §7, paper eq. (16).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Differential parameters as written in scenario files.
@@ -83,13 +84,13 @@ impl FinalDrive {
 
     /// Driveshaft speed `ωD = cf·ωf + cr·ωr`.
     #[inline]
-    pub fn input_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
-        self.cf * omega_f + self.cr * omega_r
+    pub fn input_speed<S: Real>(&self, omega_f: S, omega_r: S) -> S {
+        omega_f * self.cf + omega_r * self.cr
     }
 
     /// Torques on the front and rear axle for driveshaft torque `t_d`.
     #[inline]
-    pub fn axle_torques(&self, t_d: f64) -> (f64, f64) {
-        (self.cf * t_d, self.cr * t_d)
+    pub fn axle_torques<S: Real>(&self, t_d: S) -> (S, S) {
+        (t_d * self.cf, t_d * self.cr)
     }
 }

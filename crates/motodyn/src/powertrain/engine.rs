@@ -1,6 +1,7 @@
 //! Generic engine — docs/model.md §5, paper eqs. (1)–(7).
 
 use crate::error::Check;
+use crate::real::Real;
 use crate::units::rpm_to_rad_s;
 use serde::{Deserialize, Serialize};
 
@@ -159,29 +160,29 @@ impl Engine {
     /// Full-throttle torque `Tmax(ω) = Tpp·(p1 + p2·w − p3·w²)`, `w = ω/Ω0` — eqs. (2), (3), (7)
     /// (eq. (3) corrected: "=" where the paper prints "+").
     #[inline]
-    pub fn full_throttle_torque(&self, omega: f64) -> f64 {
+    pub fn full_throttle_torque<S: Real>(&self, omega: S) -> S {
         let w = omega / self.omega0;
-        self.torque_at_max_power_n_m * (self.p[0] + self.p[1] * w - self.p[2] * w * w)
+        (S::cst(self.p[0]) + w * self.p[1] - w * self.p[2] * w) * self.torque_at_max_power_n_m
     }
 
     /// Operating-range factor: fades linearly to zero over ωthr below stall and above
     /// the maximum speed (docs/model.md §5).
     #[inline]
-    pub fn speed_window(&self, omega: f64) -> f64 {
+    pub fn speed_window<S: Real>(&self, omega: S) -> S {
         let low = ((omega - (self.omega_stall - self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
-        let high = (((self.omega_max + self.omega_thr) - omega) / self.omega_thr).clamp(0.0, 1.0);
+        let high = ((-omega + (self.omega_max + self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
         low * high
     }
 
     /// Shaft torque `T = u·Tmax(ω)·window(ω)` at throttle u, N·m.
     #[inline]
-    pub fn torque(&self, omega: f64, throttle: f64) -> f64 {
+    pub fn torque<S: Real>(&self, omega: S, throttle: S) -> S {
         throttle * self.full_throttle_torque(omega) * self.speed_window(omega)
     }
 
     /// Throttle lag `du/dt = (u_cmd − u)/τe` (docs/model.md §5); only used when τe > 0.
     #[inline]
-    pub fn throttle_rate(&self, throttle: f64, command: f64) -> f64 {
-        (command - throttle) / self.tau_s
+    pub fn throttle_rate<S: Real>(&self, throttle: S, command: f64) -> S {
+        (-throttle + command) / self.tau_s
     }
 }

@@ -3,6 +3,7 @@
 //! output speed) with an optional constant efficiency.
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Gear-stage parameters as written in scenario files.
@@ -64,7 +65,7 @@ impl Gear {
 
     /// Output (follower) speed from input speed — eqs. (14), (32).
     #[inline]
-    pub fn output_speed(&self, input_speed: f64) -> f64 {
+    pub fn output_speed<S: Real>(&self, input_speed: S) -> S {
         input_speed / self.ratio
     }
 
@@ -72,11 +73,11 @@ impl Gear {
     /// `output_speed` — eqs. (14), (33) (`T_out = N·T_in`), with η on the driving side:
     /// `T_in = T_out/(η·N)` when power flows input → output, `η·T_out/N` when it flows back.
     #[inline]
-    pub fn input_torque(&self, t_out: f64, output_speed: f64) -> f64 {
-        if self.efficiency == 1.0 || t_out * output_speed >= 0.0 {
+    pub fn input_torque<S: Real>(&self, t_out: S, output_speed: S) -> S {
+        if self.efficiency == 1.0 || t_out.re() * output_speed.re() >= 0.0 {
             t_out / (self.efficiency * self.ratio)
         } else {
-            self.efficiency * t_out / self.ratio
+            t_out * self.efficiency / self.ratio
         }
     }
 }

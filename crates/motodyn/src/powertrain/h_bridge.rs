@@ -1,6 +1,7 @@
 //! H-bridge motor driver, averaged — docs/model.md §12, paper eq. (26).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// H-bridge parameters as written in scenario files.
@@ -46,13 +47,13 @@ impl HBridge {
 
     /// Output voltage `Vout = Dc·Vterm − Iout·Ron` — eq. (26), averaged.
     #[inline]
-    pub fn output_voltage(&self, duty: f64, v_terminal: f64, i_out: f64) -> f64 {
-        duty * v_terminal - i_out * self.on_resistance_ohm
+    pub fn output_voltage<S: Real>(&self, duty: f64, v_terminal: S, i_out: S) -> S {
+        v_terminal * duty - i_out * self.on_resistance_ohm
     }
 
     /// Battery-side current `ib = Dc·Iout` (power balance of the ideal switches).
     #[inline]
-    pub fn input_current(&self, duty: f64, i_out: f64) -> f64 {
-        duty * i_out
+    pub fn input_current<S: Real>(&self, duty: f64, i_out: S) -> S {
+        i_out * duty
     }
 }

@@ -1,6 +1,7 @@
 //! Torque converter — docs/model.md §6, paper eqs. (8)–(12).
 
 use crate::error::Check;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Torque-converter parameters as written in scenario files.
@@ -133,30 +134,33 @@ pub struct TorqueConverter {
 
 /// Impeller and turbine torques of the converter, N·m.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ConverterTorques {
+pub struct ConverterTorques<S = f64> {
     /// Torque absorbed by the impeller (a load on the engine shaft).
-    pub impeller_n_m: f64,
+    pub impeller_n_m: S,
     /// Torque delivered to the turbine.
-    pub turbine_n_m: f64,
+    pub turbine_n_m: S,
     /// Speed ratio ωT/ωI (0 when ωI = 0).
-    pub speed_ratio: f64,
+    pub speed_ratio: S,
 }
 
 /// Where `v` falls on the grid `x`: the interval `i` and the fraction `t` along it, so that
 /// a table `y` interpolates linearly to `y[i] + t·(y[i+1] − y[i])` (held constant outside:
-/// `t = 0` at the ends).
+/// `t = 0` at the ends). A point exactly on an end of the grid belongs to the end interval,
+/// so that its derivative is the table's slope there (the speed ratio of a converter in
+/// drive reaches 1 from below, where the held value beyond would give a zero slope).
 #[inline]
-fn locate(x: &[f64], v: f64) -> (usize, f64) {
+fn locate<S: Real>(x: &[f64], v: S) -> (usize, S) {
     let n = x.len();
-    if n < 2 || v <= x[0] {
-        return (0, 0.0);
+    let r = v.re();
+    if n < 2 || r < x[0] {
+        return (0, S::cst(0.0));
     }
-    if v >= x[n - 1] {
-        return (n - 1, 0.0);
+    if r > x[n - 1] {
+        return (n - 1, S::cst(0.0));
     }
     // grids are short (≤ 32): a linear scan beats a binary search
     let mut i = 1;
-    while x[i] < v {
+    while x[i] < r {
         i += 1;
     }
     (i - 1, (v - x[i - 1]) / (x[i] - x[i - 1]))
@@ -164,16 +168,21 @@ fn locate(x: &[f64], v: f64) -> (usize, f64) {
 
 /// Linear interpolation of `y` at a located point.
 #[inline]
-fn at(y: &[f64], (i, t): (usize, f64)) -> f64 {
-    if t == 0.0 {
-        return y[i];
+fn at<S: Real>(y: &[f64], (i, t): (usize, S)) -> S {
+    // the held ends (and a one-point table) have no slope
+    if i + 1 >= y.len() {
+        return S::cst(y[i]);
     }
-    y[i] + t * (y[i + 1] - y[i])
+    // on a grid point the value is the table's own (no rounding), the slope the interval's
+    if t.re() == 1.0 {
+        return S::cst(y[i + 1]) + (t - 1.0) * (y[i + 1] - y[i]);
+    }
+    S::cst(y[i]) + t * (y[i + 1] - y[i])
 }
 
 /// Linear interpolation on a grid, held constant outside it.
 #[inline]
-fn interp(x: &[f64], y: &[f64], v: f64) -> f64 {
+fn interp<S: Real>(x: &[f64], y: &[f64], v: S) -> S {
     at(y, locate(x, v))
 }
 
@@ -202,13 +211,13 @@ impl TorqueConverter {
 
     /// Torque ratio RT(Rw) — eqs. (9), (11).
     #[inline]
-    pub fn torque_ratio(&self, rw: f64) -> f64 {
+    pub fn torque_ratio<S: Real>(&self, rw: S) -> S {
         interp(&self.rw[..self.n], &self.rt[..self.n], rw)
     }
 
     /// `1/K(Rw)²`, interpolated linearly (docs/model.md §6) — eqs. (10), (12).
     #[inline]
-    pub fn inverse_capacity_squared(&self, rw: f64) -> f64 {
+    pub fn inverse_capacity_squared<S: Real>(&self, rw: S) -> S {
         interp(&self.rw[..self.n], &self.inv_k2[..self.n], rw)
     }
 
@@ -218,13 +227,14 @@ impl TorqueConverter {
     /// coupling, `TI = TT = −ωT²/K(ωI/ωT)²`. When both shafts turn backwards the law is
     /// mirrored (`T(ωI, ωT) = −T(−ωI, −ωT)`) so that it always opposes the slip.
     #[inline]
-    pub fn torques(&self, omega_i: f64, omega_t: f64) -> ConverterTorques {
-        if omega_i <= 0.0 && omega_t <= 0.0 {
-            if omega_i == 0.0 && omega_t == 0.0 {
+    pub fn torques<S: Real>(&self, omega_i: S, omega_t: S) -> ConverterTorques<S> {
+        let (wi, wt) = (omega_i.re(), omega_t.re());
+        if wi <= 0.0 && wt <= 0.0 {
+            if wi == 0.0 && wt == 0.0 {
                 return ConverterTorques {
-                    impeller_n_m: 0.0,
-                    turbine_n_m: 0.0,
-                    speed_ratio: 0.0,
+                    impeller_n_m: S::cst(0.0),
+                    turbine_n_m: S::cst(0.0),
+                    speed_ratio: S::cst(0.0),
                 };
             }
             let m = self.torques(-omega_i, -omega_t);
@@ -234,7 +244,7 @@ impl TorqueConverter {
                 speed_ratio: m.speed_ratio,
             };
         }
-        if omega_t <= omega_i {
+        if wt <= wi {
             // here ωI > 0
             let rw = omega_t / omega_i;
             // one grid search serves both tables
@@ -252,10 +262,10 @@ impl TorqueConverter {
             ConverterTorques {
                 impeller_n_m: t,
                 turbine_n_m: t,
-                speed_ratio: if omega_i != 0.0 {
+                speed_ratio: if wi != 0.0 {
                     omega_t / omega_i
                 } else {
-                    0.0
+                    S::cst(0.0)
                 },
             }
         }

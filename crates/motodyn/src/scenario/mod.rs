@@ -47,7 +47,7 @@ pub const PRESET_FILES: [(&str, &str, &str); 3] = [
 ];
 
 /// Keys whose values are names from a fixed list (array elements written `[]`).
-pub const ENUM_KEYS: [(&str, &[&str]); 7] = [
+pub const ENUM_KEYS: [(&str, &[&str]); 8] = [
     ("powertrain", &["icem", "em"]),
     ("layout", &["differential", "rear", "front"]),
     ("initial_condition", &["paper", "rest"]),
@@ -55,6 +55,7 @@ pub const ENUM_KEYS: [(&str, &[&str]); 7] = [
     ("damper.placement", &["series", "ground"]),
     ("rider.phase[].drive", &["connected", "disconnected"]),
     ("tire_law.kind", &["surface", "linear-load-sensitivity"]),
+    ("run.jacobian", &["exact", "finite-difference"]),
 ];
 
 /// `key` with its array indices dropped: `rider.phase[2].drive` → `rider.phase[].drive`.

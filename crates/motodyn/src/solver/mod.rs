@@ -6,7 +6,7 @@
 pub mod linalg;
 pub mod rodas4;
 
-pub use rodas4::{End, Outcome, Rodas4, SolverOptions, Step};
+pub use rodas4::{End, JacobianKind, Outcome, Rodas4, SolverOptions, Step};
 
 /// Largest number of states a system may have (dynamic + quadrature).
 pub const MAX_STATES: usize = 24;
@@ -41,6 +41,19 @@ pub trait OdeSystem {
     /// `≤ 0` to `> 0`). Between events the right-hand side must be smooth; the solver
     /// locates the earliest event on the dense output and stops there (no step crosses it).
     fn events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// The exact Jacobian of the dynamic states, if the system has one: fill `f = f(t, y)`
+    /// and `jac[j][i] = ∂f_i/∂y_j` for every row `i < dim` and dynamic column `j < dyn_dim`
+    /// (quadrature rows included), and return `true`. The default returns `false` and the
+    /// solver differentiates by finite differences ([`JacobianKind`]).
+    fn jacobian(
+        &self,
+        _t: f64,
+        _y: &[f64],
+        _f: &mut [f64],
+        _jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+    ) -> bool {
+        false
+    }
     /// `rhs` and `events` at the same point; systems whose events share work with the
     /// right-hand side override it (the solver calls it once per accepted step).
     fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
@@ -59,7 +72,8 @@ pub struct SolverStats {
     pub steps: usize,
     /// Rejected steps.
     pub rejected_steps: usize,
-    /// Right-hand-side evaluations (Jacobian columns included).
+    /// Right-hand-side evaluations: the finite-difference Jacobian's columns included; an
+    /// exact (dual-number) Jacobian evaluation counts once when its value part serves as `f`.
     pub rhs_evaluations: usize,
     /// Jacobian evaluations.
     pub jacobians: usize,

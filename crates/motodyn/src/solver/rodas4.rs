@@ -61,6 +61,21 @@ pub struct SolverOptions {
     pub max_step_s: f64,
     /// Step budget (accepted + rejected).
     pub max_steps: usize,
+    /// How the Jacobian is formed.
+    pub jacobian: JacobianKind,
+}
+
+/// How the solver forms the Jacobian `∂f/∂y` of the dynamic states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JacobianKind {
+    /// The system's own exact Jacobian ([`super::OdeSystem::jacobian`]; the vehicle's is
+    /// forward-mode automatic differentiation of its right-hand side), finite differences
+    /// for a system without one.
+    #[default]
+    Exact,
+    /// Forward differences, one right-hand side per dynamic state (`δ = √ε·max(|y|, scale)`).
+    FiniteDifference,
 }
 
 impl Default for SolverOptions {
@@ -70,6 +85,7 @@ impl Default for SolverOptions {
             initial_step_s: 1e-6,
             max_step_s: f64::INFINITY,
             max_steps: 5_000_000,
+            jacobian: JacobianKind::Exact,
         }
     }
 }
@@ -283,29 +299,40 @@ impl Rodas4 {
                 });
             }
             if need_jac {
+                // the exact Jacobian also gives f(t, y) (its value part)
+                let exact = self.options.jacobian == JacobianKind::Exact
+                    && sys.jacobian(t, &y[..n], &mut dy[..n], &mut jac);
                 if !f0_ready {
-                    sys.rhs(t, &y[..n], &mut f0[..n]);
+                    if exact {
+                        f0[..n].copy_from_slice(&dy[..n]);
+                    } else {
+                        sys.rhs(t, &y[..n], &mut f0[..n]);
+                    }
                     stats.rhs_evaluations += 1;
                 }
                 f0_ready = false;
-                if !all_finite(&f0[..n]) {
+                if !all_finite(&f0[..n])
+                    || (exact && !jac[..nd].iter().all(|c| all_finite(&c[..n])))
+                {
                     return Err(Failure {
                         error: SimError::NonFinite { time_s: t },
                         stats,
                     });
                 }
-                let mut yp = y;
-                for j in 0..nd {
-                    let delta = eps_sqrt * y[j].abs().max(scale[j]);
-                    yp[j] = y[j] + delta;
-                    let dj = yp[j] - y[j];
-                    sys.rhs(t, &yp[..n], &mut dy[..n]);
-                    yp[j] = y[j];
-                    for i in 0..n {
-                        jac[j][i] = (dy[i] - f0[i]) / dj;
+                if !exact {
+                    let mut yp = y;
+                    for j in 0..nd {
+                        let delta = eps_sqrt * y[j].abs().max(scale[j]);
+                        yp[j] = y[j] + delta;
+                        let dj = yp[j] - y[j];
+                        sys.rhs(t, &yp[..n], &mut dy[..n]);
+                        yp[j] = y[j];
+                        for i in 0..n {
+                            jac[j][i] = (dy[i] - f0[i]) / dj;
+                        }
                     }
+                    stats.rhs_evaluations += nd;
                 }
-                stats.rhs_evaluations += nd;
                 if !autonomous {
                     let dt = eps_sqrt * t.abs().max(1e-3);
                     sys.rhs(t + dt, &y[..n], &mut dy[..n]);

@@ -8,6 +8,7 @@
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::differential::FinalDrive;
 use crate::powertrain::gear::Gear;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Which wheels are driven (docs/model.md §18).
@@ -59,38 +60,38 @@ pub struct Driveline {
 
 /// Driveline accelerations and the torques and power losses behind them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct DrivelineResponse {
+pub struct DrivelineResponse<S = f64> {
     /// dωp/dt of the prime-mover shaft, rad/s².
-    pub prime_accel: f64,
+    pub prime_accel: S,
     /// dωf/dt, rad/s².
-    pub front_accel: f64,
+    pub front_accel: S,
     /// dωr/dt, rad/s².
-    pub rear_accel: f64,
+    pub rear_accel: S,
     /// Torque the prime mover delivers into the gear input, N·m.
-    pub gear_input_torque_n_m: f64,
+    pub gear_input_torque_n_m: S,
     /// Torque entering the final drive, N·m.
-    pub final_drive_torque_n_m: f64,
+    pub final_drive_torque_n_m: S,
     /// Damper torque TD, N·m.
-    pub damper_torque_n_m: f64,
+    pub damper_torque_n_m: S,
     /// Power dissipated by the damper, W.
-    pub damper_loss_w: f64,
+    pub damper_loss_w: S,
     /// Power dissipated by the gear efficiency, W.
-    pub gear_loss_w: f64,
+    pub gear_loss_w: S,
     /// Final-drive input speed ωD, rad/s.
-    pub final_drive_speed: f64,
+    pub final_drive_speed: S,
 }
 
 impl Driveline {
     /// Final-drive input speed `ωD = cf·ωf + cr·ωr`.
     #[inline]
-    pub fn final_drive_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
+    pub fn final_drive_speed<S: Real>(&self, omega_f: S, omega_r: S) -> S {
         self.final_drive.input_speed(omega_f, omega_r)
     }
 
     /// Prime-mover speed when it is rigidly tied to the wheels (damper to ground).
     #[inline]
-    pub fn rigid_prime_speed(&self, omega_f: f64, omega_r: f64) -> f64 {
-        self.gear.ratio * self.final_drive_speed(omega_f, omega_r)
+    pub fn rigid_prime_speed<S: Real>(&self, omega_f: S, omega_r: S) -> S {
+        self.final_drive_speed(omega_f, omega_r) * self.gear.ratio
     }
 
     /// Solve the driveline.
@@ -101,15 +102,15 @@ impl Driveline {
     ///   [`Self::rigid_prime_speed`]);
     /// * `load_f`, `load_r` — ground reaction torque per wheel `r·Fx + Tr`, N·m.
     #[inline]
-    pub fn respond(
+    pub fn respond<S: Real>(
         &self,
-        prime_torque: f64,
-        omega_p: f64,
-        omega_f: f64,
-        omega_r: f64,
-        load_f: f64,
-        load_r: f64,
-    ) -> DrivelineResponse {
+        prime_torque: S,
+        omega_p: S,
+        omega_f: S,
+        omega_r: S,
+        load_f: S,
+        load_r: S,
+    ) -> DrivelineResponse<S> {
         let g = self.gear.ratio;
         let n_jw = self.n * self.wheel_inertia_kg_m2;
         let wd = self.final_drive_speed(omega_f, omega_r);
@@ -123,8 +124,8 @@ impl Driveline {
                 let (tf, tr) = self.final_drive.axle_torques(td);
                 DrivelineResponse {
                     prime_accel: (prime_torque - t_in) / self.prime_inertia_kg_m2,
-                    front_accel: (tf - self.n * load_f) / n_jw,
-                    rear_accel: (tr - self.n * load_r) / n_jw,
+                    front_accel: (tf - load_f * self.n) / n_jw,
+                    rear_accel: (tr - load_r * self.n) / n_jw,
                     gear_input_torque_n_m: t_in,
                     final_drive_torque_n_m: td,
                     damper_torque_n_m: td,
@@ -138,32 +139,32 @@ impl Driveline {
                 let jp = self.prime_inertia_kg_m2;
                 let FinalDrive { cf, cr } = self.final_drive;
                 let c2 = cf * cf + cr * cr;
-                let q = cf * load_f + cr * load_r;
+                let q = load_f * cf + load_r * cr;
                 let eta = self.gear.efficiency;
                 // T_fd·(1 + ηe·G²·Jp·c²/(n·Jw)) = ηe·G·Tp − TD + ηe·G²·Jp·q/Jw, with ηe = η
                 // for power flowing to the wheels and 1/η for power flowing back
                 let solve = |eta_e: f64| {
                     let den = 1.0 + eta_e * g * g * jp * c2 / n_jw;
-                    (eta_e * g * prime_torque - td
-                        + eta_e * g * g * jp * q / self.wheel_inertia_kg_m2)
+                    (prime_torque * (eta_e * g) - td
+                        + q * (eta_e * g * g * jp) / self.wheel_inertia_kg_m2)
                         / den
                 };
                 let mut t_fd = solve(eta);
                 let wg = wd;
-                if eta != 1.0 && (t_fd + td) * wg < 0.0 {
+                if eta != 1.0 && ((t_fd + td) * wg).re() < 0.0 {
                     let back = solve(1.0 / eta);
-                    if (back + td) * wg <= 0.0 {
+                    if ((back + td) * wg).re() <= 0.0 {
                         t_fd = back;
                     }
                 }
                 let t_g = t_fd + td;
                 let t_in = self.gear.input_torque(t_g, wg);
                 let (tf, tr) = self.final_drive.axle_torques(t_fd);
-                let front_accel = (tf - self.n * load_f) / n_jw;
-                let rear_accel = (tr - self.n * load_r) / n_jw;
-                let omega_p = g * wd;
+                let front_accel = (tf - load_f * self.n) / n_jw;
+                let rear_accel = (tr - load_r * self.n) / n_jw;
+                let omega_p = wd * g;
                 DrivelineResponse {
-                    prime_accel: g * self.final_drive.input_speed(front_accel, rear_accel),
+                    prime_accel: self.final_drive.input_speed(front_accel, rear_accel) * g,
                     front_accel,
                     rear_accel,
                     gear_input_torque_n_m: t_in,
@@ -183,18 +184,18 @@ impl Driveline {
     /// damper (its gear side free) carries no torque, and a damper to ground still acts on
     /// the final-drive shaft `ωD`.
     #[inline]
-    pub fn respond_open(
+    pub fn respond_open<S: Real>(
         &self,
-        prime_torque: f64,
-        omega_f: f64,
-        omega_r: f64,
-        load_f: f64,
-        load_r: f64,
-    ) -> DrivelineResponse {
+        prime_torque: S,
+        omega_f: S,
+        omega_r: S,
+        load_f: S,
+        load_r: S,
+    ) -> DrivelineResponse<S> {
         let n_jw = self.n * self.wheel_inertia_kg_m2;
         let wd = self.final_drive_speed(omega_f, omega_r);
         let td = match self.damper.placement {
-            DamperPlacement::Series => 0.0,
+            DamperPlacement::Series => S::cst(0.0),
             DamperPlacement::Ground => self.damper.torque(wd),
         };
         // the final drive carries −TD (gear side free): T_fd + TD = 0
@@ -202,13 +203,13 @@ impl Driveline {
         let (tf, tr) = self.final_drive.axle_torques(t_fd);
         DrivelineResponse {
             prime_accel: prime_torque / self.prime_inertia_kg_m2,
-            front_accel: (tf - self.n * load_f) / n_jw,
-            rear_accel: (tr - self.n * load_r) / n_jw,
-            gear_input_torque_n_m: 0.0,
+            front_accel: (tf - load_f * self.n) / n_jw,
+            rear_accel: (tr - load_r * self.n) / n_jw,
+            gear_input_torque_n_m: S::cst(0.0),
             final_drive_torque_n_m: t_fd,
             damper_torque_n_m: td,
             damper_loss_w: td * wd,
-            gear_loss_w: 0.0,
+            gear_loss_w: S::cst(0.0),
             final_drive_speed: wd,
         }
     }

@@ -32,9 +32,10 @@ use crate::powertrain::gear::Gear;
 use crate::powertrain::h_bridge::HBridge;
 use crate::powertrain::pwm::Pwm;
 use crate::powertrain::torque_converter::TorqueConverter;
+use crate::real::{Dual, Real};
 use crate::rider::{Inputs, Rider, Trigger};
 use crate::road::{Environment, Grade, RoadCondition, Route};
-use crate::solver::{OdeSystem, MAX_STATES};
+use crate::solver::{OdeSystem, MAX_DYN, MAX_STATES};
 use crate::units::rpm_to_rad_s;
 
 /// The prime mover and what feeds it.
@@ -483,7 +484,7 @@ impl Vehicle {
     }
 
     #[inline(always)]
-    fn contact_at(&self, t: f64, y: &[f64], mode: &Mode) -> (Contact, Inputs) {
+    fn contact_at<S: Real>(&self, t: f64, y: &[S], mode: &Mode) -> (Contact<S>, Inputs) {
         let ix = &self.idx;
         let lag = match (ix.lag_front, ix.lag_rear) {
             (Some(a), Some(b)) => Some((y[a], y[b])),
@@ -518,13 +519,17 @@ impl Vehicle {
 
     /// [`Vehicle::evaluate`], also filling the event functions `g` (if given). Inlined into
     /// its callers so that the right-hand side does not build the observables it drops.
+    ///
+    /// Written in the number type `S` ([`Real`]): `f64` for every evaluation, a [`Dual`]
+    /// for the exact Jacobian ([`Vehicle::jacobian`]), so that the Jacobian is the
+    /// derivative of this very function. The observables are the values.
     #[inline(always)]
-    pub fn evaluate_with_events(
+    pub fn evaluate_with_events<S: Real>(
         &self,
         t: f64,
-        y: &[f64],
+        y: &[S],
         mode: &Mode,
-        dy: Option<&mut [f64]>,
+        dy: Option<&mut [S]>,
         g: Option<&mut [f64]>,
     ) -> Observables {
         let ix = &self.idx;
@@ -540,11 +545,13 @@ impl Vehicle {
         let connected = inputs.drive_connected;
 
         // brakes: actuation level × ABS modulation × capacity, regularised Coulomb friction
-        let (mut tbf, mut tbr) = (0.0, 0.0);
-        let mut dbrake = [0.0; 4];
+        let (mut tbf, mut tbr) = (S::cst(0.0), S::cst(0.0));
+        let mut dbrake = [S::cst(0.0); 4];
         if let Some((bf, br)) = ix.brake {
             let (pf, pr) = (y[bf], y[br]);
-            let (mf, mr) = ix.abs.map_or((1.0, 1.0), |(a, b)| (y[a], y[b]));
+            let (mf, mr) = ix
+                .abs
+                .map_or((S::cst(1.0), S::cst(1.0)), |(a, b)| (y[a], y[b]));
             tbf = self
                 .brakes
                 .friction_torque(pf * mf * self.brakes.front_max_n_m, wf);
@@ -564,21 +571,21 @@ impl Vehicle {
         let load_r = c.load_rear(tire) + tbr;
 
         let mut obs = Observables {
-            x_m: y[ix.x],
-            vx_m_s: vx,
-            accel_m_s2: lt.accel_m_s2,
-            omega_front: wf,
-            omega_rear: wr,
-            slip_front: kf,
-            slip_rear: kr,
-            fz_front_n: lt.fz_front_n,
-            fz_rear_n: lt.fz_rear_n,
-            fx_front_n: lt.fx_front_n,
-            fx_rear_n: lt.fx_rear_n,
-            drag_n: drag,
+            x_m: y[ix.x].re(),
+            vx_m_s: vx.re(),
+            accel_m_s2: lt.accel_m_s2.re(),
+            omega_front: wf.re(),
+            omega_rear: wr.re(),
+            slip_front: kf.re(),
+            slip_rear: kr.re(),
+            fz_front_n: lt.fz_front_n.re(),
+            fz_rear_n: lt.fz_rear_n.re(),
+            fx_front_n: lt.fx_front_n.re(),
+            fx_rear_n: lt.fx_rear_n.re(),
+            drag_n: drag.re(),
             lift_off: lt.lift_off,
-            brake_front_n_m: tbf,
-            brake_rear_n_m: tbr,
+            brake_front_n_m: tbf.re(),
+            brake_rear_n_m: tbr.re(),
             inputs,
             segment: mode.seg,
             ..Default::default()
@@ -587,13 +594,13 @@ impl Vehicle {
         // derivatives go straight into `dy` when it is asked for
         let has_dy = dy.is_some();
         let mut scratch;
-        let d: &mut [f64] = match dy {
+        let d: &mut [S] = match dy {
             Some(dy) => {
-                dy.fill(0.0);
+                dy.fill(S::cst(0.0));
                 dy
             }
             None => {
-                scratch = [0.0; MAX_STATES];
+                scratch = [S::cst(0.0); MAX_STATES];
                 &mut scratch[..ix.dim]
             }
         };
@@ -610,13 +617,13 @@ impl Vehicle {
             None => omega_p_rigid,
         };
         #[inline(always)]
-        fn respond(
+        fn respond<S: Real>(
             dl: &Driveline,
             connected: bool,
-            t_prime: f64,
-            omega_p: f64,
-            (wf, wr, load_f, load_r): (f64, f64, f64, f64),
-        ) -> driveline::DrivelineResponse {
+            t_prime: S,
+            omega_p: S,
+            (wf, wr, load_f, load_r): (S, S, S, S),
+        ) -> driveline::DrivelineResponse<S> {
             if connected {
                 dl.respond(t_prime, omega_p, wf, wr, load_f, load_r)
             } else {
@@ -624,14 +631,14 @@ impl Vehicle {
             }
         }
         let wheels = (wf, wr, load_f, load_r);
-        let mut ke = 0.5 * self.body.mass_kg * vx * vx
-            + 0.5 * n * tire.inertia_kg_m2 * (wf * wf + wr * wr)
-            + 0.5 * dl.prime_inertia_kg_m2 * omega_p * omega_p;
+        let mut ke = vx * (0.5 * self.body.mass_kg) * vx
+            + (wf * wf + wr * wr) * (0.5 * n * tire.inertia_kg_m2)
+            + omega_p * (0.5 * dl.prime_inertia_kg_m2) * omega_p;
         let (resp, p_source, p_conv_loss, p_elec) = match &self.powertrain {
             Powertrain::Icem {
                 engine, converter, ..
             } => {
-                let u = ix.throttle.map_or(inputs.throttle, |i| y[i]);
+                let u = ix.throttle.map_or(S::cst(inputs.throttle), |i| y[i]);
                 let we = y[ix.engine.unwrap()];
                 let te = engine.torque(we, u);
                 let ct = converter.torques(we, omega_p);
@@ -641,18 +648,18 @@ impl Vehicle {
                 }
                 let j_engine = engine.inertia_kg_m2 + converter.impeller_inertia_kg_m2;
                 d[ix.engine.unwrap()] = (te - ct.impeller_n_m) / j_engine;
-                ke += 0.5 * j_engine * we * we;
-                obs.prime_speed = we;
-                obs.prime_torque_n_m = te;
-                obs.throttle = u;
-                obs.turbine_speed = omega_p;
-                obs.converter_speed_ratio = ct.speed_ratio;
-                obs.gear_input_power_w = ct.turbine_n_m * omega_p;
+                ke += we * (0.5 * j_engine) * we;
+                obs.prime_speed = we.re();
+                obs.prime_torque_n_m = te.re();
+                obs.throttle = u.re();
+                obs.turbine_speed = omega_p.re();
+                obs.converter_speed_ratio = ct.speed_ratio.re();
+                obs.gear_input_power_w = (ct.turbine_n_m * omega_p).re();
                 (
                     resp,
                     te * we,
                     ct.impeller_n_m * we - ct.turbine_n_m * omega_p,
-                    0.0,
+                    S::cst(0.0),
                 )
             }
             Powertrain::Em {
@@ -673,25 +680,25 @@ impl Vehicle {
                 let resp = respond(dl, connected, t_shaft, omega_p, wheels);
                 d[ix.current.unwrap()] = motor.current_rate(v_out, i, omega_p);
                 d[ix.charge.unwrap()] = -ib;
-                ke += 0.5 * motor.la_h * i * i;
-                obs.prime_speed = omega_p;
-                obs.prime_torque_n_m = motor.torque(i);
+                ke += i * (0.5 * motor.la_h) * i;
+                obs.prime_speed = omega_p.re();
+                obs.prime_torque_n_m = motor.torque(i).re();
                 obs.throttle = duty;
-                obs.soc = soc;
-                obs.current_a = i;
-                obs.terminal_voltage_v = v_term;
-                obs.gear_input_power_w = t_shaft * omega_p;
-                let p_elec = battery.resistance_ohm * ib * ib
-                    + bridge.on_resistance_ohm * i * i
-                    + motor.ra_ohm * i * i
-                    + motor.bm * omega_p * omega_p;
-                (resp, v_oc * ib, 0.0, p_elec)
+                obs.soc = soc.re();
+                obs.current_a = i.re();
+                obs.terminal_voltage_v = v_term.re();
+                obs.gear_input_power_w = (t_shaft * omega_p).re();
+                let p_elec = ib * battery.resistance_ohm * ib
+                    + i * bridge.on_resistance_ohm * i
+                    + i * motor.ra_ohm * i
+                    + omega_p * motor.bm * omega_p;
+                (resp, v_oc * ib, S::cst(0.0), p_elec)
             }
         };
-        obs.stored_energy_j = ke;
-        obs.final_drive_power_w = resp.final_drive_torque_n_m * resp.final_drive_speed;
-        obs.traction_power_w = n * (lt.fx_front_n + lt.fx_rear_n) * vx;
-        obs.source_power_w = p_source;
+        obs.stored_energy_j = ke.re();
+        obs.final_drive_power_w = (resp.final_drive_torque_n_m * resp.final_drive_speed).re();
+        obs.traction_power_w = ((lt.fx_front_n + lt.fx_rear_n) * n * vx).re();
+        obs.source_power_w = p_source.re();
         if has_dy {
             if let Some(i) = ix.prime {
                 d[i] = resp.prime_accel;
@@ -713,36 +720,85 @@ impl Vehicle {
             }
             d[ix.x] = vx;
             // every entry's power by slot (cheap), then the present ones into their states
-            let mut power = [0.0; Entry::ALL.len()];
+            let mut power = [S::cst(0.0); Entry::ALL.len()];
             power[Entry::Source.slot()] = p_source;
             power[Entry::Drag.slot()] = drag * vx;
-            power[Entry::Grade.slot()] = self.body.grade_force(self.grade(mode)) * vx;
+            power[Entry::Grade.slot()] = vx * self.body.grade_force(self.grade(mode));
             power[Entry::TireSlip.slot()] = c.slip_power(&self.body, tire, wf, wr, vx);
             power[Entry::Converter.slot()] = p_conv_loss;
             power[Entry::Damper.slot()] = resp.damper_loss_w;
             power[Entry::Gear.slot()] = resp.gear_loss_w;
             power[Entry::RollingResistance.slot()] = c.rolling_power(&self.body, wf, wr);
             power[Entry::ElectricalAndFriction.slot()] = p_elec;
-            power[Entry::Brakes.slot()] = n * (tbf * wf + tbr * wr);
+            power[Entry::Brakes.slot()] = (tbf * wf + tbr * wr) * n;
             let first = ix.x + 1;
             for (k, &e) in ix.ledger.entries().iter().enumerate() {
                 d[first + k] = power[e.slot()];
             }
         }
         if let Some(g) = g {
-            self.fill_events(y, mode, &lt, g);
+            self.fill_events(y[ix.x].re(), vx.re(), mode, &lt.values(), g);
         }
         obs
     }
 
+    /// The exact Jacobian at `(t, y)` in `mode`: [`Vehicle::evaluate_with_events`] run once
+    /// in dual numbers seeded on the dynamic states (forward-mode automatic
+    /// differentiation, `docs/model.md` §15). Fills `f = f(t, y)` and
+    /// `jac[j][i] = ∂f_i/∂y_j` for every row (quadratures included) and dynamic column `j`.
+    pub fn jacobian(
+        &self,
+        t: f64,
+        y: &[f64],
+        mode: &Mode,
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+    ) {
+        // the narrowest dual that holds the dynamic states (its width is the work per operation)
+        match self.idx.dyn_dim {
+            0..=4 => self.jacobian_n::<4>(t, y, mode, f, jac),
+            5..=6 => self.jacobian_n::<6>(t, y, mode, f, jac),
+            7..=8 => self.jacobian_n::<8>(t, y, mode, f, jac),
+            _ => self.jacobian_n::<{ MAX_DYN }>(t, y, mode, f, jac),
+        }
+    }
+
+    fn jacobian_n<const N: usize>(
+        &self,
+        t: f64,
+        y: &[f64],
+        mode: &Mode,
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+    ) {
+        let (n, nd) = (self.idx.dim, self.idx.dyn_dim);
+        debug_assert!(nd <= N);
+        let mut yd = [Dual::<N>::default(); MAX_STATES];
+        for i in 0..n {
+            yd[i] = if i < nd {
+                Dual::var(y[i], i)
+            } else {
+                Dual::cst(y[i])
+            };
+        }
+        let mut dd = [Dual::<N>::default(); MAX_STATES];
+        self.evaluate_with_events(t, &yd[..n], mode, Some(&mut dd[..n]), None);
+        for i in 0..n {
+            f[i] = dd[i].re;
+            for j in 0..nd {
+                jac[j][i] = dd[i].du[j];
+            }
+        }
+    }
+
     fn fill_events(
         &self,
-        y: &[f64],
+        x: f64,
+        vx: f64,
         mode: &Mode,
         lt: &crate::chassis::body::LoadTransfer,
         g: &mut [f64],
     ) {
-        let x = y[self.idx.x];
         let b = &self.body;
         for (k, p) in self.points(x).into_iter().enumerate() {
             let i = mode.seg[k];
@@ -760,7 +816,7 @@ impl Vehicle {
             _ => -1.0,
         };
         g[event::STOP] = match self.rider.stop_below_m_s {
-            Some(v) => v - y[self.idx.vx],
+            Some(v) => v - vx,
             None => -1.0,
         };
     }
@@ -768,7 +824,7 @@ impl Vehicle {
     /// Event functions at `(t, y)` in `mode` (all rise through zero when they occur).
     pub fn events(&self, t: f64, y: &[f64], mode: &Mode, g: &mut [f64]) {
         let (c, _) = self.contact_at(t, y, mode);
-        self.fill_events(y, mode, &c.lt, g);
+        self.fill_events(y[self.idx.x], y[self.idx.vx], mode, &c.lt, g);
     }
 
     /// Time of the next phase's time trigger, if the next phase starts at a time.
@@ -890,6 +946,17 @@ impl OdeSystem for Running<'_> {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.vehicle.evaluate(t, y, &self.mode, Some(dy));
+    }
+
+    fn jacobian(
+        &self,
+        t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+    ) -> bool {
+        self.vehicle.jacobian(t, y, &self.mode, f, jac);
+        true
     }
 
     fn autonomous(&self) -> bool {
