@@ -122,6 +122,8 @@ pub struct EnergyBalance {
     pub electrical_and_friction_j: f64,
     /// Friction-brake losses, J.
     pub brakes_j: f64,
+    /// Engine friction and pumping losses, J (0 for an engine without friction).
+    pub engine_friction_j: f64,
     /// source − (stored change + all losses), J.
     pub residual_j: f64,
     /// |residual| / source.
@@ -149,6 +151,7 @@ impl EnergyBalance {
             rolling_resistance_j: e(Entry::RollingResistance),
             electrical_and_friction_j: e(Entry::ElectricalAndFriction),
             brakes_j: e(Entry::Brakes),
+            engine_friction_j: e(Entry::EngineFriction),
             residual_j: residual,
             relative_residual: if source != 0.0 {
                 (residual / source).abs()

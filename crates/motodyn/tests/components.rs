@@ -73,6 +73,47 @@ fn engine_fades_at_stall_and_above_max_speed() {
 }
 
 #[test]
+fn engine_friction_follows_the_fmep_correlation_and_the_governor_opens_below_idle() {
+    let e = Engine::new(&EngineParams {
+        displacement_cm3: 650.0,
+        friction_mep_kpa: [97.0, 15.0, 5.0],
+        idle_speed_rpm: 1200.0,
+        idle_band_rpm: 200.0,
+        ..EngineParams::default()
+    });
+    // 3000 rpm: fmep = 97 + 15·3 + 5·9 = 187 kPa; Tf = 650e-6 m³ · 187e3 Pa / (4π) = 9.6727 N·m
+    // (tanh(314 rad/s / 1 rad/s) = 1)
+    close(
+        e.friction_torque(rpm_to_rad_s(3000.0)),
+        650e-6 * 187e3 / (4.0 * std::f64::consts::PI),
+        1e-12,
+    );
+    // it opposes rotation and vanishes at rest
+    assert_eq!(e.friction_torque(0.0), 0.0);
+    close(
+        e.friction_torque(-rpm_to_rad_s(3000.0)),
+        -e.friction_torque(rpm_to_rad_s(3000.0)),
+        1e-15,
+    );
+    // at 0.5 rad/s (N = 0.5·60/(2π·1000) krpm): fmep ≈ 97 kPa, times tanh(0.5)
+    let n = 0.5 * 60.0 / (2e3 * std::f64::consts::PI);
+    close(
+        e.friction_torque(0.5),
+        650e-6 * (97e3 + 15e3 * n + 5e3 * n * n) / (4.0 * std::f64::consts::PI) * 0.5f64.tanh(),
+        1e-12,
+    );
+    // governor: half throttle 100 rpm below idle, full from 200 rpm below, the rider above
+    close(e.throttle_command(rpm_to_rad_s(1100.0), 0.0), 0.5, 1e-12);
+    assert_eq!(e.throttle_command(rpm_to_rad_s(900.0), 0.0), 1.0);
+    assert_eq!(e.throttle_command(rpm_to_rad_s(1300.0), 0.2), 0.2);
+    assert_eq!(e.throttle_command(rpm_to_rad_s(1150.0), 0.7), 0.7);
+    // the study's engine has neither
+    let paper = engine();
+    assert_eq!(paper.friction_torque(500.0), 0.0);
+    assert_eq!(paper.throttle_command(10.0, 0.3), 0.3);
+}
+
+#[test]
 fn engine_coefficients_must_satisfy_eqs_4_5() {
     let mut p = EngineParams {
         kind: EngineKind::Diesel,

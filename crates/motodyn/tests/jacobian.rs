@@ -269,6 +269,9 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             p.layout = layout;
             p.tire.relaxation_length_m = 0.2;
             p.tire.rolling_resistance_coefficient = 0.015;
+            // engine friction and the idle governor (ICEM)
+            p.engine.displacement_cm3 = 650.0;
+            p.engine.idle_speed_rpm = 1200.0;
             let v = build(&p, schedule(), abs, law);
             check_along(
                 &format!("{name} {layout:?} abs {abs} {law:?}"),

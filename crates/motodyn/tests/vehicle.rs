@@ -436,3 +436,57 @@ fn the_step_budget_holds_across_event_restarts() {
     // rear's fall on CG positions 1.7…41.6 m, of which 40.1…41.6 m (16) are new: 416
     assert!(end.stats.events >= 416, "{:?}", end.stats);
 }
+
+#[test]
+fn the_idle_governor_holds_the_engine_where_its_torque_meets_its_friction() {
+    use motodyn::powertrain::engine::Engine;
+    use motodyn::units::rpm_to_rad_s;
+    let mut p = preset("paper-icem", "dry").unwrap();
+    p.engine.displacement_cm3 = 1000.0;
+    p.engine.idle_speed_rpm = 1200.0;
+    p.engine.idle_band_rpm = 200.0;
+    // throttle closed, clutch out (drive disconnected): only the governor keeps it running
+    let rider = Rider::schedule(vec![Phase {
+        drive_connected: false,
+        ..Phase::throttle(Trigger::Time(0.0), 0.0)
+    }])
+    .unwrap();
+    let v = vehicle(&p, rider, None, TireLaw::Surface);
+    let r = simulate(
+        &v,
+        &RunOptions {
+            rtol: 1e-9,
+            duration_s: 10.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // the steady state u_gov(ω)·Tmax(ω) = Tf(ω) (the turbine spins free, the converter
+    // carries nothing at speed ratio 1), by bisection between stall and idle
+    let e = Engine::new(&p.engine);
+    let balance = |w: f64| e.torque(w, e.throttle_command(w, 0.0)) - e.friction_torque(w);
+    let (mut lo, mut hi) = (rpm_to_rad_s(1000.0), rpm_to_rad_s(1200.0));
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if balance(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let we = r.samples.last().unwrap().obs.prime_speed;
+    eprintln!(
+        "idle: {:.2} rpm simulated, {:.2} rpm from the balance; friction {:.0} J, residual {:.1e}",
+        we * 60.0 / (2.0 * std::f64::consts::PI),
+        lo * 60.0 / (2.0 * std::f64::consts::PI),
+        r.summary.energy.engine_friction_j,
+        r.summary.energy.relative_residual
+    );
+    close(we, lo, 1e-5);
+    // the engine started at 800 rpm, below idle: the governor brought it up
+    assert!(r.samples[0].obs.prime_speed < rpm_to_rad_s(900.0));
+    // friction work ≈ Tf·ω·t and the ledger closes with it
+    let tf = e.friction_torque(lo);
+    assert!(r.summary.energy.engine_friction_j > 0.8 * tf * lo * 10.0);
+    assert!(r.summary.energy.relative_residual <= 1e-6);
+}

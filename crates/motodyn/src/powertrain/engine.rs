@@ -43,6 +43,15 @@ pub struct EngineParams {
     pub initial_throttle: f64,
     /// Initial engine speed, rpm (the paper's Ω = 800 rpm).
     pub initial_speed_rpm: f64,
+    /// Swept volume Vd, cm³, for the friction torque (0 = no friction, the study's engine).
+    pub displacement_cm3: f64,
+    /// Friction mean effective pressure `fmep = a0 + a1·N + a2·N²` (N in 1000 rpm), kPa:
+    /// `[a0, a1, a2]` (docs/model.md §5).
+    pub friction_mep_kpa: [f64; 3],
+    /// Idle speed the idle governor holds with the throttle closed, rpm (0 = no governor).
+    pub idle_speed_rpm: f64,
+    /// Speed band below idle over which the governor opens the throttle fully, rpm.
+    pub idle_band_rpm: f64,
 }
 
 impl Default for EngineParams {
@@ -60,6 +69,10 @@ impl Default for EngineParams {
             throttle_time_constant_s: 0.2,
             initial_throttle: 0.0,
             initial_speed_rpm: 800.0,
+            displacement_cm3: 0.0,
+            friction_mep_kpa: [97.0, 15.0, 5.0],
+            idle_speed_rpm: 0.0,
+            idle_band_rpm: 200.0,
         }
     }
 }
@@ -86,6 +99,20 @@ impl EngineParams {
         c.non_negative("throttle_time_constant_s", self.throttle_time_constant_s);
         c.within("initial_throttle", self.initial_throttle, 0.0, 1.0);
         c.non_negative("initial_speed_rpm", self.initial_speed_rpm);
+        c.within("displacement_cm3", self.displacement_cm3, 0.0, 1e5);
+        if !self
+            .friction_mep_kpa
+            .iter()
+            .all(|a| a.is_finite() && (0.0..=1e4).contains(a))
+        {
+            c.fail(
+                "friction_mep_kpa",
+                format!("{:?}", self.friction_mep_kpa),
+                "three numbers in [0, 1e4] (kPa, kPa per 1000 rpm, kPa per (1000 rpm)²)",
+            );
+        }
+        c.within("idle_speed_rpm", self.idle_speed_rpm, 0.0, 1e5);
+        c.within("idle_band_rpm", self.idle_band_rpm, 1.0, 1e5);
         if self.max_speed_rpm.is_finite()
             && self.stall_speed_rpm.is_finite()
             && self.max_speed_rpm <= self.stall_speed_rpm
@@ -139,7 +166,19 @@ pub struct Engine {
     pub inertia_kg_m2: f64,
     /// τe, s.
     pub tau_s: f64,
+    /// Friction torque per unit fmep, `Vd/(4π)` (four-stroke), m³; 0 without friction.
+    pub friction_volume_m3: f64,
+    /// fmep coefficients in Pa per (1000 rpm)^k.
+    pub fmep_pa: [f64; 3],
+    /// Idle speed, rad/s (0: no governor).
+    pub omega_idle: f64,
+    /// Governor band, rad/s.
+    pub omega_band: f64,
 }
+
+/// Speed of the sign regularisation of the engine friction torque, rad/s: the friction of an
+/// engine at rest is zero and rises to its full value within a few rad/s (docs/model.md §5).
+pub const ENGINE_FRICTION_REFERENCE_SPEED_RAD_S: f64 = 1.0;
 
 impl Engine {
     /// Build from checked parameters.
@@ -154,6 +193,45 @@ impl Engine {
             p: p.coefficients(),
             inertia_kg_m2: p.inertia_kg_m2,
             tau_s: p.throttle_time_constant_s,
+            friction_volume_m3: p.displacement_cm3 * 1e-6 / (4.0 * std::f64::consts::PI),
+            fmep_pa: p.friction_mep_kpa.map(|a| a * 1e3),
+            omega_idle: rpm_to_rad_s(p.idle_speed_rpm),
+            omega_band: rpm_to_rad_s(p.idle_band_rpm),
+        }
+    }
+
+    /// Whether the engine has friction (a displacement).
+    #[inline]
+    pub fn has_friction(&self) -> bool {
+        self.friction_volume_m3 > 0.0
+    }
+
+    /// Friction and pumping torque `Tf = Vd·fmep(N)/(4π)·tanh(ω/ωf)`, `fmep = a0 + a1·N +
+    /// a2·N²` with N the speed in 1000 rpm (the Barnes-Moss form, Heywood 1988 §13.6), N·m;
+    /// it opposes rotation and vanishes at rest (docs/model.md §5).
+    #[inline]
+    pub fn friction_torque<S: Real>(&self, omega: S) -> S {
+        if !self.has_friction() {
+            return S::cst(0.0);
+        }
+        let n = omega.abs() * (60.0 / (2.0 * std::f64::consts::PI * 1000.0));
+        let [a0, a1, a2] = self.fmep_pa;
+        let fmep = (n * a2 + a1) * n + a0;
+        fmep * self.friction_volume_m3 * (omega / ENGINE_FRICTION_REFERENCE_SPEED_RAD_S).tanh()
+    }
+
+    /// Throttle command with the idle governor: `max(u_rider, clamp((ωidle − ω)/ωband, 0, 1))`
+    /// (a proportional governor; without one, the rider's command).
+    #[inline]
+    pub fn throttle_command<S: Real>(&self, omega: S, rider: f64) -> S {
+        if self.omega_idle <= 0.0 {
+            return S::cst(rider);
+        }
+        let gov = (omega.sub_from(self.omega_idle) / self.omega_band).clamp(0.0, 1.0);
+        if gov.re() > rider {
+            gov
+        } else {
+            S::cst(rider)
         }
     }
 
@@ -182,7 +260,7 @@ impl Engine {
 
     /// Throttle lag `du/dt = (u_cmd − u)/τe` (docs/model.md §5); only used when τe > 0.
     #[inline]
-    pub fn throttle_rate<S: Real>(&self, throttle: S, command: f64) -> S {
-        (-throttle + command) / self.tau_s
+    pub fn throttle_rate<S: Real>(&self, throttle: S, command: S) -> S {
+        (command - throttle) / self.tau_s
     }
 }

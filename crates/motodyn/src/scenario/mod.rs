@@ -168,6 +168,12 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
             "no power_coefficients unless engine.kind = \"custom\" (the kind fixes them)".into(),
         ));
     }
+    if p.powertrain == PowertrainKind::Icem && p.engine.displacement_cm3 == 0.0 {
+        out.push((
+            "engine.friction_mep_kpa",
+            "no friction_mep_kpa without engine.displacement_cm3 > 0 (without a displacement the engine has no friction)".into(),
+        ));
+    }
     if s.rider.is_some() {
         out.push((
             "throttle",

@@ -26,11 +26,13 @@ pub enum Entry {
     ElectricalAndFriction,
     /// Friction-brake losses.
     Brakes,
+    /// Engine friction and pumping losses.
+    EngineFriction,
 }
 
 impl Entry {
     /// Every entry, in ledger order.
-    pub const ALL: [Entry; 10] = [
+    pub const ALL: [Entry; 11] = [
         Entry::Source,
         Entry::Drag,
         Entry::Grade,
@@ -41,6 +43,7 @@ impl Entry {
         Entry::RollingResistance,
         Entry::ElectricalAndFriction,
         Entry::Brakes,
+        Entry::EngineFriction,
     ];
 
     /// Stable name (summary keys are `<name>_j`).
@@ -56,6 +59,7 @@ impl Entry {
             Entry::RollingResistance => "rolling_resistance",
             Entry::ElectricalAndFriction => "electrical_and_friction",
             Entry::Brakes => "brakes",
+            Entry::EngineFriction => "engine_friction",
         }
     }
 
@@ -72,6 +76,7 @@ impl Entry {
             Entry::RollingResistance => "rolling-resistance losses ∫n·Σ Tr·ω dt",
             Entry::ElectricalAndFriction => "battery, H-bridge and armature resistance and motor viscous friction losses",
             Entry::Brakes => "friction-brake losses ∫n·Σ Tb·ω dt",
+            Entry::EngineFriction => "engine friction and pumping losses ∫Tf·ωe dt (the source is then the indicated work ∫u·Tmax·window·ωe dt)",
         }
     }
 

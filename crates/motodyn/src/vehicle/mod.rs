@@ -307,6 +307,8 @@ impl Vehicle {
         setup.check(p).finish()?;
         let has_throttle_state =
             matches!(powertrain, Powertrain::Icem { engine, .. } if engine.tau_s > 0.0);
+        let engine_friction =
+            matches!(powertrain, Powertrain::Icem { engine, .. } if engine.has_friction());
         let brakes_used = setup.rider.uses_brakes();
         let idx = StateIndex::new(Components {
             kind: p.powertrain,
@@ -315,6 +317,7 @@ impl Vehicle {
             relaxation: tire.relaxation_m.is_some(),
             brakes: brakes_used,
             abs: setup.abs,
+            engine_friction,
         });
         let route = match setup.route {
             Some(r) => r,
@@ -634,23 +637,25 @@ impl Vehicle {
         let mut ke = vx * (0.5 * self.body.mass_kg) * vx
             + (wf * wf + wr * wr) * (0.5 * n * tire.inertia_kg_m2)
             + omega_p * (0.5 * dl.prime_inertia_kg_m2) * omega_p;
-        let (resp, p_source, p_conv_loss, p_elec) = match &self.powertrain {
+        let (resp, p_source, p_conv_loss, p_friction) = match &self.powertrain {
             Powertrain::Icem {
                 engine, converter, ..
             } => {
-                let u = ix.throttle.map_or(S::cst(inputs.throttle), |i| y[i]);
                 let we = y[ix.engine.unwrap()];
+                let command = engine.throttle_command(we, inputs.throttle);
+                let u = ix.throttle.map_or(command, |i| y[i]);
                 let te = engine.torque(we, u);
+                let tf = engine.friction_torque(we);
                 let ct = converter.torques(we, omega_p);
                 let resp = respond(dl, connected, ct.turbine_n_m, omega_p, wheels);
                 if let Some(i) = ix.throttle {
-                    d[i] = engine.throttle_rate(u, inputs.throttle);
+                    d[i] = engine.throttle_rate(u, command);
                 }
                 let j_engine = engine.inertia_kg_m2 + converter.impeller_inertia_kg_m2;
-                d[ix.engine.unwrap()] = (te - ct.impeller_n_m) / j_engine;
+                d[ix.engine.unwrap()] = (te - tf - ct.impeller_n_m) / j_engine;
                 ke += we * (0.5 * j_engine) * we;
                 obs.prime_speed = we.re();
-                obs.prime_torque_n_m = te.re();
+                obs.prime_torque_n_m = (te - tf).re();
                 obs.throttle = u.re();
                 obs.turbine_speed = omega_p.re();
                 obs.converter_speed_ratio = ct.speed_ratio.re();
@@ -659,7 +664,7 @@ impl Vehicle {
                     resp,
                     te * we,
                     ct.impeller_n_m * we - ct.turbine_n_m * omega_p,
-                    S::cst(0.0),
+                    tf * we,
                 )
             }
             Powertrain::Em {
@@ -729,7 +734,10 @@ impl Vehicle {
             power[Entry::Damper.slot()] = resp.damper_loss_w;
             power[Entry::Gear.slot()] = resp.gear_loss_w;
             power[Entry::RollingResistance.slot()] = c.rolling_power(&self.body, wf, wr);
-            power[Entry::ElectricalAndFriction.slot()] = p_elec;
+            match self.powertrain {
+                Powertrain::Icem { .. } => power[Entry::EngineFriction.slot()] = p_friction,
+                Powertrain::Em { .. } => power[Entry::ElectricalAndFriction.slot()] = p_friction,
+            }
             power[Entry::Brakes.slot()] = (tbf * wf + tbr * wr) * n;
             let first = ix.x + 1;
             for (k, &e) in ix.ledger.entries().iter().enumerate() {

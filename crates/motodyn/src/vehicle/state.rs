@@ -21,6 +21,8 @@ pub struct Components {
     pub brakes: bool,
     /// ABS (modulation states).
     pub abs: bool,
+    /// Engine friction (its ledger entry).
+    pub engine_friction: bool,
 }
 
 /// Indices of each state in the state vector, and its typical magnitude.
@@ -108,6 +110,9 @@ impl StateIndex {
         present.extend([Entry::Damper, Entry::Gear, Entry::RollingResistance]);
         if c.brakes {
             present.push(Entry::Brakes);
+        }
+        if c.engine_friction {
+            present.push(Entry::EngineFriction);
         }
         let ledger = Ledger::new(&present, x + 1);
         for _ in 0..ledger.len() {
