@@ -124,6 +124,8 @@ pub struct EnergyBalance {
     pub brakes_j: f64,
     /// Engine friction and pumping losses, J (0 for an engine without friction).
     pub engine_friction_j: f64,
+    /// Chain losses, J (0 for an ideal final drive).
+    pub chain_j: f64,
     /// source − (stored change + all losses), J.
     pub residual_j: f64,
     /// |residual| / source.
@@ -152,6 +154,7 @@ impl EnergyBalance {
             electrical_and_friction_j: e(Entry::ElectricalAndFriction),
             brakes_j: e(Entry::Brakes),
             engine_friction_j: e(Entry::EngineFriction),
+            chain_j: e(Entry::Chain),
             residual_j: residual,
             relative_residual: if source != 0.0 {
                 (residual / source).abs()

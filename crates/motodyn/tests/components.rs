@@ -114,6 +114,39 @@ fn engine_friction_follows_the_fmep_correlation_and_the_governor_opens_below_idl
 }
 
 #[test]
+fn chain_ratio_and_efficiency_on_the_driven_side() {
+    use motodyn::powertrain::chain::{Chain, ChainParams};
+    use motodyn::powertrain::differential::FinalDrive;
+    let c = Chain::new(&ChainParams {
+        front_sprocket_teeth: 16,
+        rear_sprocket_teeth: 43,
+        efficiency: 0.97,
+    });
+    close(c.ratio, 43.0 / 16.0, 1e-15);
+    let fd = FinalDrive::chain(&c);
+    // driving (TD·ωD > 0): the wheel gets η·gC·TD; the front wheel nothing
+    let (tf, tr) = fd.wheel_torques(10.0, 5.0);
+    assert_eq!(tf, 0.0);
+    close(tr, 0.97 * 43.0 / 16.0 * 10.0, 1e-15);
+    // power flowing back (engine braking): the sprocket gets η of the wheel's power
+    let (_, tr) = fd.wheel_torques(-10.0, 5.0);
+    close(tr, -43.0 / 16.0 * 10.0 / 0.97, 1e-15);
+    // loss = TD·ωD − Tr·ωr ≥ 0 both ways, with ωr = ωD/gC
+    for td in [10.0, -10.0] {
+        let (_, tr) = fd.wheel_torques(td, 5.0);
+        assert!(td * 5.0 - tr * 5.0 / c.ratio >= 0.0);
+    }
+    // the checks name the key
+    let bad = ChainParams {
+        front_sprocket_teeth: 3,
+        efficiency: 1.2,
+        ..ChainParams::default()
+    };
+    let msg = bad.check("chain").finish().unwrap_err().to_string();
+    assert!(msg.contains("chain.front_sprocket_teeth") && msg.contains("chain.efficiency"));
+}
+
+#[test]
 fn engine_coefficients_must_satisfy_eqs_4_5() {
     let mut p = EngineParams {
         kind: EngineKind::Diesel,

@@ -375,8 +375,16 @@ fn every_documented_range_is_the_enforced_range() {
                 } else {
                     "paper-icem"
                 };
+                // a section that needs its layout
+                let layout = if sec == "chain" {
+                    "layout = \"chain\"\n"
+                } else {
+                    ""
+                };
                 if sec.is_empty() {
                     format!("format = 2\npreset = \"{preset}\"\n{k} = {v}\n")
+                } else if !layout.is_empty() {
+                    format!("format = 2\npreset = \"{preset}\"\n{layout}[{sec}]\n{k} = {v}\n")
                 } else {
                     format!("format = 2\npreset = \"{preset}\"\n[{sec}]\n{k} = {v}\n")
                 }

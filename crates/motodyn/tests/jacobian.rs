@@ -264,6 +264,7 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             (DriveLayout::Differential, TireLaw::Surface, true),
             (DriveLayout::Rear, sensitive, true),
             (DriveLayout::Front, sensitive, false),
+            (DriveLayout::Chain, TireLaw::Surface, false),
         ] {
             let mut p = preset(name, "wet").unwrap();
             p.layout = layout;
@@ -272,6 +273,8 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             // engine friction and the idle governor (ICEM)
             p.engine.displacement_cm3 = 650.0;
             p.engine.idle_speed_rpm = 1200.0;
+            // a lossy chain (with layout = "chain")
+            p.chain.efficiency = 0.97;
             let v = build(&p, schedule(), abs, law);
             check_along(
                 &format!("{name} {layout:?} abs {abs} {law:?}"),

@@ -164,7 +164,7 @@ proptest! {
                 let o = &r.samples.last().unwrap().obs;
                 let w = match light.layout {
                     DriveLayout::Differential => 0.5 * (o.omega_front + o.omega_rear),
-                    DriveLayout::Rear => o.omega_rear,
+                    DriveLayout::Rear | DriveLayout::Chain => o.omega_rear,
                     DriveLayout::Front => o.omega_front,
                 };
                 w * light.tire.rolling_radius_m

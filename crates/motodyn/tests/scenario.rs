@@ -87,8 +87,12 @@ fn every_documented_key_can_be_set() {
         }
         // nudge by 1 % (or to a small positive value from zero), staying in range
         let new = if x == 0.0 { 1e-3 } else { x * 0.99 };
-        let s = from_preset(preset, &[format!("{key}={new:?}")])
-            .unwrap_or_else(|e| panic!("--set {key}={new}: {e}"));
+        // a section that needs its layout
+        let mut sets = vec![format!("{key}={new:?}")];
+        if key.starts_with("chain.") {
+            sets.insert(0, "layout=chain".into());
+        }
+        let s = from_preset(preset, &sets).unwrap_or_else(|e| panic!("--set {key}={new}: {e}"));
         let v = toml::Value::try_from(&s.params).unwrap();
         let mut got = &v;
         for part in key.split('.') {

@@ -490,3 +490,65 @@ fn the_idle_governor_holds_the_engine_where_its_torque_meets_its_friction() {
     assert!(r.summary.energy.engine_friction_j > 0.8 * tf * lo * 10.0);
     assert!(r.summary.energy.relative_residual <= 1e-6);
 }
+
+#[test]
+fn an_ideal_chain_is_the_rear_final_drive_and_a_lossy_one_books_its_loss() {
+    use motodyn::vehicle::DriveLayout;
+    let mut rear = preset("paper-icem", "dry").unwrap();
+    rear.layout = DriveLayout::Rear;
+    let mut chain = rear.clone();
+    chain.layout = DriveLayout::Chain; // 15/60 teeth: ratio 4 = differential.ratio, η = 1
+    let opts = RunOptions {
+        rtol: 1e-11,
+        ..Default::default()
+    };
+    let (a, b) = (
+        simulate(&Vehicle::new(&rear).unwrap(), &opts).unwrap(),
+        simulate(&Vehicle::new(&chain).unwrap(), &opts).unwrap(),
+    );
+    let d = speed_diff(&b, &a);
+    assert!(d <= 1e-8, "chain (η = 1) vs rear final drive: {d:e}");
+    // η = 0.97: the chain takes 3 % of the power through it whenever it drives the wheel
+    chain.chain.efficiency = 0.97;
+    let lossy = simulate(
+        &Vehicle::new(&chain).unwrap(),
+        &RunOptions {
+            rtol: 1e-9,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = &lossy.summary.energy;
+    // the loss is (1 − η)·P_fd driving and (1/η − 1)·|P_fd| braking (P_fd = TD·ωD), integrated
+    // by the trapezoid rule over the output rows
+    let s = &lossy.samples;
+    let mut expected = 0.0;
+    for w in s.windows(2) {
+        let loss = |p: f64| {
+            if p >= 0.0 {
+                0.03 * p
+            } else {
+                -p * (1.0 / 0.97 - 1.0)
+            }
+        };
+        expected += 0.5
+            * (loss(w[0].obs.final_drive_power_w) + loss(w[1].obs.final_drive_power_w))
+            * (w[1].t - w[0].t);
+    }
+    eprintln!(
+        "chain loss {:.1} J (rows: {:.1} J), residual {:.1e}; speed at 20 s {:.2} vs {:.2} km/h",
+        e.chain_j,
+        expected,
+        e.relative_residual,
+        lossy.summary.final_speed_km_per_h,
+        b.summary.final_speed_km_per_h
+    );
+    assert!((e.chain_j - expected).abs() <= 2e-3 * expected);
+    assert!(e.relative_residual <= 1e-6);
+    assert!(lossy.summary.final_speed_km_per_h < b.summary.final_speed_km_per_h);
+    // a lossy chain needs the series damper
+    let mut rigid = chain.clone();
+    rigid.damper.placement = motodyn::powertrain::damper::DamperPlacement::Ground;
+    let msg = Vehicle::new(&rigid).unwrap_err().to_string();
+    assert!(msg.contains("chain.efficiency"), "{msg}");
+}

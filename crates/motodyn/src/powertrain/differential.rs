@@ -57,28 +57,52 @@ impl Differential {
 /// The final drive of every layout (`docs/model.md` §Final drive): driveshaft speed
 /// `ωD = cf·ωf + cr·ωr` and axle torques `(cf·TD, cr·TD)`. The open differential is
 /// `cf = cr = gD/2` (eq. 16, built from [`Differential`] so that its laws are the ones that
-/// run); a single driven wheel is `gD` on that axle and 0 on the other.
+/// run); a single driven wheel is `gD` on that axle and 0 on the other; a chain is `gC` on
+/// the rear axle with its efficiency η on the wheel torques.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinalDrive {
     /// Coefficient of the front axle.
     pub cf: f64,
     /// Coefficient of the rear axle.
     pub cr: f64,
+    /// Efficiency η of the stage (1: ideal).
+    pub efficiency: f64,
 }
 
 impl FinalDrive {
     /// Both wheels through the open differential.
     pub fn open_differential(d: &Differential) -> Self {
         let c = d.side_torque(1.0);
-        Self { cf: c, cr: c }
+        Self {
+            cf: c,
+            cr: c,
+            efficiency: 1.0,
+        }
     }
 
     /// One driven wheel (`front = true`: the front one) through a final drive of ratio `g`.
     pub fn single(g: f64, front: bool) -> Self {
         if front {
-            Self { cf: g, cr: 0.0 }
+            Self {
+                cf: g,
+                cr: 0.0,
+                efficiency: 1.0,
+            }
         } else {
-            Self { cf: 0.0, cr: g }
+            Self {
+                cf: 0.0,
+                cr: g,
+                efficiency: 1.0,
+            }
+        }
+    }
+
+    /// The rear wheel through a chain.
+    pub fn chain(c: &crate::powertrain::chain::Chain) -> Self {
+        Self {
+            cf: 0.0,
+            cr: c.ratio,
+            efficiency: c.efficiency,
         }
     }
 
@@ -88,9 +112,26 @@ impl FinalDrive {
         omega_f * self.cf + omega_r * self.cr
     }
 
-    /// Torques on the front and rear axle for driveshaft torque `t_d`.
+    /// Torques on the front and rear axle for driveshaft torque `t_d` (ideal stage).
     #[inline]
     pub fn axle_torques<S: Real>(&self, t_d: S) -> (S, S) {
         (t_d * self.cf, t_d * self.cr)
+    }
+
+    /// Torques on the axles for driveshaft torque `t_d` at driveshaft speed `ω_d`, with the
+    /// efficiency on the driven side: `η·c·TD` when power flows to the wheels (`TD·ωD ≥ 0`),
+    /// `c·TD/η` when it flows back (docs/model.md §7). The stage's loss is
+    /// `TD·ωD − (Tf·ωf + Tr·ωr)`.
+    #[inline]
+    pub fn wheel_torques<S: Real>(&self, t_d: S, omega_d: S) -> (S, S) {
+        if self.efficiency == 1.0 {
+            return self.axle_torques(t_d);
+        }
+        let t = if (t_d * omega_d).re() >= 0.0 {
+            t_d * self.efficiency
+        } else {
+            t_d / self.efficiency
+        };
+        self.axle_torques(t)
     }
 }

@@ -1,6 +1,7 @@
 //! Powertrain components, one constitutive law per module (docs/model.md §5–§3.6, §3.9–§3.13).
 
 pub mod battery;
+pub mod chain;
 pub mod damper;
 pub mod dc_motor;
 pub mod differential;

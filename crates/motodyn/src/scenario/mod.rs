@@ -49,7 +49,7 @@ pub const PRESET_FILES: [(&str, &str, &str); 3] = [
 /// Keys whose values are names from a fixed list (array elements written `[]`).
 pub const ENUM_KEYS: [(&str, &[&str]); 8] = [
     ("powertrain", &["icem", "em"]),
-    ("layout", &["differential", "rear", "front"]),
+    ("layout", &["differential", "rear", "front", "chain"]),
     ("initial_condition", &["paper", "rest"]),
     ("engine.kind", &["spark-ignition", "diesel", "custom"]),
     ("damper.placement", &["series", "ground"]),
@@ -167,6 +167,15 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
             "engine.power_coefficients",
             "no power_coefficients unless engine.kind = \"custom\" (the kind fixes them)".into(),
         ));
+    }
+    if p.layout == crate::vehicle::DriveLayout::Chain {
+        out.push((
+            "differential",
+            "no [differential] with layout = \"chain\" (the chain's sprockets set the final drive)"
+                .into(),
+        ));
+    } else {
+        out.push(("chain", "no [chain] unless layout = \"chain\"".into()));
     }
     if p.powertrain == PowertrainKind::Icem && p.engine.displacement_cm3 == 0.0 {
         out.push((

@@ -21,14 +21,17 @@ pub enum DriveLayout {
     Rear,
     /// Final drive to the front wheel only; rear wheel free-rolling.
     Front,
+    /// A chain to the rear wheel (`[chain]`: sprockets and efficiency); front wheel free-rolling.
+    Chain,
 }
 
 impl DriveLayout {
     /// All layouts.
-    pub const ALL: [DriveLayout; 3] = [
+    pub const ALL: [DriveLayout; 4] = [
         DriveLayout::Differential,
         DriveLayout::Rear,
         DriveLayout::Front,
+        DriveLayout::Chain,
     ];
 
     /// Name as in scenario files.
@@ -37,6 +40,7 @@ impl DriveLayout {
             DriveLayout::Differential => "differential",
             DriveLayout::Rear => "rear",
             DriveLayout::Front => "front",
+            DriveLayout::Chain => "chain",
         }
     }
 }
@@ -77,6 +81,8 @@ pub struct DrivelineResponse<S = f64> {
     pub damper_loss_w: S,
     /// Power dissipated by the gear efficiency, W.
     pub gear_loss_w: S,
+    /// Power dissipated by the final drive's efficiency (a chain), W.
+    pub final_drive_loss_w: S,
     /// Final-drive input speed ωD, rad/s.
     pub final_drive_speed: S,
 }
@@ -121,7 +127,7 @@ impl Driveline {
                 let dw = wg - wd;
                 let td = self.damper.torque(dw);
                 let t_in = self.gear.input_torque(td, wg);
-                let (tf, tr) = self.final_drive.axle_torques(td);
+                let (tf, tr) = self.final_drive.wheel_torques(td, wd);
                 DrivelineResponse {
                     prime_accel: (prime_torque - t_in) / self.prime_inertia_kg_m2,
                     front_accel: (tf - load_f * self.n) / n_jw,
@@ -131,13 +137,14 @@ impl Driveline {
                     damper_torque_n_m: td,
                     damper_loss_w: td * dw,
                     gear_loss_w: t_in * omega_p - td * wg,
+                    final_drive_loss_w: td * wd - (tf * omega_f + tr * omega_r),
                     final_drive_speed: wd,
                 }
             }
             DamperPlacement::Ground => {
                 let td = self.damper.torque(wd);
                 let jp = self.prime_inertia_kg_m2;
-                let FinalDrive { cf, cr } = self.final_drive;
+                let FinalDrive { cf, cr, .. } = self.final_drive;
                 let c2 = cf * cf + cr * cr;
                 let q = load_f * cf + load_r * cr;
                 let eta = self.gear.efficiency;
@@ -172,6 +179,7 @@ impl Driveline {
                     damper_torque_n_m: td,
                     damper_loss_w: td * wd,
                     gear_loss_w: t_in * omega_p - t_g * wg,
+                    final_drive_loss_w: S::cst(0.0),
                     final_drive_speed: wd,
                 }
             }
@@ -210,6 +218,7 @@ impl Driveline {
             damper_torque_n_m: td,
             damper_loss_w: td * wd,
             gear_loss_w: S::cst(0.0),
+            final_drive_loss_w: S::cst(0.0),
             final_drive_speed: wd,
         }
     }

@@ -28,11 +28,13 @@ pub enum Entry {
     Brakes,
     /// Engine friction and pumping losses.
     EngineFriction,
+    /// Chain (final-drive efficiency) losses.
+    Chain,
 }
 
 impl Entry {
     /// Every entry, in ledger order.
-    pub const ALL: [Entry; 11] = [
+    pub const ALL: [Entry; 12] = [
         Entry::Source,
         Entry::Drag,
         Entry::Grade,
@@ -44,6 +46,7 @@ impl Entry {
         Entry::ElectricalAndFriction,
         Entry::Brakes,
         Entry::EngineFriction,
+        Entry::Chain,
     ];
 
     /// Stable name (summary keys are `<name>_j`).
@@ -60,6 +63,7 @@ impl Entry {
             Entry::ElectricalAndFriction => "electrical_and_friction",
             Entry::Brakes => "brakes",
             Entry::EngineFriction => "engine_friction",
+            Entry::Chain => "chain",
         }
     }
 
@@ -76,6 +80,7 @@ impl Entry {
             Entry::RollingResistance => "rolling-resistance losses ∫n·Σ Tr·ω dt",
             Entry::ElectricalAndFriction => "battery, H-bridge and armature resistance and motor viscous friction losses",
             Entry::Brakes => "friction-brake losses ∫n·Σ Tb·ω dt",
+            Entry::Chain => "chain losses ∫(TD·ωD − Tr·ωr) dt (final-drive efficiency)",
             Entry::EngineFriction => "engine friction and pumping losses ∫Tf·ωe dt (the source is then the indicated work ∫u·Tmax·window·ωe dt)",
         }
     }

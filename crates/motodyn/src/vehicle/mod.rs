@@ -24,6 +24,7 @@ use crate::chassis::contact::{contact, Contact, Ground, Motion};
 use crate::chassis::tire::{Tire, TireLaw};
 use crate::error::{Check, ParamErrors};
 use crate::powertrain::battery::Battery;
+use crate::powertrain::chain::Chain;
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::dc_motor::DcMotor;
 use crate::powertrain::differential::{Differential, FinalDrive};
@@ -265,6 +266,7 @@ impl Vehicle {
             }
             DriveLayout::Rear => FinalDrive::single(gd, false),
             DriveLayout::Front => FinalDrive::single(gd, true),
+            DriveLayout::Chain => FinalDrive::chain(&Chain::new(&p.chain)),
         };
         let (powertrain, gear, prime_inertia) = match p.powertrain {
             PowertrainKind::Icem => {
@@ -318,6 +320,7 @@ impl Vehicle {
             brakes: brakes_used,
             abs: setup.abs,
             engine_friction,
+            chain_loss: final_drive.efficiency < 1.0,
         });
         let route = match setup.route {
             Some(r) => r,
@@ -366,7 +369,7 @@ impl Vehicle {
                 if self.initial_condition == InitialCondition::Paper {
                     // turbine at the engine speed, the driven wheels at the speed the ratios give
                     let wd = initial_speed / self.driveline.gear.ratio;
-                    let FinalDrive { cf, cr } = self.driveline.final_drive;
+                    let FinalDrive { cf, cr, .. } = self.driveline.final_drive;
                     let gd = cf + cr;
                     if cf > 0.0 {
                         y[ix.omega_front] = wd / gd;
@@ -733,6 +736,7 @@ impl Vehicle {
             power[Entry::Converter.slot()] = p_conv_loss;
             power[Entry::Damper.slot()] = resp.damper_loss_w;
             power[Entry::Gear.slot()] = resp.gear_loss_w;
+            power[Entry::Chain.slot()] = resp.final_drive_loss_w;
             power[Entry::RollingResistance.slot()] = c.rolling_power(&self.body, wf, wr);
             match self.powertrain {
                 Powertrain::Icem { .. } => power[Entry::EngineFriction.slot()] = p_friction,

@@ -6,6 +6,7 @@ use crate::chassis::brakes::{AbsParams, BrakeParams, ManoeuvreParams};
 use crate::chassis::tire::TireParams;
 use crate::error::Check;
 use crate::powertrain::battery::BatteryParams;
+use crate::powertrain::chain::ChainParams;
 use crate::powertrain::damper::DamperParams;
 use crate::powertrain::dc_motor::DcMotorParams;
 use crate::powertrain::differential::DifferentialParams;
@@ -85,6 +86,9 @@ pub struct ModelParams {
     pub damper: DamperParams,
     /// Differential / final drive.
     pub differential: DifferentialParams,
+    /// Chain final drive (`layout = "chain"`).
+    #[serde(default)]
+    pub chain: ChainParams,
     /// Vehicle body.
     pub body: BodyParams,
     /// Tires and wheels.
@@ -119,6 +123,7 @@ impl ModelParams {
             gearbox: GearParams::ideal(10.0),
             damper: DamperParams::default(),
             differential: DifferentialParams::default(),
+            chain: ChainParams::default(),
             body: BodyParams::default(),
             tire: TireParams::default(),
             brakes: BrakeParams::default(),
@@ -161,7 +166,20 @@ impl ModelParams {
             }
         }
         c.absorb(self.damper.check("damper"));
-        c.absorb(self.differential.check("differential"));
+        if self.layout == DriveLayout::Chain {
+            c.absorb(self.chain.check("chain"));
+            if self.chain.efficiency < 1.0
+                && self.damper.placement == crate::powertrain::damper::DamperPlacement::Ground
+            {
+                c.fail(
+                    "chain.efficiency",
+                    crate::error::num(self.chain.efficiency),
+                    "1 with damper.placement = \"ground\" (a lossy chain needs the series damper: the rigid driveline's closed form has no chain efficiency yet)",
+                );
+            }
+        } else {
+            c.absorb(self.differential.check("differential"));
+        }
         c.absorb(self.body.check("body"));
         c.absorb(self.tire.check("tire"));
         c.absorb(self.brakes.check("brakes"));

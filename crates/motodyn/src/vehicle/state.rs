@@ -23,6 +23,8 @@ pub struct Components {
     pub abs: bool,
     /// Engine friction (its ledger entry).
     pub engine_friction: bool,
+    /// A lossy chain (its ledger entry).
+    pub chain_loss: bool,
 }
 
 /// Indices of each state in the state vector, and its typical magnitude.
@@ -113,6 +115,9 @@ impl StateIndex {
         }
         if c.engine_friction {
             present.push(Entry::EngineFriction);
+        }
+        if c.chain_loss {
+            present.push(Entry::Chain);
         }
         let ledger = Ledger::new(&present, x + 1);
         for _ in 0..ledger.len() {
