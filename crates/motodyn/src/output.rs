@@ -128,12 +128,23 @@ pub const CHANNELS: &[Channel] = &[
     ch!("engine_speed_rpm", "rpm", ICEM, "engine speed ωe", |s| {
         rad_s_to_rpm(s.obs.prime_speed)
     }),
-    ch!("engine_torque_n_m", "N·m", ICEM, "engine torque Te", |s| s
-        .obs
-        .prime_torque_n_m),
+    ch!(
+        "engine_torque_n_m",
+        "N·m",
+        ICEM,
+        "engine shaft torque Te − Tf (after friction; Te without)",
+        |s| s.obs.prime_torque_n_m
+    ),
     ch!("throttle", "1", ICEM, "throttle u (after its lag)", |s| s
         .obs
         .throttle),
+    ch!(
+        "gear",
+        "1",
+        ICEM,
+        "gear engaged (1 = first; 0 while a shift interrupts the drive; 1 without a gearbox)",
+        |s| s.obs.gear
+    ),
     ch!(
         "turbine_speed_rpm",
         "rpm",

@@ -726,7 +726,7 @@ pub fn drive(
                     return Ok(end(stats, y, mode, false));
                 }
                 stats.events += 1;
-                mode = vehicle.enter_next_phase(mode, t, &mut y[..n]);
+                mode = vehicle.at_time_trigger(mode, t, &mut y[..n]);
             }
             End::Event { index } => {
                 stats.events += 1;

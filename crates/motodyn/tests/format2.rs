@@ -385,6 +385,11 @@ fn every_documented_range_is_the_enforced_range() {
                     format!("format = 2\npreset = \"{preset}\"\n{k} = {v}\n")
                 } else if !layout.is_empty() {
                     format!("format = 2\npreset = \"{preset}\"\n{layout}[{sec}]\n{k} = {v}\n")
+                } else if sec == "transmission" {
+                    // its keys need ratios (a gearbox)
+                    format!(
+                        "format = 2\npreset = \"{preset}\"\n[{sec}]\nratios = [2.0, 1.5]\n{k} = {v}\n"
+                    )
                 } else {
                     format!("format = 2\npreset = \"{preset}\"\n[{sec}]\n{k} = {v}\n")
                 }

@@ -273,8 +273,11 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             // engine friction and the idle governor (ICEM)
             p.engine.displacement_cm3 = 650.0;
             p.engine.idle_speed_rpm = 1200.0;
-            // a lossy chain (with layout = "chain")
+            // a lossy chain (with layout = "chain") and a four-speed gearbox (ICEM)
             p.chain.efficiency = 0.97;
+            p.transmission.ratios = vec![2.5, 1.7, 1.25, 1.0];
+            p.transmission.upshift_rpm = 6500.0;
+            p.transmission.efficiency = 0.97;
             let v = build(&p, schedule(), abs, law);
             check_along(
                 &format!("{name} {layout:?} abs {abs} {law:?}"),

@@ -92,6 +92,9 @@ fn every_documented_key_can_be_set() {
         if key.starts_with("chain.") {
             sets.insert(0, "layout=chain".into());
         }
+        if key.starts_with("transmission.") {
+            sets.insert(0, "transmission.ratios=[2.0, 1.5]".into());
+        }
         let s = from_preset(preset, &sets).unwrap_or_else(|e| panic!("--set {key}={new}: {e}"));
         let v = toml::Value::try_from(&s.params).unwrap();
         let mut got = &v;

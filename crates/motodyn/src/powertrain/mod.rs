@@ -7,6 +7,7 @@ pub mod dc_motor;
 pub mod differential;
 pub mod engine;
 pub mod gear;
+pub mod gearbox;
 pub mod h_bridge;
 pub mod pwm;
 pub mod torque_converter;

@@ -152,7 +152,10 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
             &["battery", "pwm", "h_bridge", "motor", "gearbox"][..],
             "icem",
         ),
-        PowertrainKind::Em => (&["engine", "torque_converter", "gear"][..], "em"),
+        PowertrainKind::Em => (
+            &["engine", "torque_converter", "gear", "transmission"][..],
+            "em",
+        ),
     };
     for sec in other {
         out.push((
@@ -166,6 +169,17 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
         out.push((
             "engine.power_coefficients",
             "no power_coefficients unless engine.kind = \"custom\" (the kind fixes them)".into(),
+        ));
+    }
+    if p.powertrain == PowertrainKind::Icem && p.transmission.present() {
+        out.push((
+            "gear",
+            "no [gear] with a [transmission] that has ratios (the gearbox replaces the simple gear)".into(),
+        ));
+    } else if p.powertrain == PowertrainKind::Icem {
+        out.push((
+            "transmission",
+            "no [transmission] keys without transmission.ratios (without ratios there is no gearbox)".into(),
         ));
     }
     if p.layout == crate::vehicle::DriveLayout::Chain {

@@ -30,6 +30,7 @@ use crate::powertrain::dc_motor::DcMotor;
 use crate::powertrain::differential::{Differential, FinalDrive};
 use crate::powertrain::engine::Engine;
 use crate::powertrain::gear::Gear;
+use crate::powertrain::gearbox::Gearbox;
 use crate::powertrain::h_bridge::HBridge;
 use crate::powertrain::pwm::Pwm;
 use crate::powertrain::torque_converter::TorqueConverter;
@@ -135,6 +136,8 @@ pub struct Observables {
     pub inputs: Inputs,
     /// Route segment under the front contact point, the centre of gravity, the rear contact point.
     pub segment: [usize; 3],
+    /// Gear engaged (1 = first; 0 while a shift interrupts the drive; 1 without a gearbox).
+    pub gear: f64,
 }
 
 /// The discrete state between events.
@@ -148,6 +151,11 @@ pub struct Mode {
     pub phase: usize,
     /// When that phase began, s.
     pub phase_start_s: f64,
+    /// Gear index of the gearbox (0 = first; 0 without a gearbox).
+    pub gear: usize,
+    /// End of the shift in progress, s: until then the drive is interrupted (`None`: not
+    /// shifting).
+    pub shift_end_s: Option<f64>,
 }
 
 /// How the vehicle is set up beyond its parameters.
@@ -192,8 +200,12 @@ pub mod event {
     pub const DISTANCE: usize = 7;
     /// The speed falls below the rider's stop speed (ends the run).
     pub const STOP: usize = 8;
+    /// The engine reaches the gearbox's upshift speed.
+    pub const UPSHIFT: usize = 9;
+    /// The engine falls to the gearbox's downshift speed.
+    pub const DOWNSHIFT: usize = 10;
     /// Number of event functions.
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 11;
 }
 
 /// What follows an event.
@@ -234,6 +246,8 @@ pub struct Vehicle {
     pub initial_condition: InitialCondition,
     /// State indices.
     pub idx: StateIndex,
+    /// Sequential gearbox (`None`: the single gear of the driveline).
+    pub gearbox: Option<Gearbox>,
 }
 
 impl Vehicle {
@@ -297,6 +311,15 @@ impl Vehicle {
                 )
             }
         };
+        // a sequential gearbox replaces the simple gear (ICEM); its first stage is the initial gear
+        let gearbox = match p.powertrain {
+            PowertrainKind::Icem => Gearbox::new(&p.transmission),
+            PowertrainKind::Em => None,
+        };
+        let gear = gearbox.map_or(gear, |gb| Gear {
+            ratio: gb.total_ratio(gb.initial),
+            efficiency: gb.efficiency,
+        });
         let driveline = Driveline {
             gear,
             damper,
@@ -340,6 +363,7 @@ impl Vehicle {
             layout: p.layout,
             initial_condition: p.initial_condition,
             idx,
+            gearbox,
         })
     }
 
@@ -442,6 +466,8 @@ impl Vehicle {
             seg: [0; 3],
             phase: 0,
             phase_start_s: t,
+            gear: self.gearbox.map_or(0, |g| g.initial),
+            shift_end_s: None,
         };
         self.settle(mode, t, y)
     }
@@ -539,7 +565,7 @@ impl Vehicle {
         g: Option<&mut [f64]>,
     ) -> Observables {
         let ix = &self.idx;
-        let dl = &self.driveline;
+        let dl = &self.driveline_in(mode);
         let vx = y[ix.vx];
         let wf = y[ix.omega_front];
         let wr = y[ix.omega_rear];
@@ -548,7 +574,9 @@ impl Vehicle {
         let lt = c.lt;
         let drag = c.drag_n;
         let (kf, kr) = (c.slip_front, c.slip_rear);
-        let connected = inputs.drive_connected;
+        // a shift interrupts the drive (gearbox in neutral) and cuts the ignition
+        let shifting = mode.shift_end_s.is_some();
+        let connected = inputs.drive_connected && !shifting;
 
         // brakes: actuation level × ABS modulation × capacity, regularised Coulomb friction
         let (mut tbf, mut tbr) = (S::cst(0.0), S::cst(0.0));
@@ -647,7 +675,11 @@ impl Vehicle {
                 let we = y[ix.engine.unwrap()];
                 let command = engine.throttle_command(we, inputs.throttle);
                 let u = ix.throttle.map_or(command, |i| y[i]);
-                let te = engine.torque(we, u);
+                let te = if shifting {
+                    S::cst(0.0)
+                } else {
+                    engine.torque(we, u)
+                };
                 let tf = engine.friction_torque(we);
                 let ct = converter.torques(we, omega_p);
                 let resp = respond(dl, connected, ct.turbine_n_m, omega_p, wheels);
@@ -748,8 +780,14 @@ impl Vehicle {
                 d[first + k] = power[e.slot()];
             }
         }
+        obs.gear = match (self.gearbox, shifting) {
+            (Some(_), true) => 0.0,
+            (Some(_), false) => (mode.gear + 1) as f64,
+            (None, _) => 1.0,
+        };
         if let Some(g) = g {
-            self.fill_events(y[ix.x].re(), vx.re(), mode, &lt.values(), g);
+            let we = ix.engine.map_or(0.0, |i| y[i].re());
+            self.fill_events(y[ix.x].re(), vx.re(), we, mode, &lt.values(), g);
         }
         obs
     }
@@ -807,6 +845,7 @@ impl Vehicle {
         &self,
         x: f64,
         vx: f64,
+        omega_e: f64,
         mode: &Mode,
         lt: &crate::chassis::body::LoadTransfer,
         g: &mut [f64],
@@ -831,20 +870,77 @@ impl Vehicle {
             Some(v) => v - vx,
             None => -1.0,
         };
+        let (up, down) = match (self.gearbox, mode.shift_end_s) {
+            (Some(gb), None) => (
+                gb.upshift_event(omega_e, mode.gear),
+                gb.downshift_event(omega_e, mode.gear),
+            ),
+            _ => (-1.0, -1.0),
+        };
+        g[event::UPSHIFT] = up;
+        g[event::DOWNSHIFT] = down;
     }
 
     /// Event functions at `(t, y)` in `mode` (all rise through zero when they occur).
     pub fn events(&self, t: f64, y: &[f64], mode: &Mode, g: &mut [f64]) {
         let (c, _) = self.contact_at(t, y, mode);
-        self.fill_events(y[self.idx.x], y[self.idx.vx], mode, &c.lt, g);
+        let we = self.idx.engine.map_or(0.0, |i| y[i]);
+        self.fill_events(y[self.idx.x], y[self.idx.vx], we, mode, &c.lt, g);
     }
 
-    /// Time of the next phase's time trigger, if the next phase starts at a time.
+    /// Time of the next time trigger: the end of a shift in progress, or the next phase's
+    /// start if it starts at a time.
     pub fn next_time_trigger(&self, mode: &Mode) -> Option<f64> {
-        match self.rider.next(mode.phase).map(|p| p.start) {
+        let phase = match self.rider.next(mode.phase).map(|p| p.start) {
             Some(Trigger::Time(t)) => Some(t),
             _ => None,
+        };
+        match (mode.shift_end_s, phase) {
+            (Some(s), Some(p)) => Some(s.min(p)),
+            (Some(s), None) => Some(s),
+            (None, p) => p,
         }
+    }
+
+    /// What happens at the time trigger reached at `t`: a shift in progress ends (the new
+    /// gear engages), else the next phase begins.
+    pub fn at_time_trigger(&self, mut mode: Mode, t: f64, y: &mut [f64]) -> Mode {
+        if let Some(end) = mode.shift_end_s {
+            if end <= t {
+                mode.shift_end_s = None;
+                return self.settle(mode, t, y);
+            }
+        }
+        self.enter_next_phase(mode, t, y)
+    }
+
+    /// The driveline in `mode`: with a gearbox, its gear stage is the engaged gear's total
+    /// ratio with the mesh efficiency.
+    #[inline(always)]
+    fn driveline_in(&self, mode: &Mode) -> Driveline {
+        let mut dl = self.driveline;
+        if let Some(gb) = &self.gearbox {
+            dl.gear = Gear {
+                ratio: gb.total_ratio(mode.gear),
+                efficiency: gb.efficiency,
+            };
+        }
+        dl
+    }
+
+    /// Start a shift by `step` gears (+1 up, −1 down) at `t` (`docs/model.md` §7 gearbox):
+    /// the gear index changes now and engages after the shift time; meanwhile the drive is
+    /// interrupted.
+    fn shift(&self, mut mode: Mode, step: isize, t: f64) -> Mode {
+        let Some(gb) = self.gearbox else { return mode };
+        let g = (mode.gear as isize + step).clamp(0, gb.gears as isize - 1) as usize;
+        if g != mode.gear {
+            mode.gear = g;
+            if gb.shift_time_s > 0.0 {
+                mode.shift_end_s = Some(t + gb.shift_time_s);
+            }
+        }
+        mode
     }
 
     /// Enter the next rider phase at `(t, y)`.
@@ -921,6 +1017,8 @@ impl Vehicle {
                 };
             }
             event::DISTANCE => return Transition::Continue(self.enter_next_phase(mode, t, y)),
+            event::UPSHIFT => m = self.shift(mode, 1, t),
+            event::DOWNSHIFT => m = self.shift(mode, -1, t),
             _ => return Transition::Terminate,
         }
         Transition::Continue(self.settle(m, t, y))

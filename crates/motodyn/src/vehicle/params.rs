@@ -12,6 +12,7 @@ use crate::powertrain::dc_motor::DcMotorParams;
 use crate::powertrain::differential::DifferentialParams;
 use crate::powertrain::engine::EngineParams;
 use crate::powertrain::gear::GearParams;
+use crate::powertrain::gearbox::GearboxParams;
 use crate::powertrain::h_bridge::HBridgeParams;
 use crate::powertrain::pwm::PwmParams;
 use crate::powertrain::torque_converter::TorqueConverterParams;
@@ -89,6 +90,9 @@ pub struct ModelParams {
     /// Chain final drive (`layout = "chain"`).
     #[serde(default)]
     pub chain: ChainParams,
+    /// Sequential gearbox (ICEM; replaces `gear` when it has ratios).
+    #[serde(default)]
+    pub transmission: GearboxParams,
     /// Vehicle body.
     pub body: BodyParams,
     /// Tires and wheels.
@@ -124,6 +128,7 @@ impl ModelParams {
             damper: DamperParams::default(),
             differential: DifferentialParams::default(),
             chain: ChainParams::default(),
+            transmission: GearboxParams::default(),
             body: BodyParams::default(),
             tire: TireParams::default(),
             brakes: BrakeParams::default(),
@@ -155,7 +160,21 @@ impl ModelParams {
             PowertrainKind::Icem => {
                 c.absorb(self.engine.check("engine"));
                 c.absorb(self.torque_converter.check("torque_converter"));
-                c.absorb(self.gear.check("gear"));
+                c.absorb(self.transmission.check("transmission"));
+                if self.transmission.present() {
+                    if self.transmission.ratios.len() > 1
+                        && self.damper.placement
+                            == crate::powertrain::damper::DamperPlacement::Ground
+                    {
+                        c.fail(
+                            "damper.placement",
+                            "\"ground\"",
+                            "\"series\" with a gearbox of several ratios (a shift changes the ratio between the engine side and the wheels, which a rigid driveline cannot absorb)",
+                        );
+                    }
+                } else {
+                    c.absorb(self.gear.check("gear"));
+                }
             }
             PowertrainKind::Em => {
                 c.absorb(self.battery.check("battery"));
