@@ -126,6 +126,8 @@ pub struct EnergyBalance {
     pub engine_friction_j: f64,
     /// Chain losses, J (0 for an ideal final drive).
     pub chain_j: f64,
+    /// Clutch slip losses, J (0 without a clutch).
+    pub clutch_j: f64,
     /// source − (stored change + all losses), J.
     pub residual_j: f64,
     /// |residual| / source.
@@ -155,6 +157,7 @@ impl EnergyBalance {
             brakes_j: e(Entry::Brakes),
             engine_friction_j: e(Entry::EngineFriction),
             chain_j: e(Entry::Chain),
+            clutch_j: e(Entry::Clutch),
             residual_j: residual,
             relative_residual: if source != 0.0 {
                 (residual / source).abs()

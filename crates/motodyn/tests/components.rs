@@ -114,6 +114,47 @@ fn engine_friction_follows_the_fmep_correlation_and_the_governor_opens_below_idl
 }
 
 #[test]
+fn clutch_friction_and_engagement() {
+    use motodyn::powertrain::clutch::{Clutch, ClutchEngagement, ClutchParams};
+    let lever = Clutch::new(&ClutchParams {
+        capacity_n_m: 120.0,
+        slip_speed_rad_s: 1.0,
+        ..ClutchParams::default()
+    });
+    // T = e·C·tanh(Δω/ωs)
+    close(
+        lever.torque(1.0, 300.0, 299.5),
+        120.0 * 0.5f64.tanh(),
+        1e-15,
+    );
+    close(lever.torque(1.0, 300.0, 100.0), 120.0, 1e-15);
+    close(lever.torque(0.5, 100.0, 300.0), -60.0, 1e-15);
+    assert_eq!(lever.torque(1.0, 200.0, 200.0), 0.0);
+    // the lever: engaged released, open pulled
+    assert_eq!(lever.engagement(100.0, true), 1.0);
+    assert_eq!(lever.engagement(100.0, false), 0.0);
+    // centrifugal shoes: e = (ω² − ωon²)/(ωfull² − ωon²) between 2500 and 4500 rpm
+    let shoes = Clutch::new(&ClutchParams {
+        engagement: ClutchEngagement::Centrifugal,
+        engage_start_rpm: 2500.0,
+        engage_full_rpm: 4500.0,
+        ..ClutchParams::default()
+    });
+    let mid = ((2500f64.powi(2) + 4500f64.powi(2)) / 2.0).sqrt();
+    close(shoes.engagement(rpm_to_rad_s(mid), true), 0.5, 1e-12);
+    assert_eq!(shoes.engagement(rpm_to_rad_s(2000.0), true), 0.0);
+    assert_eq!(shoes.engagement(rpm_to_rad_s(5000.0), true), 1.0);
+    // the pair rule names both keys
+    let bad = ClutchParams {
+        engagement: ClutchEngagement::Centrifugal,
+        engage_start_rpm: 5000.0,
+        ..ClutchParams::default()
+    };
+    let msg = bad.check("clutch").finish().unwrap_err().to_string();
+    assert!(msg.contains("clutch.engage_start_rpm") && msg.contains("clutch.engage_full_rpm"));
+}
+
+#[test]
 fn chain_ratio_and_efficiency_on_the_driven_side() {
     use motodyn::powertrain::chain::{Chain, ChainParams};
     use motodyn::powertrain::differential::FinalDrive;

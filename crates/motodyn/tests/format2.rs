@@ -376,10 +376,10 @@ fn every_documented_range_is_the_enforced_range() {
                     "paper-icem"
                 };
                 // a section that needs its layout
-                let layout = if sec == "chain" {
-                    "layout = \"chain\"\n"
-                } else {
-                    ""
+                let layout = match sec {
+                    "chain" => "layout = \"chain\"\n",
+                    "clutch" => "coupling = \"clutch\"\n",
+                    _ => "",
                 };
                 if sec.is_empty() {
                     format!("format = 2\npreset = \"{preset}\"\n{k} = {v}\n")

@@ -278,6 +278,10 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             p.transmission.ratios = vec![2.5, 1.7, 1.25, 1.0];
             p.transmission.upshift_rpm = 6500.0;
             p.transmission.efficiency = 0.97;
+            // the chain case with a lever clutch in place of the converter
+            if layout == DriveLayout::Chain {
+                p.coupling = motodyn::vehicle::Coupling::Clutch;
+            }
             let v = build(&p, schedule(), abs, law);
             check_along(
                 &format!("{name} {layout:?} abs {abs} {law:?}"),

@@ -92,6 +92,9 @@ fn every_documented_key_can_be_set() {
         if key.starts_with("chain.") {
             sets.insert(0, "layout=chain".into());
         }
+        if key.starts_with("clutch.") {
+            sets.insert(0, "coupling=clutch".into());
+        }
         if key.starts_with("transmission.") {
             sets.insert(0, "transmission.ratios=[2.0, 1.5]".into());
         }

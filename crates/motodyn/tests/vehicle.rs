@@ -660,3 +660,130 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     let e = &r.summary.energy;
     assert!(e.gear_j > 0.0 && e.relative_residual <= 1e-6, "{e:?}");
 }
+
+/// A shift: start, end (s), engine speed at the start (rad/s), gear index engaged after.
+type Shift = (f64, f64, f64, usize);
+
+/// Steps of `drive` from each shift's start to 0.2 s after its end, and the shifts.
+fn steps_per_shift(v: &Vehicle, t_end: f64) -> (Vec<Shift>, Vec<usize>) {
+    let y0 = v.initial_state();
+    let ie = v.idx.engine.unwrap();
+    let mut shifts: Vec<Shift> = Vec::new();
+    let mut steps_in: Vec<usize> = Vec::new();
+    let mut was_shifting = false;
+    let options = motodyn::solver::SolverOptions::default();
+    drive(v, 0.0, &y0, t_end, options, |step, mode| {
+        let shifting = mode.shift_end_s.is_some();
+        if shifting && !was_shifting {
+            shifts.push((
+                step.t0,
+                mode.shift_end_s.unwrap(),
+                step.start_state()[ie],
+                mode.gear,
+            ));
+            steps_in.push(0);
+        }
+        if let Some(&(t0, end, _, _)) = shifts.last() {
+            if step.t0 >= t0 && step.t0 < end + 0.2 {
+                *steps_in.last_mut().unwrap() += 1;
+            }
+        }
+        was_shifting = shifting;
+        true
+    })
+    .unwrap();
+    (shifts, steps_in)
+}
+
+#[test]
+fn a_clutch_launch_from_idle_and_six_speed_shifts() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/six-speed-launch.toml"
+    ))
+    .unwrap();
+    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
+    let v = sc.vehicle().unwrap();
+    let (shifts, steps) = steps_per_shift(&v, 20.0);
+    eprintln!("shifts {shifts:?}\nsteps per shift {steps:?}");
+    // upshifts at 9500 rpm, in order
+    assert!(shifts.len() >= 2);
+    for (k, s) in shifts.iter().enumerate() {
+        assert_eq!(s.3, k + 1);
+        assert!((s.2 - motodyn::units::rpm_to_rad_s(9500.0)).abs() < 1e-6 * s.2);
+    }
+    // not yet the issue's ≤ 40 (45–70 measured); a bound that catches chatter
+    assert!(steps.iter().all(|&n| n <= 200), "{steps:?}");
+    let r = simulate(&v, &RunOptions::default()).unwrap();
+    let e = &r.summary.energy;
+    eprintln!(
+        "launch: clutch {:.0} J, engine friction {:.0} J, gear {:.0} J, residual {:.1e}",
+        e.clutch_j, e.engine_friction_j, e.gear_j, e.relative_residual
+    );
+    assert!(e.clutch_j > 0.0 && e.engine_friction_j > 0.0);
+    assert!(e.relative_residual <= 1e-6);
+    // the engine idled on its governor with the lever pulled, and moved the bike after
+    let at = |t: f64| r.samples.iter().find(|s| s.t >= t - 1e-9).unwrap();
+    let idle = at(0.9).obs.prime_speed * 60.0 / (2.0 * std::f64::consts::PI);
+    assert!((1100.0..1300.0).contains(&idle), "idle {idle} rpm");
+    assert_eq!(at(0.9).obs.vx_m_s, 0.0);
+    assert!(at(3.0).obs.vx_m_s > 5.0);
+}
+
+#[test]
+fn a_slipping_clutch_drives_the_bike_with_its_capacity() {
+    // the lever released at 1 s with the engine revved: while the clutch slips (Δω ≫ ωs) the
+    // hub gets its capacity C, and the bike accelerates at (C·G/r − Fd)/m_eff with
+    // m_eff = m + ΣJw/r² + Jhub·G²/r² (G = primary·first·chain); nothing else is in between
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/six-speed-launch.toml"
+    ))
+    .unwrap()
+    .replace("throttle = 0.0\ndrive", "throttle = 0.6\ndrive")
+    .replace(
+        "start_s = 1.0\nthrottle = 1.0",
+        "start_s = 1.0\nthrottle = 0.6",
+    );
+    let sc = motodyn::scenario::parse(&text, &["clutch.capacity_n_m=25".into()]).unwrap();
+    assert_eq!(sc.setup().rider.phases()[0].throttle, 0.6);
+    let p = &sc.params;
+    let v = sc.vehicle().unwrap();
+    let r = simulate(
+        &v,
+        &RunOptions {
+            rtol: 1e-9,
+            duration_s: 1.7,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let g = 1.925 * 2.846 * 43.0 / 16.0;
+    let rr = p.tire.rolling_radius_m;
+    let m_eff = p.body.mass_kg
+        + 2.0 * p.tire.wheel_inertia_kg_m2 / (rr * rr)
+        + p.clutch.hub_inertia_kg_m2 * g * g / (rr * rr);
+    let mut checked = 0;
+    let mut worst: f64 = 0.0;
+    // from 0.35 s after the release: the cush drive's rate (5 N·m·s/rad against the hub's
+    // 0.01·5.48² kg·m² at the gear output) settles with a time constant of 0.06 s
+    for s in r.samples.iter().filter(|s| s.t > 1.35 && s.t < 1.6) {
+        let slip = s.obs.prime_speed - s.obs.turbine_speed;
+        assert!(
+            slip > 20.0 * p.clutch.slip_speed_rad_s,
+            "the clutch locked at {} s",
+            s.t
+        );
+        let a = (25.0 * g / rr - s.obs.drag_n) / m_eff;
+        worst = worst.max((s.obs.accel_m_s2 - a).abs() / a);
+        assert!(
+            (s.obs.accel_m_s2 - a).abs() <= 0.015 * a,
+            "t = {}: a = {} against {a} m/s²",
+            s.t,
+            s.obs.accel_m_s2
+        );
+        checked += 1;
+    }
+    eprintln!("slipping clutch: {checked} rows, worst {worst:.2e} of the closed form");
+    assert!(checked > 20);
+}

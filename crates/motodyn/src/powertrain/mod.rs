@@ -2,6 +2,7 @@
 
 pub mod battery;
 pub mod chain;
+pub mod clutch;
 pub mod damper;
 pub mod dc_motor;
 pub mod differential;

@@ -47,7 +47,7 @@ pub const PRESET_FILES: [(&str, &str, &str); 3] = [
 ];
 
 /// Keys whose values are names from a fixed list (array elements written `[]`).
-pub const ENUM_KEYS: [(&str, &[&str]); 8] = [
+pub const ENUM_KEYS: [(&str, &[&str]); 10] = [
     ("powertrain", &["icem", "em"]),
     ("layout", &["differential", "rear", "front", "chain"]),
     ("initial_condition", &["paper", "rest"]),
@@ -56,6 +56,8 @@ pub const ENUM_KEYS: [(&str, &[&str]); 8] = [
     ("rider.phase[].drive", &["connected", "disconnected"]),
     ("tire_law.kind", &["surface", "linear-load-sensitivity"]),
     ("run.jacobian", &["exact", "finite-difference"]),
+    ("coupling", &["torque-converter", "clutch"]),
+    ("clutch.engagement", &["lever", "centrifugal"]),
 ];
 
 /// `key` with its array indices dropped: `rider.phase[2].drive` → `rider.phase[].drive`.
@@ -153,7 +155,13 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
             "icem",
         ),
         PowertrainKind::Em => (
-            &["engine", "torque_converter", "gear", "transmission"][..],
+            &[
+                "engine",
+                "torque_converter",
+                "gear",
+                "transmission",
+                "clutch",
+            ][..],
             "em",
         ),
     };
@@ -170,6 +178,17 @@ pub fn ineffective(p: &ModelParams, s: &Sections) -> Vec<(&'static str, String)>
             "engine.power_coefficients",
             "no power_coefficients unless engine.kind = \"custom\" (the kind fixes them)".into(),
         ));
+    }
+    if p.powertrain == PowertrainKind::Icem {
+        match p.coupling {
+            crate::vehicle::Coupling::Clutch => out.push((
+                "torque_converter",
+                "no [torque_converter] with coupling = \"clutch\" (the clutch replaces it)".into(),
+            )),
+            crate::vehicle::Coupling::TorqueConverter => {
+                out.push(("clutch", "no [clutch] unless coupling = \"clutch\"".into()))
+            }
+        }
     }
     if p.powertrain == PowertrainKind::Icem && p.transmission.present() {
         out.push((

@@ -30,11 +30,13 @@ pub enum Entry {
     EngineFriction,
     /// Chain (final-drive efficiency) losses.
     Chain,
+    /// Clutch slip losses.
+    Clutch,
 }
 
 impl Entry {
     /// Every entry, in ledger order.
-    pub const ALL: [Entry; 12] = [
+    pub const ALL: [Entry; 13] = [
         Entry::Source,
         Entry::Drag,
         Entry::Grade,
@@ -47,6 +49,7 @@ impl Entry {
         Entry::Brakes,
         Entry::EngineFriction,
         Entry::Chain,
+        Entry::Clutch,
     ];
 
     /// Stable name (summary keys are `<name>_j`).
@@ -64,6 +67,7 @@ impl Entry {
             Entry::Brakes => "brakes",
             Entry::EngineFriction => "engine_friction",
             Entry::Chain => "chain",
+            Entry::Clutch => "clutch",
         }
     }
 
@@ -80,6 +84,7 @@ impl Entry {
             Entry::RollingResistance => "rolling-resistance losses ∫n·Σ Tr·ω dt",
             Entry::ElectricalAndFriction => "battery, H-bridge and armature resistance and motor viscous friction losses",
             Entry::Brakes => "friction-brake losses ∫n·Σ Tb·ω dt",
+            Entry::Clutch => "clutch slip losses ∫T·(ωe − ωh) dt",
             Entry::Chain => "chain losses ∫(TD·ωD − Tr·ωr) dt (final-drive efficiency)",
             Entry::EngineFriction => "engine friction and pumping losses ∫Tf·ωe dt (the source is then the indicated work ∫u·Tmax·window·ωe dt)",
         }

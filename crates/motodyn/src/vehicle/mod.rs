@@ -15,7 +15,7 @@ mod state;
 
 pub use driveline::{DriveLayout, Driveline};
 pub use ledger::{Entry, Ledger};
-pub use params::{InitialCondition, ModelParams, PowertrainKind};
+pub use params::{Coupling, InitialCondition, ModelParams, PowertrainKind};
 pub use state::{Components, StateIndex};
 
 use crate::chassis::body::{Body, LiftOff};
@@ -25,6 +25,7 @@ use crate::chassis::tire::{Tire, TireLaw};
 use crate::error::{Check, ParamErrors};
 use crate::powertrain::battery::Battery;
 use crate::powertrain::chain::Chain;
+use crate::powertrain::clutch::Clutch;
 use crate::powertrain::damper::{Damper, DamperPlacement};
 use crate::powertrain::dc_motor::DcMotor;
 use crate::powertrain::differential::{Differential, FinalDrive};
@@ -50,8 +51,10 @@ pub enum Powertrain {
     Icem {
         /// Engine.
         engine: Engine,
-        /// Torque converter.
+        /// Torque converter (the coupling unless `clutch` is given).
         converter: TorqueConverter,
+        /// Friction clutch in place of the converter.
+        clutch: Option<Clutch>,
         /// Initial engine speed, rad/s.
         initial_speed: f64,
         /// Initial throttle.
@@ -177,7 +180,8 @@ impl Setup {
     /// `Vehicle::build` and the scenario parser both check them here.
     pub fn check(&self, p: &ModelParams) -> Check {
         let mut c = Check::new("");
-        if p.damper.placement == DamperPlacement::Ground && self.rider.reconnects() {
+        let clutch = p.powertrain == PowertrainKind::Icem && p.coupling == Coupling::Clutch;
+        if p.damper.placement == DamperPlacement::Ground && self.rider.reconnects() && !clutch {
             c.fail(
                 "damper.placement",
                 "\"ground\"",
@@ -285,15 +289,17 @@ impl Vehicle {
         let (powertrain, gear, prime_inertia) = match p.powertrain {
             PowertrainKind::Icem => {
                 let converter = TorqueConverter::new(&p.torque_converter);
+                let clutch = (p.coupling == Coupling::Clutch).then(|| Clutch::new(&p.clutch));
                 (
                     Powertrain::Icem {
                         engine: Engine::new(&p.engine),
                         converter,
+                        clutch,
                         initial_speed: rpm_to_rad_s(p.engine.initial_speed_rpm),
                         initial_throttle: p.engine.initial_throttle,
                     },
                     Gear::new(&p.gear),
-                    converter.turbine_inertia_kg_m2,
+                    clutch.map_or(converter.turbine_inertia_kg_m2, |c| c.hub_inertia_kg_m2),
                 )
             }
             PowertrainKind::Em => {
@@ -344,6 +350,7 @@ impl Vehicle {
             abs: setup.abs,
             engine_friction,
             chain_loss: final_drive.efficiency < 1.0,
+            clutch: p.powertrain == PowertrainKind::Icem && p.coupling == Coupling::Clutch,
         });
         let route = match setup.route {
             Some(r) => r,
@@ -576,7 +583,16 @@ impl Vehicle {
         let (kf, kr) = (c.slip_front, c.slip_rear);
         // a shift interrupts the drive (gearbox in neutral) and cuts the ignition
         let shifting = mode.shift_end_s.is_some();
-        let connected = inputs.drive_connected && !shifting;
+        // a lever clutch opens at the clutch (the gearbox stays with the wheels); the study's
+        // disconnect opens the driveline after the converter
+        let clutch_coupled = matches!(
+            self.powertrain,
+            Powertrain::Icem {
+                clutch: Some(_),
+                ..
+            }
+        );
+        let connected = (inputs.drive_connected || clutch_coupled) && !shifting;
 
         // brakes: actuation level × ABS modulation × capacity, regularised Coulomb friction
         let (mut tbf, mut tbr) = (S::cst(0.0), S::cst(0.0));
@@ -670,7 +686,10 @@ impl Vehicle {
             + omega_p * (0.5 * dl.prime_inertia_kg_m2) * omega_p;
         let (resp, p_source, p_conv_loss, p_friction) = match &self.powertrain {
             Powertrain::Icem {
-                engine, converter, ..
+                engine,
+                converter,
+                clutch,
+                ..
             } => {
                 let we = y[ix.engine.unwrap()];
                 let command = engine.throttle_command(we, inputs.throttle);
@@ -681,12 +700,32 @@ impl Vehicle {
                     engine.torque(we, u)
                 };
                 let tf = engine.friction_torque(we);
-                let ct = converter.torques(we, omega_p);
+                let ct = match clutch {
+                    Some(c) => {
+                        let e = c.engagement(we, inputs.drive_connected);
+                        let t = c.torque(e, we, omega_p);
+                        crate::powertrain::torque_converter::ConverterTorques {
+                            impeller_n_m: t,
+                            turbine_n_m: t,
+                            speed_ratio: if we.re() != 0.0 {
+                                omega_p / we
+                            } else {
+                                S::cst(0.0)
+                            },
+                        }
+                    }
+                    None => converter.torques(we, omega_p),
+                };
                 let resp = respond(dl, connected, ct.turbine_n_m, omega_p, wheels);
                 if let Some(i) = ix.throttle {
                     d[i] = engine.throttle_rate(u, command);
                 }
-                let j_engine = engine.inertia_kg_m2 + converter.impeller_inertia_kg_m2;
+                let j_engine = engine.inertia_kg_m2
+                    + if clutch.is_some() {
+                        0.0
+                    } else {
+                        converter.impeller_inertia_kg_m2
+                    };
                 d[ix.engine.unwrap()] = (te - tf - ct.impeller_n_m) / j_engine;
                 ke += we * (0.5 * j_engine) * we;
                 obs.prime_speed = we.re();
@@ -766,6 +805,7 @@ impl Vehicle {
             power[Entry::Grade.slot()] = vx * self.body.grade_force(self.grade(mode));
             power[Entry::TireSlip.slot()] = c.slip_power(&self.body, tire, wf, wr, vx);
             power[Entry::Converter.slot()] = p_conv_loss;
+            power[Entry::Clutch.slot()] = p_conv_loss;
             power[Entry::Damper.slot()] = resp.damper_loss_w;
             power[Entry::Gear.slot()] = resp.gear_loss_w;
             power[Entry::Chain.slot()] = resp.final_drive_loss_w;
@@ -870,8 +910,10 @@ impl Vehicle {
             Some(v) => v - vx,
             None => -1.0,
         };
+        // the schedule shifts only with the drive connected (not with the clutch pulled)
+        let engaged = self.rider.phases()[mode.phase].drive_connected;
         let (up, down) = match (self.gearbox, mode.shift_end_s) {
-            (Some(gb), None) => (
+            (Some(gb), None) if engaged => (
                 gb.upshift_event(omega_e, mode.gear),
                 gb.downshift_event(omega_e, mode.gear),
             ),

@@ -7,6 +7,7 @@ use crate::chassis::tire::TireParams;
 use crate::error::Check;
 use crate::powertrain::battery::BatteryParams;
 use crate::powertrain::chain::ChainParams;
+use crate::powertrain::clutch::ClutchParams;
 use crate::powertrain::damper::DamperParams;
 use crate::powertrain::dc_motor::DcMotorParams;
 use crate::powertrain::differential::DifferentialParams;
@@ -27,6 +28,17 @@ pub enum PowertrainKind {
     Icem,
     /// Electric motorcycle.
     Em,
+}
+
+/// What couples the engine to the gearbox (ICEM).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// The study's torque converter (`[torque_converter]`).
+    #[default]
+    TorqueConverter,
+    /// A friction clutch (`[clutch]`): lever or centrifugal.
+    Clutch,
 }
 
 /// Initial condition (docs/model.md §18).
@@ -93,6 +105,12 @@ pub struct ModelParams {
     /// Sequential gearbox (ICEM; replaces `gear` when it has ratios).
     #[serde(default)]
     pub transmission: GearboxParams,
+    /// Engine-to-gearbox coupling (ICEM).
+    #[serde(default)]
+    pub coupling: Coupling,
+    /// Friction clutch (`coupling = "clutch"`).
+    #[serde(default)]
+    pub clutch: ClutchParams,
     /// Vehicle body.
     pub body: BodyParams,
     /// Tires and wheels.
@@ -129,6 +147,8 @@ impl ModelParams {
             differential: DifferentialParams::default(),
             chain: ChainParams::default(),
             transmission: GearboxParams::default(),
+            coupling: Coupling::TorqueConverter,
+            clutch: ClutchParams::default(),
             body: BodyParams::default(),
             tire: TireParams::default(),
             brakes: BrakeParams::default(),
@@ -159,7 +179,12 @@ impl ModelParams {
         match self.powertrain {
             PowertrainKind::Icem => {
                 c.absorb(self.engine.check("engine"));
-                c.absorb(self.torque_converter.check("torque_converter"));
+                match self.coupling {
+                    Coupling::TorqueConverter => {
+                        c.absorb(self.torque_converter.check("torque_converter"))
+                    }
+                    Coupling::Clutch => c.absorb(self.clutch.check("clutch")),
+                }
                 c.absorb(self.transmission.check("transmission"));
                 if self.transmission.present() {
                     if self.transmission.ratios.len() > 1

@@ -25,6 +25,8 @@ pub struct Components {
     pub engine_friction: bool,
     /// A lossy chain (its ledger entry).
     pub chain_loss: bool,
+    /// A friction clutch in place of the converter (its ledger entry).
+    pub clutch: bool,
 }
 
 /// Indices of each state in the state vector, and its typical magnitude.
@@ -106,6 +108,7 @@ impl StateIndex {
         let dyn_dim = x;
         let mut present = vec![Entry::Source, Entry::Drag, Entry::Grade, Entry::TireSlip];
         match c.kind {
+            PowertrainKind::Icem if c.clutch => present.push(Entry::Clutch),
             PowertrainKind::Icem => present.push(Entry::Converter),
             PowertrainKind::Em => present.push(Entry::ElectricalAndFriction),
         }
