@@ -712,7 +712,7 @@ fn a_clutch_launch_from_idle_and_six_speed_shifts() {
         assert_eq!(s.3, k + 1);
         assert!((s.2 - motodyn::units::rpm_to_rad_s(9500.0)).abs() < 1e-6 * s.2);
     }
-    // not yet the issue's ≤ 40 (45–70 measured); a bound that catches chatter
+    // not yet the issue's ≤ 40 (46–47 measured); a bound that catches chatter
     assert!(steps.iter().all(|&n| n <= 200), "{steps:?}");
     let r = simulate(&v, &RunOptions::default()).unwrap();
     let e = &r.summary.energy;
