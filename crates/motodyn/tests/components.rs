@@ -165,17 +165,27 @@ fn chain_ratio_and_efficiency_on_the_driven_side() {
     });
     close(c.ratio, 43.0 / 16.0, 1e-15);
     let fd = FinalDrive::chain(&c);
-    // driving (TD·ωD > 0): the wheel gets η·gC·TD; the front wheel nothing
+    // driving (TD·ωD > 0): the wheel gets gC·(TD − (1 − η)·|TD|·tanh(ωD/1 rad/s)) ≈ η·gC·TD
     let (tf, tr) = fd.wheel_torques(10.0, 5.0);
     assert_eq!(tf, 0.0);
-    close(tr, 0.97 * 43.0 / 16.0 * 10.0, 1e-15);
-    // power flowing back (engine braking): the sprocket gets η of the wheel's power
+    close(tr, 43.0 / 16.0 * (10.0 - 0.03 * 10.0 * 5f64.tanh()), 1e-15);
+    close(tr, 0.97 * 43.0 / 16.0 * 10.0, 1e-5);
+    // engine braking: the wheel supplies (2 − η)·gC·|TD|
     let (_, tr) = fd.wheel_torques(-10.0, 5.0);
-    close(tr, -43.0 / 16.0 * 10.0 / 0.97, 1e-15);
-    // loss = TD·ωD − Tr·ωr ≥ 0 both ways, with ωr = ωD/gC
+    close(tr, 43.0 / 16.0 * (-10.0 - 0.03 * 10.0 * 5f64.tanh()), 1e-15);
+    // at rest no loss, and the torque is continuous through ωD = 0
+    assert_eq!(fd.wheel_torques(10.0, 0.0).1, 43.0 / 16.0 * 10.0);
+    let (a, b) = (
+        fd.wheel_torques(10.0, 1e-9).1,
+        fd.wheel_torques(10.0, -1e-9).1,
+    );
+    assert!((a - b).abs() < 1e-8);
+    // loss = TD·ωD − Tr·ωr ≥ 0 for every sign, with ωr = ωD/gC
     for td in [10.0, -10.0] {
-        let (_, tr) = fd.wheel_torques(td, 5.0);
-        assert!(td * 5.0 - tr * 5.0 / c.ratio >= 0.0);
+        for wd in [5.0, 0.3, -0.3, -5.0] {
+            let (_, tr) = fd.wheel_torques(td, wd);
+            assert!(td * wd - tr * wd / c.ratio >= 0.0);
+        }
     }
     // the checks name the key
     let bad = ChainParams {

@@ -519,21 +519,15 @@ fn an_ideal_chain_is_the_rear_final_drive_and_a_lossy_one_books_its_loss() {
     )
     .unwrap();
     let e = &lossy.summary.energy;
-    // the loss is (1 − η)·P_fd driving and (1/η − 1)·|P_fd| braking (P_fd = TD·ωD), integrated
-    // by the trapezoid rule over the output rows
+    // the loss is (1 − η)·|P_fd|·tanh(|ωD|/1 rad/s) (P_fd = TD·ωD, ωD = gC·ωr), integrated by
+    // the trapezoid rule over the output rows
     let s = &lossy.samples;
     let mut expected = 0.0;
+    let loss = |x: &motodyn::simulate::Sample| {
+        0.03 * x.obs.final_drive_power_w.abs() * (4.0 * x.obs.omega_rear).abs().tanh()
+    };
     for w in s.windows(2) {
-        let loss = |p: f64| {
-            if p >= 0.0 {
-                0.03 * p
-            } else {
-                -p * (1.0 / 0.97 - 1.0)
-            }
-        };
-        expected += 0.5
-            * (loss(w[0].obs.final_drive_power_w) + loss(w[1].obs.final_drive_power_w))
-            * (w[1].t - w[0].t);
+        expected += 0.5 * (loss(&w[0]) + loss(&w[1])) * (w[1].t - w[0].t);
     }
     eprintln!(
         "chain loss {:.1} J (rows: {:.1} J), residual {:.1e}; speed at 20 s {:.2} vs {:.2} km/h",
@@ -786,4 +780,34 @@ fn a_slipping_clutch_drives_the_bike_with_its_capacity() {
     }
     eprintln!("slipping clutch: {checked} rows, worst {worst:.2e} of the closed form");
     assert!(checked > 20);
+}
+
+#[test]
+fn a_lossy_chain_does_not_stick_a_wheel_at_standstill() {
+    // found by the exact-Jacobian test: with the chain's efficiency switched between η and 1/η
+    // by the sign of the power, a rear wheel stopped under a forward driveline torque and a
+    // backward tire torque chattered about ω = 0 (108 813 steps in the first second). The
+    // regularised mesh friction is continuous there.
+    use motodyn::vehicle::{Coupling, DriveLayout};
+    let mut p = preset("paper-icem", "wet").unwrap();
+    p.layout = DriveLayout::Chain;
+    p.chain.efficiency = 0.97;
+    p.coupling = Coupling::Clutch;
+    p.tire.relaxation_length_m = 0.2;
+    p.transmission.ratios = vec![2.5, 1.7, 1.25, 1.0];
+    p.transmission.upshift_rpm = 6500.0;
+    let v = Vehicle::new(&p).unwrap();
+    let r = simulate(
+        &v,
+        &RunOptions {
+            duration_s: 2.0,
+            rtol: 1e-7,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let st = r.summary.solver;
+    eprintln!("lossy chain, paper start: {} steps in 2 s", st.steps);
+    assert!(st.steps < 3000, "{} steps in 2 s", st.steps);
+    assert!(r.summary.energy.relative_residual <= 1e-6);
 }

@@ -54,6 +54,9 @@ impl Differential {
     }
 }
 
+/// Speed of the standstill regularisation of a final drive's efficiency, rad/s (driveshaft).
+pub const FINAL_DRIVE_EFFICIENCY_REFERENCE_SPEED_RAD_S: f64 = 1.0;
+
 /// The final drive of every layout (`docs/model.md` §Final drive): driveshaft speed
 /// `ωD = cf·ωf + cr·ωr` and axle torques `(cf·TD, cr·TD)`. The open differential is
 /// `cf = cr = gD/2` (eq. 16, built from [`Differential`] so that its laws are the ones that
@@ -118,20 +121,22 @@ impl FinalDrive {
         (t_d * self.cf, t_d * self.cr)
     }
 
-    /// Torques on the axles for driveshaft torque `t_d` at driveshaft speed `ω_d`, with the
-    /// efficiency on the driven side: `η·c·TD` when power flows to the wheels (`TD·ωD ≥ 0`),
-    /// `c·TD/η` when it flows back (docs/model.md §7). The stage's loss is
-    /// `TD·ωD − (Tf·ωf + Tr·ωr)`.
+    /// Torques on the axles for driveshaft torque `t_d` at driveshaft speed `ω_d` through a
+    /// stage of efficiency η (docs/model.md §7 chain): the mesh friction takes
+    /// `(1 − η)·|TD|` against the motion, regularised at standstill,
+    /// `T = TD − (1 − η)·|TD|·tanh(ωD/ωη)` on the driveshaft side (ωη =
+    /// [`FINAL_DRIVE_EFFICIENCY_REFERENCE_SPEED_RAD_S`]), then `(cf·T, cr·T)`. Driving
+    /// (`TD, ωD > 0`) the wheels get `η·c·TD`; braking back they supply `(2 − η)·c·|TD|`; the loss
+    /// `(1 − η)·|TD·ωD|·tanh(|ωD|/ωη)` is never negative and vanishes at rest, and the torque is
+    /// continuous through `ωD = 0` (a switch between η and 1/η there would make a wheel stick).
     #[inline]
     pub fn wheel_torques<S: Real>(&self, t_d: S, omega_d: S) -> (S, S) {
         if self.efficiency == 1.0 {
             return self.axle_torques(t_d);
         }
-        let t = if (t_d * omega_d).re() >= 0.0 {
-            t_d * self.efficiency
-        } else {
-            t_d / self.efficiency
-        };
-        self.axle_torques(t)
+        let friction = t_d.abs()
+            * (1.0 - self.efficiency)
+            * (omega_d / FINAL_DRIVE_EFFICIENCY_REFERENCE_SPEED_RAD_S).tanh();
+        self.axle_torques(t_d - friction)
     }
 }
