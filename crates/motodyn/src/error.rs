@@ -199,6 +199,13 @@ impl Check {
         }
     }
 
+    /// In (0, 1]: an efficiency.
+    pub fn efficiency(&mut self, name: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+            self.fail(name, num(v), "a number in (0, 1]");
+        }
+    }
+
     /// Finite and ≥ 0.
     pub fn non_negative(&mut self, name: &str, v: f64) {
         if !(v.is_finite() && v >= 0.0) {

@@ -40,10 +40,6 @@ pub trait Real:
     fn cst(v: f64) -> Self;
     /// The value.
     fn re(self) -> f64;
-    /// `√x`.
-    fn sqrt(self) -> Self;
-    /// `eˣ`.
-    fn exp(self) -> Self;
     /// `atan x`.
     fn atan(self) -> Self;
     /// `sin x`.
@@ -71,38 +67,6 @@ pub trait Real:
             self
         }
     }
-    /// The larger of `self` and the constant `b`.
-    #[inline]
-    fn max_c(self, b: f64) -> Self {
-        if self.re() >= b {
-            self
-        } else {
-            Self::cst(b)
-        }
-    }
-    /// The larger of two numbers (by value).
-    #[inline]
-    fn max(self, b: Self) -> Self {
-        if self.re() >= b.re() {
-            self
-        } else {
-            b
-        }
-    }
-    /// The smaller of two numbers (by value).
-    #[inline]
-    fn min(self, b: Self) -> Self {
-        if self.re() <= b.re() {
-            self
-        } else {
-            b
-        }
-    }
-    /// `x²`.
-    #[inline]
-    fn sq(self) -> Self {
-        self * self
-    }
 }
 
 impl Real for f64 {
@@ -114,14 +78,6 @@ impl Real for f64 {
     #[inline(always)]
     fn re(self) -> f64 {
         self
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        f64::sqrt(self)
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        f64::exp(self)
     }
     #[inline(always)]
     fn atan(self) -> Self {
@@ -146,18 +102,6 @@ impl Real for f64 {
     #[inline(always)]
     fn clamp(self, lo: f64, hi: f64) -> Self {
         f64::clamp(self, lo, hi)
-    }
-    #[inline(always)]
-    fn max_c(self, b: f64) -> Self {
-        f64::max(self, b)
-    }
-    #[inline(always)]
-    fn max(self, b: Self) -> Self {
-        f64::max(self, b)
-    }
-    #[inline(always)]
-    fn min(self, b: Self) -> Self {
-        f64::min(self, b)
     }
 }
 
@@ -209,16 +153,6 @@ impl<const N: usize> Real for Dual<N> {
     #[inline(always)]
     fn re(self) -> f64 {
         self.re
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        let s = self.re.sqrt();
-        self.chain(s, 0.5 / s)
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        let e = self.re.exp();
-        self.chain(e, e)
     }
     #[inline(always)]
     fn atan(self) -> Self {

@@ -25,7 +25,7 @@ fn dual_numbers_follow_the_closed_form_derivatives() {
     for x in [-2.3, -0.4, 0.3, 1.7] {
         // (name, dual (value, derivative), closed form (value, derivative))
         type Case = (&'static str, (f64, f64), (f64, f64));
-        let cases: [Case; 7] = [
+        let cases: [Case; 6] = [
             ("sin", d1(|v| v.sin(), x), (x.sin(), x.cos())),
             ("atan", d1(|v| v.atan(), x), (x.atan(), 1.0 / (1.0 + x * x))),
             (
@@ -33,7 +33,6 @@ fn dual_numbers_follow_the_closed_form_derivatives() {
                 d1(|v| v.tanh(), x),
                 (x.tanh(), 1.0 / x.cosh().powi(2)),
             ),
-            ("exp", d1(|v| v.exp(), x), (x.exp(), x.exp())),
             ("abs", d1(|v| v.abs(), x), (x.abs(), x.signum())),
             (
                 "x³/(1 + x²)",
@@ -59,9 +58,9 @@ fn dual_numbers_follow_the_closed_form_derivatives() {
                 "{name}'({x}) = {d}, expected {d0}"
             );
         }
-        let s = x.abs() + 0.5;
-        let (v, d) = d1(|v| v.sqrt(), s);
-        assert!((v - s.sqrt()).abs() < 1e-15 && (d - 0.5 / s.sqrt()).abs() < 1e-15);
+        // with_value keeps the derivatives, replaces the value
+        let (v, d) = d1(|v| (v * 3.0).with_value(7.0), x);
+        assert_eq!((v, d), (7.0, 3.0));
     }
     // two variables: ∂(x·y)/∂x = y, ∂(x/y)/∂y = −x/y²
     let (x, y) = (Dual::<2>::var(1.5, 0), Dual::<2>::var(-0.7, 1));

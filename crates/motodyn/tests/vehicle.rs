@@ -581,33 +581,7 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     p.transmission.shift_time_s = 0.1;
     p.transmission.efficiency = 0.97;
     let v = Vehicle::new(&p).unwrap();
-    let y0 = v.initial_state();
-    let ie = v.idx.engine.unwrap();
-    // (start, end, engine speed at the start, gear engaged after) of each shift; steps per shift
-    let mut shifts: Vec<(f64, f64, f64, usize)> = Vec::new();
-    let mut steps_in: Vec<usize> = Vec::new();
-    let mut was_shifting = false;
-    let options = motodyn::solver::SolverOptions {
-        rtol: 1e-8,
-        ..Default::default()
-    };
-    drive(&v, 0.0, &y0, 20.0, options, |step, mode| {
-        let shifting = mode.shift_end_s.is_some();
-        if shifting && !was_shifting {
-            let end = mode.shift_end_s.unwrap();
-            shifts.push((step.t0, end, step.start_state()[ie], mode.gear));
-            steps_in.push(0);
-        }
-        // steps from a shift's start to 0.2 s after its end
-        if let Some(&(t0, end, _, _)) = shifts.last() {
-            if step.t0 >= t0 && step.t0 < end + 0.2 {
-                *steps_in.last_mut().unwrap() += 1;
-            }
-        }
-        was_shifting = shifting;
-        true
-    })
-    .unwrap();
+    let (shifts, steps_in) = steps_per_shift(&v, 20.0, 1e-8);
     eprintln!("shifts (start s, end s, rpm, gear): {shifts:?}; steps {steps_in:?}");
     assert_eq!(
         shifts.iter().map(|s| s.3).collect::<Vec<_>>(),
@@ -655,17 +629,29 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     assert!(e.gear_j > 0.0 && e.relative_residual <= 1e-6, "{e:?}");
 }
 
+/// The shipped example `scenarios/six-speed-launch.toml`.
+fn six_speed_launch() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/six-speed-launch.toml"
+    ))
+    .unwrap()
+}
+
 /// A shift: start, end (s), engine speed at the start (rad/s), gear index engaged after.
 type Shift = (f64, f64, f64, usize);
 
 /// Steps of `drive` from each shift's start to 0.2 s after its end, and the shifts.
-fn steps_per_shift(v: &Vehicle, t_end: f64) -> (Vec<Shift>, Vec<usize>) {
+fn steps_per_shift(v: &Vehicle, t_end: f64, rtol: f64) -> (Vec<Shift>, Vec<usize>) {
     let y0 = v.initial_state();
     let ie = v.idx.engine.unwrap();
     let mut shifts: Vec<Shift> = Vec::new();
     let mut steps_in: Vec<usize> = Vec::new();
     let mut was_shifting = false;
-    let options = motodyn::solver::SolverOptions::default();
+    let options = motodyn::solver::SolverOptions {
+        rtol,
+        ..Default::default()
+    };
     drive(v, 0.0, &y0, t_end, options, |step, mode| {
         let shifting = mode.shift_end_s.is_some();
         if shifting && !was_shifting {
@@ -691,14 +677,10 @@ fn steps_per_shift(v: &Vehicle, t_end: f64) -> (Vec<Shift>, Vec<usize>) {
 
 #[test]
 fn a_clutch_launch_from_idle_and_six_speed_shifts() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/six-speed-launch.toml"
-    ))
-    .unwrap();
+    let text = six_speed_launch();
     let sc = motodyn::scenario::parse(&text, &[]).unwrap();
     let v = sc.vehicle().unwrap();
-    let (shifts, steps) = steps_per_shift(&v, 20.0);
+    let (shifts, steps) = steps_per_shift(&v, 20.0, 1e-6);
     eprintln!("shifts {shifts:?}\nsteps per shift {steps:?}");
     // upshifts at 9500 rpm, in order
     assert!(shifts.len() >= 2);
@@ -729,16 +711,12 @@ fn a_slipping_clutch_drives_the_bike_with_its_capacity() {
     // the lever released at 1 s with the engine revved: while the clutch slips (Δω ≫ ωs) the
     // hub gets its capacity C, and the bike accelerates at (C·G/r − Fd)/m_eff with
     // m_eff = m + ΣJw/r² + Jhub·G²/r² (G = primary·first·chain); nothing else is in between
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/six-speed-launch.toml"
-    ))
-    .unwrap()
-    .replace("throttle = 0.0\ndrive", "throttle = 0.6\ndrive")
-    .replace(
-        "start_s = 1.0\nthrottle = 1.0",
-        "start_s = 1.0\nthrottle = 0.6",
-    );
+    let text = six_speed_launch()
+        .replace("throttle = 0.0\ndrive", "throttle = 0.6\ndrive")
+        .replace(
+            "start_s = 1.0\nthrottle = 1.0",
+            "start_s = 1.0\nthrottle = 0.6",
+        );
     let sc = motodyn::scenario::parse(&text, &["clutch.capacity_n_m=25".into()]).unwrap();
     assert_eq!(sc.setup().rider.phases()[0].throttle, 0.6);
     let p = &sc.params;

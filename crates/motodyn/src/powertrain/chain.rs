@@ -40,13 +40,7 @@ impl ChainParams {
                 c.fail(key, teeth, "an integer in [8, 150]");
             }
         }
-        if !(self.efficiency.is_finite() && self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            c.fail(
-                "efficiency",
-                crate::error::num(self.efficiency),
-                "a number in (0, 1]",
-            );
-        }
+        c.efficiency("efficiency", self.efficiency);
         c
     }
 }

@@ -34,13 +34,7 @@ impl GearParams {
     pub fn check(&self, prefix: &str) -> Check {
         let mut c = Check::new(prefix);
         c.within("ratio", self.ratio, 1e-3, 1e3);
-        if !(self.efficiency.is_finite() && self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            c.fail(
-                "efficiency",
-                crate::error::num(self.efficiency),
-                "a number in (0, 1]",
-            );
-        }
+        c.efficiency("efficiency", self.efficiency);
         c
     }
 }

@@ -71,13 +71,7 @@ impl GearboxParams {
             );
         }
         c.within("primary_ratio", self.primary_ratio, 1e-3, 1e3);
-        if !(self.efficiency.is_finite() && self.efficiency > 0.0 && self.efficiency <= 1.0) {
-            c.fail(
-                "efficiency",
-                crate::error::num(self.efficiency),
-                "a number in (0, 1]",
-            );
-        }
+        c.efficiency("efficiency", self.efficiency);
         c.within("shift_time_s", self.shift_time_s, 0.0, 5.0);
         c.within("upshift_rpm", self.upshift_rpm, 0.0, 1e5);
         c.within("downshift_rpm", self.downshift_rpm, 0.0, 1e5);

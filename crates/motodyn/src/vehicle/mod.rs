@@ -804,8 +804,13 @@ impl Vehicle {
             power[Entry::Drag.slot()] = drag * vx;
             power[Entry::Grade.slot()] = vx * self.body.grade_force(self.grade(mode));
             power[Entry::TireSlip.slot()] = c.slip_power(&self.body, tire, wf, wr, vx);
-            power[Entry::Converter.slot()] = p_conv_loss;
-            power[Entry::Clutch.slot()] = p_conv_loss;
+            // the coupling's loss: the clutch's, or the converter's
+            let coupling = if clutch_coupled {
+                Entry::Clutch
+            } else {
+                Entry::Converter
+            };
+            power[coupling.slot()] = p_conv_loss;
             power[Entry::Damper.slot()] = resp.damper_loss_w;
             power[Entry::Gear.slot()] = resp.gear_loss_w;
             power[Entry::Chain.slot()] = resp.final_drive_loss_w;
