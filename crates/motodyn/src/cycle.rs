@@ -25,7 +25,8 @@ pub const POWER_LIMITED_THROTTLE: f64 = 0.95;
 pub enum Cause {
     /// The throttle at ≥ 95 % of the powertrain's largest wheel force.
     Power,
-    /// A wheel's slip beyond the peak of the surface under it.
+    /// A wheel's slip beyond the peak of the surface under it, or a tire at the share of its
+    /// peak force the rider uses at most (`follower.grip_use`).
     Grip,
     /// A brake at its full level.
     Brakes,
@@ -197,12 +198,25 @@ impl CycleReport {
 /// Why row `s` is outside the band (see [`Cause`]).
 fn cause_of(vehicle: &Vehicle, s: &Sample) -> Cause {
     let o = &s.obs;
-    if o.inputs.throttle >= POWER_LIMITED_THROTTLE {
-        return Cause::Power;
-    }
+    // a wheel beyond its peak slip is grip-limited, whatever the throttle
     let peak = |k: usize| vehicle.route.segment(o.segment[k]).peak_slip.abs();
     if o.slip_front.abs() > peak(0) || o.slip_rear.abs() > peak(2) {
         return Cause::Grip;
+    }
+    // a tire at the rider's grip limit (within 5 % of it: the wheel's own inertia takes a
+    // little of the drive force the rider sets at that limit)
+    if let Some(f) = &vehicle.rider.follower {
+        let used = |k: usize, fx: f64, fz: f64| {
+            let seg = vehicle.route.segment(o.segment[k]);
+            let top = vehicle.tire_law.force(seg.peak_slip, fz, &seg.road).0;
+            top > 0.0 && fx.abs() >= 0.95 * f.params.grip_use * top
+        };
+        if used(0, o.fx_front_n, o.fz_front_n) || used(2, o.fx_rear_n, o.fz_rear_n) {
+            return Cause::Grip;
+        }
+    }
+    if o.inputs.throttle >= POWER_LIMITED_THROTTLE {
+        return Cause::Power;
     }
     if o.inputs.brake_front >= 0.999 || o.inputs.brake_rear >= 0.999 {
         return Cause::Brakes;

@@ -118,6 +118,9 @@ pub struct EnergyBalance {
     pub gear_j: f64,
     /// Rolling-resistance losses, J.
     pub rolling_resistance_j: f64,
+    /// Work displacing the loose layer on the road (water film, snow), J (0 without
+    /// `tire.contaminant_width_m`).
+    pub contaminant_j: f64,
     /// Resistive (battery, bridge, armature) and motor friction losses, J.
     pub electrical_and_friction_j: f64,
     /// Friction-brake losses, J.
@@ -168,6 +171,7 @@ impl EnergyBalance {
             damper_j: e(Entry::Damper),
             gear_j: e(Entry::Gear),
             rolling_resistance_j: e(Entry::RollingResistance),
+            contaminant_j: e(Entry::Contaminant),
             electrical_and_friction_j: e(Entry::ElectricalAndFriction),
             brakes_j: e(Entry::Brakes),
             engine_friction_j: e(Entry::EngineFriction),

@@ -436,6 +436,28 @@ fn tire_slip_laws() {
 }
 
 #[test]
+fn tire_contaminant_displacement_drag() {
+    // Tc = r·½·Cc·b·ρc·d·vx·|vx| = 0.3·½·0.75·0.15·(1000·0.5e-3)·20² = 3.375 N·m
+    let t = Tire::new(&TireParams {
+        contaminant_width_m: 0.15,
+        ..Default::default()
+    });
+    let wet = motodyn::road::Surface::named("wet").unwrap();
+    close(wet.contaminant_kg_per_m2(), 0.5, 1e-15);
+    close(t.contaminant_torque(0.5, 1000.0, 20.0), 3.375, 1e-12);
+    close(t.contaminant_torque(0.5, 1000.0, -20.0), -3.375, 1e-12);
+    // quadratic in speed; nothing in the air, on a clean road, or with the width at 0
+    close(t.contaminant_torque(0.5, 1000.0, 10.0), 3.375 / 4.0, 1e-12);
+    assert_eq!(t.contaminant_torque(0.5, 0.0, 20.0), 0.0);
+    assert_eq!(t.contaminant_torque(0.0, 1000.0, 20.0), 0.0);
+    let off = Tire::new(&TireParams::default());
+    assert_eq!(off.contaminant_torque(0.5, 1000.0, 20.0), 0.0);
+    // the snow default: 10 mm of dry snow at 200 kg/m³ = 2 kg/m², four times the wet film
+    let snow = motodyn::road::Surface::named("snow").unwrap();
+    close(snow.contaminant_kg_per_m2(), 2.0, 1e-15);
+}
+
+#[test]
 fn tire_rolling_resistance_and_relaxation() {
     let t = Tire::new(&TireParams {
         rolling_resistance_coefficient: 0.015,

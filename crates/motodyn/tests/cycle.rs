@@ -161,23 +161,39 @@ fn a_six_speed_bike_follows_wmtc_part_1() {
 
 #[test]
 fn dry_wet_and_snow_differ_by_what_the_ledger_explains_entry_by_entry() {
+    // the electric example with its tires' displacement width: the wet road's water film and
+    // the snow's loose layer cost energy (docs/model.md §8.5), the snow's low grip makes the
+    // rider hold back (traction limit, grip-capped regeneration and brakes)
+    use motodyn::vehicle::Entry;
     let mut runs = Vec::new();
     for surface in ["dry", "wet", "snow"] {
-        let mut p = electric_bike();
+        let mut p = crate::common::scenario_params("electric-35kw");
         p.surface = motodyn::road::Surface::named(surface).unwrap();
         let (v, r) = ride(&p, "wmtc-part1", 1e-8);
         let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
+        // the rider never drives or brakes a wheel past the peak of its tire
+        let (_, peak) = v.traction_slip[0];
+        for s in r.samples.iter().filter(|s| s.obs.vx_m_s > 1.0) {
+            assert!(
+                s.obs.slip_rear.abs() < peak && s.obs.slip_front.abs() < peak,
+                "{surface} t {}: slips {} {} against the peak {peak}",
+                s.t,
+                s.obs.slip_front,
+                s.obs.slip_rear
+            );
+        }
         runs.push((surface, r, rep));
     }
     let (_, base, brep) = &runs[0];
+    let end = |r: &RunResult, e: Entry| r.samples.last().unwrap().energy(e);
     for (surface, r, rep) in &runs[1..] {
         // the difference of the net source energy is the sum of the entries' differences and of
         // the stored energy's: nothing unexplained beyond the two runs' residuals
         let d_source = r.summary.energy.source_j - base.summary.energy.source_j;
         let mut explained = r.summary.energy.stored_change_j - base.summary.energy.stored_change_j;
         let mut parts = Vec::new();
-        for &e in motodyn::vehicle::Entry::ALL.iter().filter(|e| e.is_loss()) {
-            let d = r.samples.last().unwrap().energy(e) - base.samples.last().unwrap().energy(e);
+        for &e in Entry::ALL.iter().filter(|e| e.is_loss()) {
+            let d = end(r, e) - end(base, e);
             explained += d;
             if d != 0.0 {
                 parts.push((e.name(), d.round()));
@@ -185,15 +201,29 @@ fn dry_wet_and_snow_differ_by_what_the_ledger_explains_entry_by_entry() {
         }
         let tol = 1e-6 * (r.summary.energy.source_j + base.summary.energy.source_j);
         eprintln!(
-            "{surface} − dry: source {d_source:+.0} J, explained {explained:+.0} J, by entry {parts:?}, {:.2} vs {:.2} Wh/km",
-            rep.energy.net_wh_per_km, brep.energy.net_wh_per_km
+            "{surface} − dry: source {d_source:+.0} J, explained {explained:+.0} J, by entry {parts:?}, {:.2} vs {:.2} Wh/km, outside {:?}",
+            rep.energy.net_wh_per_km,
+            brep.energy.net_wh_per_km,
+            rep.excursions.iter().map(|e| (e.start_s, e.cause)).collect::<Vec<_>>()
         );
         assert!(
             (d_source - explained).abs() <= tol,
             "{d_source} vs {explained}"
         );
-        assert!(rep.energy.net_wh_per_km != brep.energy.net_wh_per_km);
+        // a contaminated road costs more than the dry one, by more than its displacement
+        // work alone would explain on snow (slip, friction brakes), and every excursion of the
+        // snow run is the grip's
+        assert_eq!(end(base, Entry::Contaminant), 0.0);
+        assert!(end(r, Entry::Contaminant) > 0.0);
+        assert!(rep.energy.net_wh_per_km > brep.energy.net_wh_per_km);
+        assert!(rep
+            .excursions
+            .iter()
+            .all(|e| e.cause == motodyn::cycle::Cause::Grip));
     }
+    let (wet, snow) = (&runs[1].1, &runs[2].1);
+    assert!(end(snow, Entry::Contaminant) > end(wet, Entry::Contaminant));
+    assert!(end(snow, Entry::TireSlip) > end(base, Entry::TireSlip));
 }
 
 #[test]
@@ -243,12 +273,14 @@ fn a_flat_bsfc_map_gives_its_efficiency_and_per_revolution_fuel_its_integral() {
 
 #[test]
 fn the_hub_energy_is_the_tractive_energy_plus_slip_rolling_brakes_and_the_wheels_spin() {
-    // per wheel: (Taxle − Tb − Tr − r·Fx)·ω = d(½Jw·ω²)/dt and r·Fx·ω = Fx·v + Fx·(r·ω − v), so
-    // ∫ hub = traction + slip + rolling + brakes + Δ(½·n·Jw·Σω²) over the cycle — the hub and the
-    // contact-patch work integrated as their own quadratures
+    // per wheel: (Taxle − Tb − Tr − Tc − r·Fx)·ω = d(½Jw·ω²)/dt and r·Fx·ω = Fx·v + Fx·(r·ω − v),
+    // so ∫ hub = traction + slip + rolling + displacement + brakes + Δ(½·n·Jw·Σω²) over the
+    // cycle — the hub and the contact-patch work integrated as their own quadratures; the
+    // six-speed bike on the wet road (its tires displace the water film)
     use motodyn::vehicle::Entry;
-    let icem = crate::common::six_speed_cycle_bike();
-    for (label, p) in [("electric", electric_bike()), ("six-speed", icem)] {
+    let mut icem = crate::common::six_speed_cycle_bike();
+    icem.surface = motodyn::road::Surface::named("wet").unwrap();
+    for (label, p) in [("electric", electric_bike()), ("six-speed wet", icem)] {
         let (v, r) = ride(&p, "wmtc-part1", 1e-9);
         let (a, b) = (r.samples.first().unwrap(), r.samples.last().unwrap());
         let d = |e: Entry| b.energy(e) - a.energy(e);
@@ -260,15 +292,17 @@ fn the_hub_energy_is_the_tractive_energy_plus_slip_rolling_brakes_and_the_wheels
         let rhs = d(Entry::Traction)
             + d(Entry::TireSlip)
             + d(Entry::RollingResistance)
+            + d(Entry::Contaminant)
             + d(Entry::Brakes)
             + spin(b)
             - spin(a);
         let hub = d(Entry::WheelHub);
         eprintln!(
-            "{label}: hub {hub:.1} J, traction {:.1} + slip {:.1} + rolling {:.1} + brakes {:.1} J, relative gap {:.1e}",
+            "{label}: hub {hub:.1} J, traction {:.1} + slip {:.1} + rolling {:.1} + displacement {:.1} + brakes {:.1} J, relative gap {:.1e}",
             d(Entry::Traction),
             d(Entry::TireSlip),
             d(Entry::RollingResistance),
+            d(Entry::Contaminant),
             d(Entry::Brakes),
             (hub - rhs).abs() / hub.abs()
         );

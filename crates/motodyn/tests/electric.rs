@@ -90,6 +90,49 @@ fn coast_regeneration_decelerates_at_the_closed_form_rate_and_charges_the_batter
 }
 
 #[test]
+fn a_water_film_decelerates_a_coasting_bike_as_the_closed_form_says() {
+    // throttle closed, no regeneration, no drag, no rolling resistance, 2 mm of standing water:
+    // m_eff·dv/dt = −2·k·v² with k = ½·Cc·ρ·d·b (one front, one rear wheel), so
+    // v(t) = v0/(1 + 2·k·v0·t/m_eff), m_eff = m + ΣJw/r² + Jm·G²/r²
+    let mut p = pmsm_bike();
+    p.pmsm.coast_regen_fraction = 0.0;
+    p.body.drag_coefficient = 0.0;
+    p.tire.contaminant_width_m = 0.15;
+    p.surface = motodyn::road::Surface::named("wet").unwrap();
+    p.surface.contaminant_depth_mm = 2.0;
+    let v = build(&p, Rider::full_throttle(0.0));
+    let v0 = 20.0;
+    let y0 = v.cruise_state(v0);
+    let run = states_from(&v, &y0, 8.0);
+    let r = p.tire.rolling_radius_m;
+    let g = 4.0;
+    let m_eff = p.body.mass_kg
+        + 2.0 * p.tire.wheel_inertia_kg_m2 / (r * r)
+        + p.pmsm.rotor_inertia_kg_m2 * g * g / (r * r);
+    let k = 0.5 * 0.75 * 1000.0 * 2e-3 * 0.15;
+    // from t1 = 3 s on, when the start's slip transient has settled (the cruise state starts
+    // at zero slip; the tires take the film's drag at a small slip that costs 4e-4 of the
+    // speed in the first seconds)
+    let (t1, v1) = run
+        .iter()
+        .find(|s| s.0 >= 3.0)
+        .map(|s| (s.0, s.1.vx_m_s))
+        .unwrap();
+    let mut worst: f64 = 0.0;
+    for (t, o) in run.iter().filter(|s| s.0 > t1) {
+        let exact = v1 / (1.0 + 2.0 * k * v1 * (t - t1) / m_eff);
+        worst = worst.max((o.vx_m_s - exact).abs() / exact);
+    }
+    let last = run.last().unwrap();
+    eprintln!(
+        "water film coast-down: v(8 s) = {:.6} m/s, worst relative gap {worst:.2e}",
+        last.1.vx_m_s
+    );
+    assert!(last.1.vx_m_s < 0.9 * v0, "the film must slow the bike");
+    assert!(worst <= 2e-5, "worst relative gap {worst}");
+}
+
+#[test]
 fn a_launch_keeps_the_battery_current_within_its_limit_and_closes_the_ledger() {
     // the study's 72 V, 50 mΩ battery cannot feed 35 kW: the inverter holds 400 A
     let p = pmsm_bike();

@@ -280,6 +280,8 @@ fn jacobians_are_exact_with_brakes_abs_relaxation_and_a_load_sensitive_tire() {
             p.layout = layout;
             p.tire.relaxation_length_m = 0.2;
             p.tire.rolling_resistance_coefficient = 0.015;
+            // the wet road's water film displaced by the tires
+            p.tire.contaminant_width_m = 0.15;
             // engine friction and the idle governor (ICEM)
             p.engine.displacement_cm3 = 650.0;
             p.engine.idle_speed_rpm = 1200.0;

@@ -42,6 +42,8 @@ fn scenario() -> impl Strategy<Value = ModelParams> {
                     p.surface = Surface {
                         name: "custom".into(),
                         coefficients: motodyn::chassis::tire::MagicFormula { b, c, d, e },
+                        contaminant_depth_mm: 0.0,
+                        contaminant_density_kg_per_m3: 1000.0,
                     };
                 }
                 p.layout = layout;

@@ -19,21 +19,37 @@ pub struct Contact<S = f64> {
     pub rolling_front_n_m: S,
     /// Rolling-resistance torque per rear wheel, N·m.
     pub rolling_rear_n_m: S,
+    /// Displacement drag torque of the loose layer on the road per front wheel, N·m.
+    pub contaminant_front_n_m: S,
+    /// Same per rear wheel, N·m.
+    pub contaminant_rear_n_m: S,
     /// Aerodynamic drag, N.
     pub drag_n: S,
 }
 
 impl<S: Real> Contact<S> {
-    /// Ground reaction torque on a front wheel, `r·Fxf + Trf`, N·m.
+    /// Ground reaction torque on a front wheel, `r·Fxf + Trf + Tcf`, N·m.
     #[inline]
     pub fn load_front(&self, tire: &Tire) -> S {
-        self.lt.fx_front_n * tire.radius_m + self.rolling_front_n_m
+        self.lt.fx_front_n * tire.radius_m + self.rolling_front_n_m + self.contaminant_front_n_m
     }
 
-    /// Ground reaction torque on a rear wheel, `r·Fxr + Trr`, N·m.
+    /// Ground reaction torque on a rear wheel, `r·Fxr + Trr + Tcr`, N·m.
     #[inline]
     pub fn load_rear(&self, tire: &Tire) -> S {
-        self.lt.fx_rear_n * tire.radius_m + self.rolling_rear_n_m
+        self.lt.fx_rear_n * tire.radius_m + self.rolling_rear_n_m + self.contaminant_rear_n_m
+    }
+
+    /// Power spent displacing the loose layer on the road, `n·Σ Tc·ω`, W.
+    #[inline]
+    pub fn contaminant_power(&self, body: &Body, wf: S, wr: S) -> S {
+        (self.contaminant_front_n_m * wf + self.contaminant_rear_n_m * wr) * body.n
+    }
+
+    /// The displacement drag of both wheels as a force at the road, `n·Σ Tc/r`, N.
+    #[inline]
+    pub fn contaminant_force(&self, body: &Body, tire: &Tire) -> S {
+        (self.contaminant_front_n_m + self.contaminant_rear_n_m) * (body.n / tire.radius_m)
     }
 
     /// Power dissipated by tire slip, `n·Σ Fx·(r·ω − vx)`, W.
@@ -116,6 +132,16 @@ pub fn contact<S: Real>(
         lt,
         rolling_front_n_m: tire.rolling_resistance_torque(lt.fz_front_n, vx),
         rolling_rear_n_m: tire.rolling_resistance_torque(lt.fz_rear_n, vx),
+        contaminant_front_n_m: tire.contaminant_torque(
+            ground.front.contaminant_kg_per_m2,
+            lt.fz_front_n,
+            vx,
+        ),
+        contaminant_rear_n_m: tire.contaminant_torque(
+            ground.rear.contaminant_kg_per_m2,
+            lt.fz_rear_n,
+            vx,
+        ),
         drag_n: drag,
     }
 }

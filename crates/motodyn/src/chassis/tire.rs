@@ -30,6 +30,23 @@ impl MagicFormula {
         ((bk - (bk - bk.atan()) * self.e).atan() * self.c).sin() * self.d
     }
 
+    /// The slip `κ ∈ (0, κ*]` on the rising branch at which `μ(κ)` reaches `share` of its
+    /// peak (bisection; `μ` rises monotonically from 0 to the peak there).
+    pub fn slip_at_share(&self, share: f64) -> f64 {
+        let (k_peak, mu_peak) = self.peak();
+        let target = share.clamp(0.0, 1.0) * mu_peak;
+        let (mut lo, mut hi) = (0.0, k_peak);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if self.friction_coefficient(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
     /// Slip ratio `κ* ∈ (0, 1]` of the peak of `μ(κ)` for driving, and the peak `μ(κ*)`.
     ///
     /// Found from the law itself (golden-section search on a bracketing grid), so custom
@@ -161,6 +178,12 @@ pub struct TireParams {
     pub relaxation_length_m: f64,
     /// Rolling-resistance coefficient Crr (0 = off).
     pub rolling_resistance_coefficient: f64,
+    /// Width of the tire's contact with the loose layer on the road (water film, snow) that
+    /// it displaces, b, m (0 = off: the study's surfaces cost no energy of their own).
+    pub contaminant_width_m: f64,
+    /// Displacement drag coefficient Cc of that layer (0.75: EASA AMC 25.1591, water and
+    /// slush).
+    pub contaminant_drag_coefficient: f64,
 }
 
 impl Default for TireParams {
@@ -172,9 +195,14 @@ impl Default for TireParams {
             low_speed_threshold_m_s: 0.1,
             relaxation_length_m: 0.0,
             rolling_resistance_coefficient: 0.0,
+            contaminant_width_m: 0.0,
+            contaminant_drag_coefficient: CONTAMINANT_DRAG_COEFFICIENT,
         }
     }
 }
+
+/// Displacement drag coefficient of a tire in water or slush (EASA CS-25 AMC 25.1591; docs/model.md §8.5).
+pub const CONTAMINANT_DRAG_COEFFICIENT: f64 = 0.75;
 
 impl TireParams {
     /// Check ranges (keys under `prefix`).
@@ -189,6 +217,14 @@ impl TireParams {
             self.rolling_resistance_coefficient,
             0.0,
             0.5,
+        );
+        // a motorcycle tread is 0.1–0.2 m wide; a car's up to 0.35
+        c.within("contaminant_width_m", self.contaminant_width_m, 0.0, 0.5);
+        c.within(
+            "contaminant_drag_coefficient",
+            self.contaminant_drag_coefficient,
+            0.0,
+            2.0,
         );
         c
     }
@@ -207,6 +243,8 @@ pub struct Tire {
     pub relaxation_m: Option<f64>,
     /// Rolling-resistance coefficient.
     pub crr: f64,
+    /// Displacement drag factor ½·Cc·b of the loose layer on the road, m (0 = off).
+    pub contaminant_factor_m: f64,
 }
 
 impl Tire {
@@ -218,6 +256,7 @@ impl Tire {
             vth_m_s: p.low_speed_threshold_m_s,
             relaxation_m: (p.relaxation_length_m > 0.0).then_some(p.relaxation_length_m),
             crr: p.rolling_resistance_coefficient,
+            contaminant_factor_m: 0.5 * p.contaminant_drag_coefficient * p.contaminant_width_m,
         }
     }
 
@@ -262,5 +301,25 @@ impl Tire {
         normal_load_n
             * (self.radius_m * self.crr)
             * (vx * 4.0 / ROLLING_RESISTANCE_REFERENCE_SPEED_M_S).tanh()
+    }
+
+    /// Displacement drag torque of the loose layer (water, snow) on a wheel,
+    /// `Tc = r·½·Cc·ρc·d·b·vx·|vx|` (docs/model.md §8.5): the momentum the tire gives the
+    /// layer it pushes aside, `ρc·d·b·vx` kg/s brought to about the tire's speed. Zero for a
+    /// wheel in the air (`normal_load_n ≤ 0`).
+    #[inline]
+    pub fn contaminant_torque<S: Real>(
+        &self,
+        contaminant_kg_per_m2: f64,
+        normal_load_n: S,
+        vx: S,
+    ) -> S {
+        if self.contaminant_factor_m == 0.0
+            || contaminant_kg_per_m2 == 0.0
+            || normal_load_n.re() <= 0.0
+        {
+            return S::cst(0.0);
+        }
+        vx * vx.abs() * (self.radius_m * self.contaminant_factor_m * contaminant_kg_per_m2)
     }
 }

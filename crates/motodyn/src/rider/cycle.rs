@@ -233,6 +233,8 @@ pub struct FollowerParams {
     pub band_speed_km_per_h: f64,
     /// Time tolerance of the band, s.
     pub band_time_s: f64,
+    /// Share of each tire's peak force the rider asks for at most, driving or braking.
+    pub grip_use: f64,
 }
 
 impl Default for FollowerParams {
@@ -243,6 +245,7 @@ impl Default for FollowerParams {
             front_brake_share: 0.7,
             band_speed_km_per_h: 2.0,
             band_time_s: 1.0,
+            grip_use: 0.8,
         }
     }
 }
@@ -256,6 +259,7 @@ impl FollowerParams {
         c.within("front_brake_share", self.front_brake_share, 0.0, 1.0);
         c.within("band_speed_km_per_h", self.band_speed_km_per_h, 0.0, 50.0);
         c.within("band_time_s", self.band_time_s, 0.0, 10.0);
+        c.within("grip_use", self.grip_use, 0.05, 1.0);
         c
     }
 }
@@ -284,12 +288,20 @@ pub struct Situation<S> {
     pub z: S,
     /// Road load: drag + rolling resistance + grade force, N.
     pub road_load_n: S,
-    /// Largest drive force at the wheels the powertrain can give now, N (> 0).
-    pub max_drive_n: S,
-    /// Regenerative braking force available at the rear wheel, N (0 without).
+    /// Drive force at the wheels at closed and at full throttle now, N (closed ≤ 0: engine
+    /// friction or coast regeneration; full > closed).
+    pub drive_n: (S, S),
+    /// Regenerative braking force the brakes can ask for at the rear wheel beyond the coast
+    /// share, N (0 without).
     pub regen_rear_n: S,
     /// Largest friction brake force of the front and the rear brakes, N.
     pub max_brake_n: (f64, f64),
+    /// Peak longitudinal force the front and the rear tires can carry now (the tire law at
+    /// its peak slip, on the road under each wheel, at the present normal loads), N.
+    pub grip_n: (S, S),
+    /// Where the driven wheel's slip stands between the start of the traction limit (0: the
+    /// slip at which the tire gives `grip_use` of its peak force) and the peak slip (1).
+    pub traction_fade: S,
     /// Equivalent mass (body and rotating inertias reduced to the wheel), kg.
     pub mass_eq_kg: f64,
 }
@@ -330,27 +342,54 @@ impl Follower {
         let zero = S::cst(0.0);
         let (mut throttle, mut bf, mut br) = (zero, zero, zero);
         let mut saturated = 0.0;
-        if force.re() > 0.0 {
-            let u = force / s.max_drive_n;
+        let at_most = |x: S, cap: S| if x.re() >= cap.re() { cap } else { x };
+        let grip = self.params.grip_use;
+        let (closed, full) = s.drive_n;
+        if force.re() > closed.re() {
+            // the throttle sets the drive force between its closed- and its full-throttle
+            // values; within the driven tire's grip: past the slip of `grip_use` of its peak
+            // force the rider eases the throttle off, closed at the peak slip (he does not
+            // spin the wheel)
+            let u = (force - closed) / (full - closed);
             if u.re() >= 1.0 {
                 throttle = S::cst(1.0);
                 saturated = 1.0;
             } else {
                 throttle = u;
             }
+            let fade = s.traction_fade;
+            if fade.re() >= 1.0 {
+                throttle = zero;
+                saturated = 1.0;
+            } else if fade.re() > 0.0 {
+                throttle *= fade.sub_from(1.0);
+                saturated = 1.0;
+            }
         } else {
-            let need = -force;
-            // the machine's regeneration takes the rear brake's request first
+            // what the closed throttle does not brake already (engine braking, coast
+            // regeneration); the machine's regeneration takes the rear brake's request first,
+            // each wheel's braking within its tire's grip (the rider does not lock a wheel)
+            let need = closed - force;
             let (fmax, rmax) = s.max_brake_n;
-            let regen = if need.re() < s.regen_rear_n.re() {
-                need
+            // (the closed-throttle braking takes its share of the rear tire's grip first)
+            let (grip_f, grip_r) = (s.grip_n.0 * grip, s.grip_n.1 * grip + closed);
+            let grip_r = if grip_r.re() < 0.0 {
+                S::cst(0.0)
             } else {
-                s.regen_rear_n
+                grip_r
             };
+            let regen = at_most(at_most(need, s.regen_rear_n), grip_r);
             let rest = need - regen;
             let share = self.params.front_brake_share;
-            let mut f = rest * share / fmax.max(1e-9);
-            let mut r = (regen + rest * (1.0 - share)) / rmax.max(1e-9);
+            let front = rest * share;
+            let rear = rest * (1.0 - share);
+            if front.re() > grip_f.re() || (rear + regen).re() > grip_r.re() {
+                saturated = -1.0;
+            }
+            let front = at_most(front, grip_f);
+            let rear = at_most(rear, grip_r - regen);
+            let mut f = front / fmax.max(1e-9);
+            let mut r = (regen + rear) / rmax.max(1e-9);
             if f.re() >= 1.0 {
                 f = S::cst(1.0);
                 saturated = -1.0;

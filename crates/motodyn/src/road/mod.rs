@@ -64,6 +64,9 @@ pub struct RoadCondition {
     pub mf: MagicFormula,
     /// Friction scale λμ (dimensionless).
     pub friction_scale: f64,
+    /// Mass of the loose layer a tire displaces per unit road area ρc·d, kg/m² (0 on a clean
+    /// road; docs/model.md §8.5).
+    pub contaminant_kg_per_m2: f64,
 }
 
 impl RoadCondition {
@@ -72,6 +75,7 @@ impl RoadCondition {
         Self {
             mf: surface.coefficients,
             friction_scale: 1.0,
+            contaminant_kg_per_m2: surface.contaminant_kg_per_m2(),
         }
     }
 }

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 /// Names of the built-in surfaces, in the order of docs/model.md §3.
 pub const SURFACE_NAMES: [&str; 4] = ["dry", "wet", "snow", "ice"];
 
-/// A road surface: a name and its longitudinal Magic Formula coefficients.
+/// A road surface: a name, its longitudinal Magic Formula coefficients and the loose layer
+/// on it (water, snow) that a rolling tire has to push aside (docs/model.md §8.5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Surface {
@@ -16,21 +17,41 @@ pub struct Surface {
     /// Coefficients B, C, D, E of `μ(κ)`.
     #[serde(flatten)]
     pub coefficients: MagicFormula,
+    /// Depth of the displaced layer (water film above the texture, loose snow) d, mm.
+    #[serde(default)]
+    pub contaminant_depth_mm: f64,
+    /// Density of that layer ρc, kg/m³ (water 1000, slush 850, wet snow 500, dry snow 200).
+    #[serde(default = "water_density")]
+    pub contaminant_density_kg_per_m3: f64,
 }
+
+fn water_density() -> f64 {
+    WATER_DENSITY_KG_PER_M3
+}
+
+/// Density of water, kg/m³.
+pub const WATER_DENSITY_KG_PER_M3: f64 = 1000.0;
 
 impl Surface {
     /// Built-in surface by name (docs/model.md §3 table), or `None` if unknown.
     pub fn named(name: &str) -> Option<Surface> {
-        let (b, c, d, e) = match name {
-            "dry" => (10.0, 1.9, 1.0, 0.97),
-            "wet" => (12.0, 2.3, 0.82, 1.0),
-            "snow" => (5.0, 2.0, 0.3, 1.0),
-            "ice" => (4.0, 2.0, 0.1, 1.0),
+        // the layer a tire displaces (docs/model.md §8.5; estimates, see docs/decisions.md):
+        // a wet road in steady rain carries a water film of about 0.5 mm above its texture, a
+        // snowy road 10 mm of loose dry snow (density 200 kg/m³) over the packed layer whose
+        // friction the Magic-Formula set describes; it acts only with tire.contaminant_width_m
+        // > 0 (0 in the study, whose surfaces differ only in their curves)
+        let (b, c, d, e, depth_mm, density) = match name {
+            "dry" => (10.0, 1.9, 1.0, 0.97, 0.0, WATER_DENSITY_KG_PER_M3),
+            "wet" => (12.0, 2.3, 0.82, 1.0, 0.5, WATER_DENSITY_KG_PER_M3),
+            "snow" => (5.0, 2.0, 0.3, 1.0, 10.0, 200.0),
+            "ice" => (4.0, 2.0, 0.1, 1.0, 0.0, WATER_DENSITY_KG_PER_M3),
             _ => return None,
         };
         Some(Surface {
             name: name.to_string(),
             coefficients: MagicFormula { b, c, d, e },
+            contaminant_depth_mm: depth_mm,
+            contaminant_density_kg_per_m3: density,
         })
     }
 
@@ -47,6 +68,16 @@ impl Surface {
             ("c", a.c, b.c),
             ("d", a.d, b.d),
             ("e", a.e, b.e),
+            (
+                "contaminant_depth_mm",
+                self.contaminant_depth_mm,
+                built_in.contaminant_depth_mm,
+            ),
+            (
+                "contaminant_density_kg_per_m3",
+                self.contaminant_density_kg_per_m3,
+                built_in.contaminant_density_kg_per_m3,
+            ),
         ]
         .into_iter()
         .filter(|(_, x, y)| x != y)
@@ -59,6 +90,11 @@ impl Surface {
         }
     }
 
+    /// Mass of the displaced layer per unit road area ρc·d, kg/m².
+    pub fn contaminant_kg_per_m2(&self) -> f64 {
+        self.contaminant_density_kg_per_m3 * self.contaminant_depth_mm * 1e-3
+    }
+
     /// Check the coefficients (keys under `prefix`).
     pub fn check(&self, prefix: &str) -> Check {
         let mut c = Check::new(prefix);
@@ -69,6 +105,15 @@ impl Surface {
         c.within("c", self.coefficients.c, 0.1, 3.0);
         c.within("d", self.coefficients.d, 0.001, 3.0);
         c.within("e", self.coefficients.e, -10.0, 1.0);
+        // a layer deeper than a few centimetres is no longer a road a motorcycle rides on;
+        // densities from dry snow (~100) to water
+        c.within("contaminant_depth_mm", self.contaminant_depth_mm, 0.0, 50.0);
+        c.within(
+            "contaminant_density_kg_per_m3",
+            self.contaminant_density_kg_per_m3,
+            50.0,
+            1100.0,
+        );
         if self.name.trim().is_empty() {
             c.fail("name", "\"\"", "a non-empty surface name");
         } else if self.name.chars().any(char::is_control) || self.name.chars().count() > 80 {

@@ -549,6 +549,17 @@ fn merge(base: &mut Table, user: &Table) {
     }
 }
 
+/// The keys of a surface table.
+const SURFACE_KEYS: [&str; 7] = [
+    "name",
+    "b",
+    "c",
+    "d",
+    "e",
+    "contaminant_depth_mm",
+    "contaminant_density_kg_per_m3",
+];
+
 pub(crate) fn resolve_surface(
     key: &str,
     v: &Value,
@@ -577,11 +588,11 @@ pub(crate) fn resolve_surface(
         Value::Table(t) => {
             let mut s = current.clone();
             for k in t.keys() {
-                if !["name", "b", "c", "d", "e"].contains(&k.as_str()) {
+                if !SURFACE_KEYS.contains(&k.as_str()) {
                     errors.push(err(
                         &format!("{key}.{k}"),
                         show(&t[k]),
-                        "one of the keys name, b, c, d, e",
+                        format!("one of the keys {}", SURFACE_KEYS.join(", ")),
                     ));
                 }
             }
@@ -591,6 +602,10 @@ pub(crate) fn resolve_surface(
                         Some(named) => s = named,
                         None => {
                             s.name = name.clone();
+                            // a surface of one's own carries no loose layer unless it says so
+                            s.contaminant_depth_mm = 0.0;
+                            s.contaminant_density_kg_per_m3 =
+                                crate::road::surface::WATER_DENSITY_KG_PER_M3;
                             for c in ["b", "c", "d", "e"] {
                                 if !t.contains_key(c) {
                                     errors.push(err(
@@ -620,6 +635,11 @@ pub(crate) fn resolve_surface(
             num("d", &mut coef.d);
             num("e", &mut coef.e);
             s.coefficients = coef;
+            num("contaminant_depth_mm", &mut s.contaminant_depth_mm);
+            num(
+                "contaminant_density_kg_per_m3",
+                &mut s.contaminant_density_kg_per_m3,
+            );
             Some(s)
         }
         other => {

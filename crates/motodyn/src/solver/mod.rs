@@ -9,7 +9,7 @@ pub mod rodas4;
 pub use rodas4::{End, JacobianKind, Outcome, Rodas4, SolverOptions, Step};
 
 /// Largest number of states a system may have (dynamic + quadrature).
-pub const MAX_STATES: usize = 24;
+pub const MAX_STATES: usize = 32;
 /// Largest number of dynamic states (those in the Jacobian / linear solves).
 pub const MAX_DYN: usize = 12;
 /// Largest number of event functions of a system.

@@ -22,6 +22,8 @@ pub enum Entry {
     Gear,
     /// Rolling-resistance losses.
     RollingResistance,
+    /// Work displacing the loose layer on the road (water film, snow).
+    Contaminant,
     /// Resistive (battery, bridge, armature) and motor friction losses.
     ElectricalAndFriction,
     /// Friction-brake losses.
@@ -54,7 +56,7 @@ pub enum Entry {
 
 impl Entry {
     /// Every entry, in ledger order.
-    pub const ALL: [Entry; 20] = [
+    pub const ALL: [Entry; 21] = [
         Entry::Source,
         Entry::Drag,
         Entry::Grade,
@@ -63,6 +65,7 @@ impl Entry {
         Entry::Damper,
         Entry::Gear,
         Entry::RollingResistance,
+        Entry::Contaminant,
         Entry::ElectricalAndFriction,
         Entry::Brakes,
         Entry::EngineFriction,
@@ -88,6 +91,7 @@ impl Entry {
             Entry::Damper => "damper",
             Entry::Gear => "gear",
             Entry::RollingResistance => "rolling_resistance",
+            Entry::Contaminant => "contaminant",
             Entry::ElectricalAndFriction => "electrical_and_friction",
             Entry::Brakes => "brakes",
             Entry::EngineFriction => "engine_friction",
@@ -114,6 +118,7 @@ impl Entry {
             Entry::Damper => "damper losses ∫TD·Δω dt",
             Entry::Gear => "gear-efficiency losses",
             Entry::RollingResistance => "rolling-resistance losses ∫n·Σ Tr·ω dt",
+            Entry::Contaminant => "work displacing the loose layer on the road (water film, snow) ∫n·Σ Tc·ω dt",
             Entry::ElectricalAndFriction => "battery, H-bridge and armature resistance and motor viscous friction losses",
             Entry::Brakes => "friction-brake losses ∫n·Σ Tb·ω dt",
             Entry::Clutch => "clutch slip losses ∫T·(ωe − ωh) dt",

@@ -288,6 +288,10 @@ pub struct Vehicle {
     /// Equivalent mass at the wheels (body, wheels, and the prime mover in the initial gear),
     /// kg: the speed follower's feed-forward (`docs/model.md` §10.1).
     pub mass_eq_kg: f64,
+    /// Per route segment, the slip at which the speed follower's traction limit starts (its
+    /// `grip_use` share of the peak force) and the peak slip, where it has closed the
+    /// throttle (`docs/model.md` §10.1); empty without a follower.
+    pub traction_slip: Vec<(f64, f64)>,
 }
 
 impl Vehicle {
@@ -414,6 +418,7 @@ impl Vehicle {
             fuel: matches!(powertrain, Powertrain::Icem { fuel: Some(_), .. }),
             cvt: cvt.is_some(),
             follower: setup.rider.follower.is_some(),
+            contaminant: tire.contaminant_factor_m > 0.0,
         });
         // the speed follower works a lever clutch as a rider does: slipping it by engine speed
         // from 500 to 2500 rpm above idle (1500 to 3500 rpm without an idle speed)
@@ -457,7 +462,21 @@ impl Vehicle {
             Some(r) => r,
             None => Route::uniform(p.body.grade_deg.to_radians(), RoadCondition::of(&p.surface)),
         };
+        let traction_slip = match &setup.rider.follower {
+            Some(_) => route
+                .segments()
+                .iter()
+                .map(|seg| {
+                    (
+                        seg.road.mf.slip_at_share(p.follower.grip_use),
+                        seg.peak_slip,
+                    )
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         Ok(Self {
+            traction_slip,
             powertrain,
             driveline,
             body,
@@ -726,21 +745,45 @@ impl Vehicle {
 
         // the rider's commands: the schedule's, or the speed follower's (state functions)
         let cmd = match (&self.rider.follower, ix.follower) {
-            (Some(f), Some(iz)) => f.commands(&Situation {
-                t,
-                v: vx,
-                z: y[iz],
-                road_load_n: drag
-                    + self.body.grade_force(self.grade(mode))
-                    + tire.crr * self.body.mass_kg * self.env.gravity_m_s2,
-                max_drive_n: self.max_drive_force(y, dl, omega_p),
-                regen_rear_n: self.regen_rear_force(dl, omega_p, connected),
-                max_brake_n: (
-                    n * self.brakes.front_max_n_m / tire.radius_m,
-                    n * self.brakes.rear_max_n_m / tire.radius_m,
-                ),
-                mass_eq_kg: self.mass_eq_kg,
-            }),
+            (Some(f), Some(iz)) => {
+                let FinalDrive { cf, cr, .. } = dl.final_drive;
+                // the traction limit watches the driven wheel that slips most, as a share of
+                // the way from its limit's start to its peak slip
+                let fade = |k: usize, slip: S| {
+                    let (start, peak) = self.traction_slip[mode.seg[k]];
+                    (slip - start) / (peak - start)
+                };
+                let (ff, fr) = (fade(0, c.slip_front), fade(2, c.slip_rear));
+                let traction_fade = match (cf > 0.0, cr > 0.0) {
+                    (true, true) => {
+                        if ff.re() > fr.re() {
+                            ff
+                        } else {
+                            fr
+                        }
+                    }
+                    (true, false) => ff,
+                    _ => fr,
+                };
+                f.commands(&Situation {
+                    t,
+                    v: vx,
+                    z: y[iz],
+                    road_load_n: drag
+                        + self.body.grade_force(self.grade(mode))
+                        + tire.crr * self.body.mass_kg * self.env.gravity_m_s2
+                        + c.contaminant_force(&self.body, tire),
+                    drive_n: self.drive_range(y, dl, omega_p, connected),
+                    regen_rear_n: self.regen_rear_force(dl, omega_p, connected),
+                    max_brake_n: (
+                        n * self.brakes.front_max_n_m / tire.radius_m,
+                        n * self.brakes.rear_max_n_m / tire.radius_m,
+                    ),
+                    grip_n: self.grip(&c, mode),
+                    traction_fade,
+                    mass_eq_kg: self.mass_eq_kg,
+                })
+            }
             _ => Commands {
                 throttle: S::cst(inputs.throttle),
                 brake_front: S::cst(inputs.brake_front),
@@ -1064,6 +1107,9 @@ impl Vehicle {
             put(d, l, Entry::RollingResistance, || {
                 c.rolling_power(&self.body, wf, wr)
             });
+            put(d, l, Entry::Contaminant, || {
+                c.contaminant_power(&self.body, wf, wr)
+            });
             match self.powertrain {
                 Powertrain::Icem { .. } => {
                     put(d, l, Entry::EngineFriction, || p_friction);
@@ -1105,42 +1151,67 @@ impl Vehicle {
         obs
     }
 
-    /// The largest drive force the powertrain can give at the wheels now (the speed
-    /// follower's throttle scale, `docs/model.md` §10.1): full-throttle engine torque less
-    /// friction (ICEM) or the PMSM's envelope, through the gear stage and the final drive;
-    /// at least 5 % of the weight (an engine below its speed window still gets a throttle).
+    /// The drive force the powertrain gives at the wheels now at closed and at full throttle
+    /// (the speed follower's throttle scale, `docs/model.md` §10.1), N. Closed: the PMSM's
+    /// coast regeneration through the gear stage and the final drive (≤ 0; 0 with the drive
+    /// open, and 0 for an engine, whose braking depends on its clutch). Full: full-throttle engine torque less friction, or
+    /// the PMSM's envelope; at least 5 % of the weight above the closed-throttle force (an
+    /// engine below its speed window still gets a throttle).
     #[inline(always)]
-    fn max_drive_force<S: Real>(&self, y: &[S], dl: &Driveline, omega_p: S) -> S {
+    fn drive_range<S: Real>(&self, y: &[S], dl: &Driveline, omega_p: S, connected: bool) -> (S, S) {
         let FinalDrive { cf, cr, .. } = dl.final_drive;
         let ratio = match (&self.cvt, self.idx.cvt) {
             (Some(_), Some(i)) => y[i],
             _ => S::cst(dl.gear.ratio),
         };
         let per_torque = ratio * ((cf + cr) / self.tire.radius_m);
-        let torque = match &self.powertrain {
+        let (closed, full) = match &self.powertrain {
+            // the engine's closed-throttle braking reaches the wheels only through an engaged
+            // clutch (a follower's lever clutch slips open towards idle): not counted, the
+            // integral takes it
             Powertrain::Icem { engine, .. } => {
                 let we = y[self.idx.engine.unwrap()];
-                engine.torque(we, S::cst(1.0)) - engine.friction_torque(we)
+                (
+                    S::cst(0.0),
+                    engine.torque(we, S::cst(1.0)) - engine.friction_torque(we),
+                )
             }
-            Powertrain::Pmsm { machine, .. } => machine.drive_envelope(omega_p),
-            Powertrain::Em { .. } => S::cst(0.0),
+            Powertrain::Pmsm { machine, .. } => (
+                -(machine.regen_capacity(omega_p) * machine.coast_fraction),
+                machine.drive_envelope(omega_p),
+            ),
+            Powertrain::Em { .. } => (S::cst(0.0), S::cst(0.0)),
         };
-        let f = torque * per_torque;
-        let floor = 0.05 * self.body.mass_kg * self.env.gravity_m_s2;
-        if f.re() > floor {
-            f
+        let closed = if connected {
+            closed * per_torque
         } else {
-            S::cst(floor)
-        }
+            S::cst(0.0)
+        };
+        let f = full * per_torque;
+        let floor = closed + 0.05 * self.body.mass_kg * self.env.gravity_m_s2;
+        (closed, if f.re() > floor.re() { f } else { floor })
     }
 
-    /// The regenerative braking force the PMSM can give at the rear wheel now, N (0 without
-    /// a PMSM, with the drive open, or without a driven rear wheel).
+    /// Peak longitudinal force of the front and the rear tires now (all `n` wheels of each),
+    /// N: the tire law at the peak slip of the road under each wheel, at the present loads.
+    #[inline(always)]
+    fn grip<S: Real>(&self, c: &Contact<S>, mode: &Mode) -> (S, S) {
+        let at = |k: usize, fz: S| {
+            let seg = self.route.segment(mode.seg[k]);
+            self.tire_law.force(S::cst(seg.peak_slip), fz, &seg.road).0 * self.body.n
+        };
+        (at(0, c.lt.fz_front_n), at(2, c.lt.fz_rear_n))
+    }
+
+    /// The regenerative braking force the brakes can ask of the PMSM at the rear wheel now,
+    /// beyond its coast share, N (0 without a PMSM, with the drive open, or without a driven
+    /// rear wheel).
     #[inline(always)]
     fn regen_rear_force<S: Real>(&self, dl: &Driveline, omega_p: S, connected: bool) -> S {
         match &self.powertrain {
             Powertrain::Pmsm { machine, .. } if connected && dl.final_drive.cr > 0.0 => {
                 machine.regen_capacity(omega_p)
+                    * (1.0 - machine.coast_fraction)
                     * (dl.gear.ratio * dl.final_drive.cr / self.tire.radius_m)
             }
             _ => S::cst(0.0),

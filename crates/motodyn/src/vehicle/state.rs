@@ -35,6 +35,8 @@ pub struct Components {
     pub follower: bool,
     /// A fuel model (its ledger entry).
     pub fuel: bool,
+    /// Tires that displace the loose layer on the road (its ledger entry).
+    pub contaminant: bool,
 }
 
 /// Indices of each state in the state vector, and its typical magnitude.
@@ -143,6 +145,9 @@ impl StateIndex {
         }
         if c.chain_loss {
             present.push(Entry::Chain);
+        }
+        if c.contaminant {
+            present.push(Entry::Contaminant);
         }
         if c.fuel {
             present.push(Entry::Fuel);
