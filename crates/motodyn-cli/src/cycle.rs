@@ -82,6 +82,22 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         )));
     }
     let mut setup = sc.setup();
+    if trace.has_grade() {
+        // the trace's grade column is the road: it cannot also have its own
+        if setup.route.is_some() {
+            return Err(CliError::Input(format!(
+                "cycle `{}` has a grade_percent column and the scenario a [[route.segment]] list: give the grades in one of them",
+                trace.name
+            )));
+        }
+        if sc.params.body.grade_deg != 0.0 {
+            return Err(CliError::Input(format!(
+                "body.grade_deg = {}: expected 0 with a cycle that has a grade_percent column (the column sets the grade)",
+                motodyn::error::num(sc.params.body.grade_deg)
+            )));
+        }
+        setup.route = trace.route(motodyn::road::RoadCondition::of(&sc.params.surface));
+    }
     setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());
     let vehicle = motodyn::vehicle::Vehicle::build(&sc.params, setup)
         .map_err(|e| CliError::Input(describe(&e, &flags, &source)))?;

@@ -1764,5 +1764,53 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("electric_drive"), "{}", text(&o));
+    // a grade column sets the road's grade: not together with the scenario's own grade
+    std::fs::write(
+        dir.path().join("hill.csv"),
+        "time_s,speed_km_per_h,grade_percent\n0,0,0\n10,20,3\n20,20,3\n",
+    )
+    .unwrap();
+    let electric = scenarios_dir().join("electric-35kw.toml");
+    let electric = electric.to_str().unwrap();
+    let o = motodyn(
+        &[
+            "cycle",
+            "hill.csv",
+            electric,
+            "--set",
+            "body.grade_deg=2",
+            "--out",
+            "x",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("body.grade_deg = 2: expected 0"),
+        "{}",
+        text(&o)
+    );
+    std::fs::write(
+        dir.path().join("steep.csv"),
+        "time_s,speed_km_per_h,grade_percent\n0,0,0\n10,20,130\n",
+    )
+    .unwrap();
+    let o = motodyn(&["cycle", "steep.csv", electric, "--out", "x"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("steep line 3: grade_percent = 130: expected a grade in [-100, 100]"),
+        "{}",
+        text(&o)
+    );
     assert!(!dir.path().join("x").exists());
+    // and with the grade alone it rides the hill: the work against the grade in the summary
+    let o = motodyn(
+        &["cycle", "hill.csv", electric, "--out", "x", "--no-plots"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("x/summary.json")).unwrap())
+            .unwrap();
+    assert!(summary["run"]["energy"]["grade_j"].as_f64().unwrap() > 1000.0);
 }

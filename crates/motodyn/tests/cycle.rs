@@ -312,3 +312,63 @@ fn the_hub_energy_is_the_tractive_energy_plus_slip_rolling_brakes_and_the_wheels
         );
     }
 }
+
+#[test]
+fn a_trace_with_a_grade_column_rides_its_hills_where_the_road_has_them() {
+    // 0 → 36 km/h in 10 s, then 36 km/h to 120 s; 4 % up from t = 20 s (150 m), 2 % down from
+    // t = 60 s (550 m), level from t = 80 s (750 m). The work against the grade over the whole
+    // run is m·g·Σ sin β·L over the two hills, whatever the rider's small lags: the ledger's
+    // grade entry against that closed form
+    let mut csv = String::from("time_s,speed_km_per_h,grade_percent\n");
+    for t in 0..=120 {
+        let v = if t < 10 { 3.6 * t as f64 } else { 36.0 };
+        let g = match t {
+            20..=59 => 4.0,
+            60..=79 => -2.0,
+            _ => 0.0,
+        };
+        csv.push_str(&format!("{t},{v},{g}\n"));
+    }
+    let trace = SpeedTrace::from_csv("hills", &csv).unwrap();
+    let p = crate::common::scenario_params("electric-35kw");
+    let route = trace
+        .route(motodyn::road::RoadCondition::of(&p.surface))
+        .unwrap();
+    let starts: Vec<f64> = route.segments().iter().map(|s| s.start_m).collect();
+    assert_eq!(starts.len(), 4);
+    for (got, want) in starts[1..].iter().zip([150.0, 550.0, 750.0]) {
+        assert!((got - want).abs() < 1e-9, "{starts:?}");
+    }
+    let v = Vehicle::build(
+        &p,
+        Setup {
+            rider: Rider::follow(trace.clone(), FollowerParams::default()),
+            route: Some(route),
+            abs: false,
+            tire_law: TireLaw::Surface,
+        },
+    )
+    .unwrap();
+    let r = simulate(
+        &v,
+        &RunOptions {
+            rtol: 1e-9,
+            duration_s: trace.duration_s(),
+            output_interval_s: 0.1,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let m = p.body.mass_kg;
+    let g = p.body.gravity_m_s2;
+    let sin = |pct: f64| (pct / 100.0f64).atan().sin();
+    let exact = m * g * (sin(4.0) * 400.0 + sin(-2.0) * 200.0);
+    let got = r.summary.energy.grade_j;
+    let end = r.samples.last().unwrap().obs.x_m;
+    eprintln!("grade work {got:.3} J against {exact:.3} J, at {end:.1} m");
+    assert!(end > 800.0, "the bike must pass the last hill ({end} m)");
+    assert!((got - exact).abs() <= 1e-6 * exact, "{got} vs {exact}");
+    // and it follows the trace up and down the hills
+    let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
+    assert_eq!(rep.rows_outside, 0, "{:?}", rep.excursions);
+}

@@ -16,6 +16,7 @@
 //! drive (the rear brake's request goes to the machine first), the rest split front/rear.
 
 use crate::real::Real;
+use crate::road::{RoadCondition, Route};
 use serde::{Deserialize, Serialize};
 
 /// The built-in drive cycles: name, description, CSV text (`data/cycles/`, attribution in its
@@ -55,6 +56,8 @@ pub struct SpeedTrace {
     pub name: String,
     times_s: Vec<f64>,
     speeds_m_s: Vec<f64>,
+    /// Road grade from each point on, % (uphill positive), if the trace has a grade column.
+    grades_percent: Option<Vec<f64>>,
 }
 
 /// Most points in a trace (a day at 1 Hz).
@@ -69,8 +72,9 @@ impl SpeedTrace {
             .map(|c| Self::from_csv(c.0, c.2).expect("the built-in cycles are valid"))
     }
 
-    /// Read a trace from CSV text with the columns `time_s` and `speed_km_per_h` (others are
-    /// refused by name); times rise strictly from 0, speeds are finite and ≥ 0.
+    /// Read a trace from CSV text with the columns `time_s`, `speed_km_per_h` and, optionally,
+    /// `grade_percent` (others are refused by name); times rise strictly from 0, speeds are
+    /// finite and ≥ 0, grades within ±100 % (45°).
     pub fn from_csv(name: &str, text: &str) -> Result<Self, TraceError> {
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
@@ -88,13 +92,15 @@ impl SpeedTrace {
         };
         if let Some(other) = headers
             .iter()
-            .find(|h| *h != "time_s" && *h != "speed_km_per_h")
+            .find(|h| !["time_s", "speed_km_per_h", "grade_percent"].contains(h))
         {
             return Err(TraceError(format!(
-                "{name}: unknown column `{other}`: expected time_s and speed_km_per_h (a grade column is not supported yet; use a [[route.segment]] list for grades)"
+                "{name}: unknown column `{}`: expected time_s, speed_km_per_h and optionally grade_percent",
+                crate::error::printable(other)
             )));
         }
-        let (mut t, mut v) = (Vec::new(), Vec::new());
+        let ig = col("grade_percent");
+        let (mut t, mut v, mut g) = (Vec::new(), Vec::new(), Vec::new());
         for (k, rec) in rdr.records().enumerate() {
             let line = k + 2;
             let rec = rec.map_err(|e| TraceError(format!("{name} line {line}: {e}")))?;
@@ -134,6 +140,15 @@ impl SpeedTrace {
                     "{name}: more than {MAX_TRACE_POINTS} rows"
                 )));
             }
+            if let Some(ig) = ig {
+                let gi = num(ig, "grade_percent")?;
+                if !(gi.is_finite() && gi.abs() <= 100.0) {
+                    return Err(TraceError(format!(
+                        "{name} line {line}: grade_percent = {gi}: expected a grade in [-100, 100] % (45°)"
+                    )));
+                }
+                g.push(gi);
+            }
             t.push(ti);
             v.push(vi / 3.6);
         }
@@ -147,7 +162,41 @@ impl SpeedTrace {
             name: name.to_string(),
             times_s: t,
             speeds_m_s: v,
+            grades_percent: ig.map(|_| g),
         })
+    }
+
+    /// Whether the trace sets the road's grade (a `grade_percent` column).
+    pub fn has_grade(&self) -> bool {
+        self.grades_percent.is_some()
+    }
+
+    /// The road the trace's grade column describes, on `road` (`docs/model.md` §10.1): each
+    /// row's grade holds from the distance the trace has covered at that row to where the
+    /// grade next changes (the hill is where the road is, wherever the rider is on it). Rows
+    /// at standstill (no distance) and repeated grades add no segment. `None` without a grade
+    /// column.
+    pub fn route(&self, road: RoadCondition) -> Option<Route> {
+        let g = self.grades_percent.as_ref()?;
+        let rad = |pct: f64| (pct / 100.0).atan();
+        let mut segments = vec![(f64::NEG_INFINITY, rad(g[0]), road)];
+        let (mut d, mut last) = (0.0, g[0]);
+        for k in 1..self.times_s.len() {
+            d += 0.5
+                * (self.speeds_m_s[k - 1] + self.speeds_m_s[k])
+                * (self.times_s[k] - self.times_s[k - 1]);
+            if g[k] == last {
+                continue;
+            }
+            match segments.last_mut() {
+                // no distance since the previous change (standing still): the later grade
+                // replaces it
+                Some(prev) if prev.0 >= d => prev.1 = rad(g[k]),
+                _ => segments.push((d, rad(g[k]), road)),
+            }
+            last = g[k];
+        }
+        Some(Route::new(segments).expect("starts rise and grades are within ±45°"))
     }
 
     /// The trace's end time, s.
