@@ -1814,3 +1814,107 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
             .unwrap();
     assert!(summary["run"]["energy"]["grade_j"].as_f64().unwrap() > 1000.0);
 }
+
+#[test]
+fn the_written_files_give_the_tractive_energy_by_an_independent_integration() {
+    // Done-when of the drive-cycle issue: plain numerical integration, from the files the
+    // command writes (parameters.toml, timeseries.csv) and the trace's own grade column, of
+    // (m·a + ½·ρ·Cd·A·v² + m·g·sin θ)·v over the realised speed, against the contact-patch
+    // tractive energy of summary.json. m is the body's mass alone: in motodyn the wheels'
+    // spin inertia, the rolling resistance and the water film's displacement act on the wheels
+    // (hub side of the contact patch), so they are not part of the tractive force.
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv_text = String::from("time_s,speed_km_per_h,grade_percent\n");
+    let mut trace = Vec::new();
+    for t in 0..=300 {
+        let v = match t {
+            0..=19 => 3.0 * t as f64,
+            20..=199 => 60.0,
+            200..=239 => 60.0 - 1.5 * (t - 200) as f64,
+            _ => 0.0,
+        };
+        let g = match t {
+            40..=99 => 3.0,
+            100..=149 => -4.0,
+            _ => 0.0,
+        };
+        csv_text.push_str(&format!("{t},{v},{g}\n"));
+        trace.push((t as f64, v / 3.6, g));
+    }
+    std::fs::write(dir.path().join("hilly.csv"), csv_text).unwrap();
+    let scenario = scenarios_dir().join("electric-35kw.toml");
+    let o = motodyn(
+        &[
+            "cycle",
+            "hilly.csv",
+            scenario.to_str().unwrap(),
+            "--set",
+            "surface=wet",
+            "--out",
+            "c",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("c");
+    // the parameters as written
+    let p: toml::Table = std::fs::read_to_string(out.join("parameters.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let body = p["body"].as_table().unwrap();
+    let num = |k: &str| body[k].as_float().unwrap();
+    let (m, g) = (num("mass_kg"), num("gravity_m_s2"));
+    let k = 0.5 * num("air_density_kg_m3") * num("drag_coefficient") * num("frontal_area_m2");
+    assert_eq!(num("headwind_km_per_h"), 0.0);
+    // the road's grade by distance from the trace: row k's grade from the distance covered there
+    let mut by_distance = vec![(f64::NEG_INFINITY, 0.0)];
+    let mut d = 0.0;
+    for w in trace.windows(2) {
+        d += 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0);
+        by_distance.push((d, w[1].2));
+    }
+    let sin_at = |x: f64| {
+        let pct = by_distance.iter().rev().find(|s| s.0 <= x).unwrap().1;
+        (pct / 100.0f64).atan().sin()
+    };
+    // the realised speed and position, as written
+    let mut rdr = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let (it, ix, iv) = (col("time_s"), col("position_m"), col("speed_km_per_h"));
+    let rows: Vec<(f64, f64, f64)> = rdr
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let f = |i: usize| r[i].parse::<f64>().unwrap();
+            (f(it), f(ix), f(iv) / 3.6)
+        })
+        .collect();
+    let mut load = 0.0;
+    for w in rows.windows(2) {
+        let ((t0, x0, v0), (t1, x1, v1)) = (w[0], w[1]);
+        let (dt, vm) = (t1 - t0, 0.5 * (v0 + v1));
+        let drag = 0.5 * k * (v0 * v0 + v1 * v1);
+        let grade = m * g * sin_at(0.5 * (x0 + x1));
+        load += (m * (v1 - v0) / dt + drag + grade) * vm * dt;
+    }
+    let s = summary(&out);
+    let f = &s["following"]["energy"];
+    let per_km = f["ledger_wh_per_km"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e[0] == "traction")
+        .unwrap()[1]
+        .as_f64()
+        .unwrap();
+    let tractive = per_km * f["distance_km"].as_f64().unwrap() * 3600.0;
+    eprintln!("tractive {tractive:.0} J, independent road load {load:.0} J");
+    assert!(s["run"]["energy"]["grade_j"].as_f64().unwrap().abs() > 1000.0);
+    assert!(
+        (tractive - load).abs() <= 5e-3 * tractive.abs(),
+        "{tractive} vs {load}"
+    );
+}
