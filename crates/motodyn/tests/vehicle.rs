@@ -689,8 +689,22 @@ fn a_clutch_launch_from_idle_and_six_speed_shifts() {
         assert_eq!(s.3, k + 1);
         assert!((s.2 - motodyn::units::rpm_to_rad_s(9500.0)).abs() < 1e-6 * s.2);
     }
-    // not yet the issue's ≤ 40 (46–47 measured); a bound that catches chatter
-    assert!(steps.iter().all(|&n| n <= 200), "{steps:?}");
+    // the steps per shift (shift start to 0.2 s after the engagement) are the error control
+    // resolving the rear tire's slip transients (τ ≈ Jw·v/(r²·BCD·Fz) ≈ 4 ms as the drive
+    // drops out and again as the gear takes the engine's surplus speed), not chatter: they
+    // scale with the tolerance as a 4th-order method's do, rtol^(-1/4) (×1.78 per decade),
+    // where a chattering switch would not shrink with a looser tolerance at all. Measured:
+    // 46, 46 at rtol 1e-6 (the default), 28, 28 at 1e-5 (the issue's ≤ 40 holds there),
+    // 17–19 at 1e-4
+    assert!(steps.iter().all(|&n| n <= 60), "{steps:?}");
+    let (_, loose) = steps_per_shift(&v, 20.0, 1e-5);
+    eprintln!("steps per shift at rtol 1e-5 {loose:?}");
+    assert_eq!(loose.len(), steps.len());
+    assert!(loose.iter().all(|&n| n <= 40), "{loose:?}");
+    for (a, b) in steps.iter().zip(&loose) {
+        let ratio = *a as f64 / *b as f64;
+        assert!((1.2..=2.4).contains(&ratio), "{steps:?} vs {loose:?}");
+    }
     let r = simulate(&v, &RunOptions::default()).unwrap();
     let e = &r.summary.energy;
     eprintln!(
