@@ -804,3 +804,75 @@ fn a_lossy_chain_does_not_stick_a_wheel_at_standstill() {
     assert!(st.steps < 3000, "{} steps in 2 s", st.steps);
     assert!(r.summary.energy.relative_residual <= 1e-6);
 }
+
+#[test]
+fn the_rider_selects_the_gears_and_the_schedule_keeps_out() {
+    // clutch pulled for 1 s, then full throttle in first to 7 s (past the schedule's 9500 rpm:
+    // no automatic upshift, the engine runs into its speed window's end), second at 7 s, third
+    // at 9 s, back to second at 11 s at part throttle; every shift interrupts the drive for
+    // the shift time, and the gear column shows each gear between them
+    let text = six_speed_launch().replace(
+        "[[rider.phase]]\nstart_s = 1.0\nthrottle = 1.0\n",
+        "[[rider.phase]]\nstart_s = 1.0\nthrottle = 1.0\ngear = 1\n\n\
+         [[rider.phase]]\nstart_s = 7.0\nthrottle = 1.0\ngear = 2\n\n\
+         [[rider.phase]]\nstart_s = 9.0\nthrottle = 1.0\ngear = 3\n\n\
+         [[rider.phase]]\nstart_s = 11.0\nthrottle = 0.3\ngear = 2\n",
+    );
+    let sc = motodyn::scenario::parse(&text, &["run.duration_s=13".into()]).unwrap();
+    let v = sc.vehicle().unwrap();
+    assert!(v.rider.selects_gears());
+    let r = simulate(
+        &v,
+        &RunOptions {
+            duration_s: 13.0,
+            output_interval_s: 0.01,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let shift = sc.params.transmission.shift_time_s;
+    let mut top_rpm_in_first: f64 = 0.0;
+    for s in &r.samples {
+        let t = s.t;
+        // (a row at a boundary is the state as the previous stretch ends)
+        let within = |a: f64, b: f64| t > a + 1e-9 && t < b - 1e-9;
+        let expect = if within(1.0, 7.0) {
+            Some(1.0)
+        } else if within(7.0, 7.0 + shift) || within(9.0, 9.0 + shift) || within(11.0, 11.0 + shift)
+        {
+            Some(0.0)
+        } else if within(7.0 + shift, 9.0) || within(11.0 + shift, 13.0) {
+            Some(2.0)
+        } else if within(9.0 + shift, 11.0) {
+            Some(3.0)
+        } else {
+            None
+        };
+        if let Some(g) = expect {
+            assert_eq!(s.obs.gear, g, "t {t}: gear {}", s.obs.gear);
+        }
+        if (1.0..7.0).contains(&t) {
+            top_rpm_in_first =
+                top_rpm_in_first.max(s.obs.prime_speed * 60.0 / std::f64::consts::TAU);
+        }
+    }
+    eprintln!(
+        "rider's gears: top engine speed in first {top_rpm_in_first:.0} rpm, residual {:.1e}",
+        r.summary.energy.relative_residual
+    );
+    assert!(top_rpm_in_first > 9500.0, "{top_rpm_in_first}");
+    assert!(r.summary.energy.relative_residual <= 1e-6);
+    // a gear the gearbox does not have, or a gear without a gearbox, is refused by key
+    let bad = text.replace("gear = 3", "gear = 7");
+    let e = motodyn::scenario::parse(&bad, &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("rider.phase[3].gear") && e.contains("1 to 6"),
+        "{e}"
+    );
+    let none = "format = 2\npreset = \"paper-icem\"\n[[rider.phase]]\nthrottle = 1.0\ngear = 2\n";
+    let e = motodyn::scenario::parse(none, &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("rider.phase[0].gear") && e.contains("gearbox"),
+        "{e}"
+    );
+}

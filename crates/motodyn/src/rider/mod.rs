@@ -36,6 +36,10 @@ pub struct Phase {
     pub brake_ramp_s: f64,
     /// Whether the drive is connected to the wheels.
     pub drive_connected: bool,
+    /// The gear the rider selects as the phase begins (1 = first; `None`: keeps the gear).
+    /// A schedule that selects gears shifts only by them (the gearbox's own up/down
+    /// schedule is off).
+    pub gear: Option<u32>,
 }
 
 impl Phase {
@@ -48,6 +52,7 @@ impl Phase {
             brake_rear: 0.0,
             brake_ramp_s: 0.0,
             drive_connected: true,
+            gear: None,
         }
     }
 
@@ -60,6 +65,7 @@ impl Phase {
             brake_rear: level,
             brake_ramp_s: ramp_s,
             drive_connected: false,
+            gear: None,
         }
     }
 }
@@ -193,6 +199,12 @@ impl Rider {
                 .phases
                 .iter()
                 .any(|p| p.brake_front > 0.0 || p.brake_rear > 0.0)
+    }
+
+    /// Whether the rider selects the gears (some phase names one): then the gearbox's own
+    /// schedule is off.
+    pub fn selects_gears(&self) -> bool {
+        self.phases.iter().any(|p| p.gear.is_some())
     }
 
     /// Whether any phase disconnects the drive.

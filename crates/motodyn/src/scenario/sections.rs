@@ -52,6 +52,9 @@ pub struct PhaseSpec {
     /// `connected` or `disconnected`.
     #[serde(default)]
     pub drive: Drive,
+    /// The gear selected as the phase begins (1 = first), with a `[transmission]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gear: Option<u32>,
 }
 
 /// `[rider]`: a schedule of phases.
@@ -149,7 +152,7 @@ impl TireLawSpec {
 pub fn reference_entries(t: &mut Table) {
     let phase: Table = toml::from_str(
         "start_s = 0.0\nstart_m = 0.0\nthrottle = 1.0\nbrake_front = 0.0\nbrake_rear = 0.0\n\
-         brake_ramp_s = 0.0\ndrive = \"connected\"\n",
+         brake_ramp_s = 0.0\ndrive = \"connected\"\ngear = 1\n",
     )
     .expect("reference phase");
     let mut rider = Table::new();
@@ -221,6 +224,7 @@ impl Sections {
                         brake_rear: p.brake_rear,
                         brake_ramp_s: p.brake_ramp_s,
                         drive_connected: p.drive == Drive::Connected,
+                        gear: p.gear,
                     })
                     .collect();
                 let mut r = Rider::schedule(phases).expect("the schedule was checked");

@@ -210,6 +210,25 @@ impl Setup {
             );
         }
         c.absorb(self.tire_law.check("tire_law"));
+        // a gear the rider selects must be one the gearbox has
+        let gears = p.transmission.ratios.len();
+        for (i, phase) in self.rider.phases().iter().enumerate() {
+            if let Some(g) = phase.gear {
+                if gears == 0 {
+                    c.fail(
+                        &format!("rider.phase[{i}].gear"),
+                        g.to_string(),
+                        "no gear without a gearbox ([transmission] ratios)",
+                    );
+                } else if !(1..=gears as u32).contains(&g) {
+                    c.fail(
+                        &format!("rider.phase[{i}].gear"),
+                        g.to_string(),
+                        &format!("a gear of the gearbox, 1 to {gears}"),
+                    );
+                }
+            }
+        }
         if self.rider.follower.is_some() {
             // (its tuning is `p.follower`, checked with the parameters)
             if p.powertrain == PowertrainKind::Em && p.electric_drive == ElectricDrive::DcMotor {
@@ -608,7 +627,11 @@ impl Vehicle {
             seg: [0; 3],
             phase: 0,
             phase_start_s: t,
-            gear: self.gearbox.map_or(0, |g| g.initial),
+            gear: match (self.gearbox, self.rider.phases()[0].gear) {
+                (Some(_), Some(g)) => g as usize - 1,
+                (Some(gb), None) => gb.initial,
+                (None, _) => 0,
+            },
             shift_end_s: None,
         };
         self.settle(mode, t, y)
@@ -1296,10 +1319,11 @@ impl Vehicle {
             Some(v) => v - vx,
             None => -1.0,
         };
-        // the schedule shifts only with the drive connected (not with the clutch pulled)
+        // the schedule shifts only with the drive connected (not with the clutch pulled), and
+        // not at all when the rider selects the gears
         let engaged = self.rider.phases()[mode.phase].drive_connected;
         let (up, down) = match (self.gearbox, mode.shift_end_s) {
-            (Some(gb), None) if engaged => (
+            (Some(gb), None) if engaged && !self.rider.selects_gears() => (
                 gb.upshift_event(omega_e, mode.gear),
                 gb.downshift_event(omega_e, mode.gear),
             ),
@@ -1379,6 +1403,16 @@ impl Vehicle {
             .drive_connected;
         mode.phase += 1;
         mode.phase_start_s = t;
+        // the rider's gear: a shift to it (interruption, then engagement) if it differs
+        if let (Some(gb), Some(g)) = (self.gearbox, self.rider.phases()[mode.phase].gear) {
+            let target = g as usize - 1;
+            if target != mode.gear {
+                mode.gear = target;
+                if gb.shift_time_s > 0.0 {
+                    mode.shift_end_s = Some(t + gb.shift_time_s);
+                }
+            }
+        }
         let now = self.rider.inputs(mode.phase, t, t).drive_connected;
         if was && !now && !self.series() {
             // the shaft leaves the wheels at the speed it had with them (removes drift)
