@@ -207,12 +207,20 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         );
         for x in report.excursions.iter().take(10) {
             println!(
-                "    {:.1}–{:.1} s: {} the band by up to {:.2} km/h ({:?})",
+                "    {:.1}–{:.1} s: {} the band by up to {:.2} km/h ({:?}{})",
                 x.start_s,
                 x.end_s,
                 if x.above { "above" } else { "below" },
                 x.worst_km_per_h,
-                x.cause
+                x.cause,
+                if x.tolerated { ", tolerated" } else { "" }
+            );
+        }
+        if !report.excursions.is_empty() {
+            println!(
+                "    {} of {} intervals not tolerated (tolerated: shorter than 2 s, or below the band at full power)",
+                report.excursions_not_tolerated,
+                report.excursions.len()
             );
         }
         if report.excursions.len() > 10 {

@@ -47,7 +47,14 @@ pub struct Excursion {
     pub above: bool,
     /// The cause at most rows of the interval.
     pub cause: Cause,
+    /// Whether the test procedure tolerates it: shorter than 2 s, or below the band with the
+    /// powertrain at its limit (cause `power`) — the rules of the motorcycle and car cycles'
+    /// tolerance texts (docs/model.md §10.1).
+    pub tolerated: bool,
 }
+
+/// Excursions shorter than this are tolerated by the cycles' tolerance rules, s.
+pub const TOLERATED_EXCURSION_S: f64 = 2.0;
 
 /// Energy per distance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -103,6 +110,8 @@ pub struct CycleReport {
     pub rms_speed_error_km_per_h: f64,
     /// Every interval outside the band, with its cause.
     pub excursions: Vec<Excursion>,
+    /// How many of them the tolerance rules do not tolerate.
+    pub excursions_not_tolerated: usize,
     /// Energy per distance.
     pub energy: EnergyPerDistance,
 }
@@ -133,12 +142,19 @@ impl CycleReport {
         let mut excursions: Vec<Excursion> = Vec::new();
         let mut causes = [0usize; 4];
         let mut open: Option<Excursion> = None;
+        let row_interval = match samples {
+            [a, b, ..] => b.t - a.t,
+            _ => 0.0,
+        };
         let close =
             |open: &mut Option<Excursion>, causes: &mut [usize; 4], out: &mut Vec<Excursion>| {
                 if let Some(mut e) = open.take() {
                     let all = [Cause::Power, Cause::Grip, Cause::Brakes, Cause::Rider];
                     let k = (0..4).max_by_key(|&k| (causes[k], 3 - k)).unwrap_or(3);
                     e.cause = all[k];
+                    // (its rows stand for one row interval each)
+                    e.tolerated = e.end_s - e.start_s + row_interval < TOLERATED_EXCURSION_S
+                        || (!e.above && e.cause == Cause::Power);
                     out.push(e);
                 }
                 *causes = [0; 4];
@@ -170,6 +186,7 @@ impl CycleReport {
                             worst_km_per_h: km,
                             above: v > hi,
                             cause,
+                            tolerated: false,
                         })
                     }
                 }
@@ -189,6 +206,7 @@ impl CycleReport {
             rows_outside: outside,
             worst_speed_error_km_per_h: m_s_to_km_h(worst),
             rms_speed_error_km_per_h: m_s_to_km_h((sq / rows.max(1) as f64).sqrt()),
+            excursions_not_tolerated: excursions.iter().filter(|e| !e.tolerated).count(),
             excursions,
             energy: energy_per_distance(vehicle, samples, summary),
         })

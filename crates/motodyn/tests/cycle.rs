@@ -221,6 +221,22 @@ fn dry_wet_and_snow_differ_by_what_the_ledger_explains_entry_by_entry() {
             .iter()
             .all(|e| e.cause == motodyn::cycle::Cause::Grip));
     }
+    // the snow run's grip-limited intervals: the tolerance rules forgive those shorter than
+    // 2 s (10 % of them at a 0.1 s row interval stand for their rows) and no other
+    let snow_report = &runs[2].2;
+    assert!(!snow_report.excursions.is_empty());
+    for e in &snow_report.excursions {
+        let long = e.end_s - e.start_s + 0.1 >= 2.0;
+        assert_eq!(e.tolerated, !long, "{e:?}");
+    }
+    assert_eq!(
+        snow_report.excursions_not_tolerated,
+        snow_report
+            .excursions
+            .iter()
+            .filter(|e| !e.tolerated)
+            .count()
+    );
     let (wet, snow) = (&runs[1].1, &runs[2].1);
     assert!(end(snow, Entry::Contaminant) > end(wet, Entry::Contaminant));
     assert!(end(snow, Entry::TireSlip) > end(base, Entry::TireSlip));

@@ -292,7 +292,7 @@ impl Default for FollowerParams {
             preview_s: 1.0,
             integral_gain_per_s2: 0.2,
             front_brake_share: 0.7,
-            band_speed_km_per_h: 2.0,
+            band_speed_km_per_h: 3.2,
             band_time_s: 1.0,
             grip_use: 0.8,
         }
