@@ -388,3 +388,57 @@ fn a_trace_with_a_grade_column_rides_its_hills_where_the_road_has_them() {
     let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
     assert_eq!(rep.rows_outside, 0, "{:?}", rep.excursions);
 }
+
+#[test]
+fn the_scooter_follows_the_three_wmtc_parts_except_where_its_power_ends() {
+    // the realistic scooter-125 (sources in its file) inside the default band on parts 1 and 2;
+    // on part 3 (to 111 km/h) it falls behind only where it is at full throttle: every interval
+    // listed is below the band, power-limited and tolerated, and consistent with the envelope —
+    // its speed there never exceeds the top speed of a full-throttle run and reaches it
+    use motodyn::cycle::Cause;
+    let p = preset("scooter-125", "dry").unwrap();
+    let top = {
+        let v = Vehicle::new(&p).unwrap();
+        let r = simulate(
+            &v,
+            &RunOptions {
+                duration_s: 120.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        r.summary.max_speed_km_per_h
+    };
+    for part in ["wmtc-part1", "wmtc-part2", "wmtc-part3"] {
+        let (v, r) = ride(&p, part, 1e-6);
+        let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
+        eprintln!(
+            "scooter {part}: {} rows outside, {} intervals, {:.1} Wh/km, top speed {top:.2} km/h",
+            rep.rows_outside,
+            rep.excursions.len(),
+            rep.energy.net_wh_per_km
+        );
+        if part != "wmtc-part3" {
+            assert_eq!(rep.rows_outside, 0, "{part}: {:?}", rep.excursions);
+            continue;
+        }
+        assert!(!rep.excursions.is_empty());
+        let mut fastest: f64 = 0.0;
+        for e in &rep.excursions {
+            assert!(
+                !e.above && e.cause == Cause::Power && e.tolerated,
+                "{part}: {e:?}"
+            );
+            for s in r
+                .samples
+                .iter()
+                .filter(|s| s.t >= e.start_s && s.t <= e.end_s)
+            {
+                let kmh = s.obs.vx_m_s * 3.6;
+                assert!(kmh <= top + 0.5, "{part} t {}: {kmh} km/h above {top}", s.t);
+                fastest = fastest.max(kmh);
+            }
+        }
+        assert!(fastest >= 0.98 * top, "{fastest} vs the top speed {top}");
+    }
+}
