@@ -794,6 +794,9 @@ impl Vehicle {
                     z: y[iz],
                     road_load_n: drag
                         + self.body.grade_force(self.grade(mode))
+                        // rolling resistance as Crr·m·g, not the contact's torques: their
+                        // sign regularisation (over 1 mm/s) would make the commands jump at
+                        // standstill
                         + tire.crr * self.body.mass_kg * self.env.gravity_m_s2
                         + c.contaminant_force(&self.body, tire),
                     drive_n: self.drive_range(y, dl, omega_p, connected),
