@@ -1,7 +1,9 @@
 //! `motodyn cycle`: a vehicle ridden over a drive cycle by the speed follower.
 
 use crate::files::Staging;
-use crate::run::{describe, finish_staged, load_scenario, parameters_toml, read_text, Shorthands};
+use crate::run::{
+    describe, finish_staged, load_scenario, parameters_toml, read_text, OutputArgs, VehicleArgs,
+};
 use crate::CliError;
 use clap::Args;
 use motodyn::cycle::CycleReport;
@@ -16,30 +18,15 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct CycleArgs {
     /// The cycle: a built-in name (wmtc-part1, wmtc-part2, wmtc-part3) or a CSV file with the
-    /// columns time_s and speed_km_per_h.
+    /// columns time_s and speed_km_per_h (and optionally grade_percent).
     cycle: String,
-    /// Scenario file (TOML) of the vehicle; without it, --preset is used.
-    scenario: Option<PathBuf>,
-    /// Built-in preset (see `motodyn presets`) when no scenario file is given.
-    #[arg(long, conflicts_with = "scenario")]
-    preset: Option<String>,
-    /// Override any parameter (repeatable), e.g. --set follower.preview_s=0.8.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Output directory (created; must be empty or absent unless --force).
-    #[arg(long)]
-    out: PathBuf,
     #[command(flatten)]
-    shorthands: Shorthands,
+    vehicle: VehicleArgs,
+    #[command(flatten)]
+    output: OutputArgs,
     /// Interval of the written rows, s (default 0.1).
     #[arg(long, default_value_t = 0.1)]
     interval: f64,
-    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
-    #[arg(long)]
-    force: bool,
-    /// Do not draw the figures.
-    #[arg(long)]
-    no_plots: bool,
 }
 
 fn trace(name: &str) -> Result<SpeedTrace, CliError> {
@@ -67,11 +54,11 @@ fn trace(name: &str) -> Result<SpeedTrace, CliError> {
 
 pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
     let trace = trace(&a.cycle)?;
-    let (mut overrides, flags) = a.shorthands.overrides();
-    overrides.extend(a.set.iter().cloned());
+    let (mut overrides, flags) = a.vehicle.shorthands.overrides();
+    overrides.extend(a.vehicle.set.iter().cloned());
     let (sc, source) = load_scenario(
-        a.scenario.as_deref(),
-        a.preset.as_deref(),
+        a.vehicle.scenario.as_deref(),
+        a.vehicle.preset.as_deref(),
         &overrides,
         &flags,
     )?;
@@ -106,9 +93,10 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         output_interval_s: a.interval,
         ..sc.run
     };
-    let staging = Staging::new(&a.out, a.force)?;
+    let staging = Staging::new(&a.output.out, a.output.force)?;
     let result = (|| -> Result<Option<String>, CliError> {
-        let io = |e: std::io::Error| CliError::Input(format!("--out {}: {e}", a.out.display()));
+        let io =
+            |e: std::io::Error| CliError::Input(format!("--out {}: {e}", a.output.out.display()));
         let file = fs::File::create(staging.path("timeseries.csv")).map_err(io)?;
         let mut writer = TimeSeriesWriter::new(sc.params.powertrain, BufWriter::new(file))
             .map_err(|e| CliError::Input(e.to_string()))?;
@@ -123,7 +111,10 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
             true
         });
         if let Some(e) = write_error {
-            return Err(CliError::Input(format!("--out {}: {e}", a.out.display())));
+            return Err(CliError::Input(format!(
+                "--out {}: {e}",
+                a.output.out.display()
+            )));
         }
         writer
             .finish()
@@ -184,7 +175,7 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
         staging.write("summary.json", json.as_bytes())?;
         staging.write("parameters.toml", parameters_toml(&sc)?.as_bytes())?;
-        if !a.no_plots && !rows.is_empty() {
+        if !a.output.no_plots && !rows.is_empty() {
             motodyn_studies::plot::cycle_figures(&staging.dir, &rows, &trace, dv, dt, &report)
                 .map_err(|e| CliError::Input(e.to_string()))?;
         }
@@ -250,5 +241,5 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         );
         Ok(failure.map(|e| format!("{e}; rows up to t = {} s kept", summary.simulated_s)))
     })();
-    finish_staged(staging, result, &a.out)
+    finish_staged(staging, result, &a.output.out)
 }

@@ -15,29 +15,44 @@ use std::time::{Duration, Instant};
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// Scenario file (TOML); without it, --preset is used.
-    scenario: Option<PathBuf>,
-    /// Built-in preset (see `motodyn presets`) when no scenario file is given.
-    #[arg(long, conflicts_with = "scenario")]
-    preset: Option<String>,
-    /// Override any parameter with the key names of the scenario files, e.g.
-    /// --set body.mass_kg=200 (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Output directory (created; must be empty or absent unless --force).
-    #[arg(long)]
-    out: PathBuf,
     #[command(flatten)]
-    shorthands: Shorthands,
-    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
-    #[arg(long)]
-    force: bool,
-    /// Do not draw the figures.
-    #[arg(long)]
-    no_plots: bool,
+    vehicle: VehicleArgs,
+    #[command(flatten)]
+    output: OutputArgs,
     /// Largest time series the run may write, MB (estimated before the run; default 1000).
     #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_MB)]
     max_output_mb: f64,
+}
+
+/// The vehicle of a run: a scenario file or a preset, overrides and shorthands (shared by
+/// `run` and `cycle`).
+#[derive(Args)]
+pub struct VehicleArgs {
+    /// Scenario file (TOML); without it, --preset is used.
+    pub scenario: Option<PathBuf>,
+    /// Built-in preset (see `motodyn presets`) when no scenario file is given.
+    #[arg(long, conflicts_with = "scenario")]
+    pub preset: Option<String>,
+    /// Override any parameter with the key names of the scenario files, e.g.
+    /// --set body.mass_kg=200 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    #[command(flatten)]
+    pub shorthands: Shorthands,
+}
+
+/// Where a run writes (shared by `run` and `cycle`).
+#[derive(Args)]
+pub struct OutputArgs {
+    /// Output directory (created; must be empty or absent unless --force).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overwrite the files motodyn writes in an existing, non-empty output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Do not draw the figures.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Flags that are shorthands for scenario keys, shared by `run`, `advise` and `fit`.
@@ -187,15 +202,15 @@ pub fn read_text(path: &Path, kind: &str) -> Result<String, CliError> {
 }
 
 fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
-    let (mut overrides, flags) = a.shorthands.overrides();
-    overrides.extend(a.set.iter().cloned());
+    let (mut overrides, flags) = a.vehicle.shorthands.overrides();
+    overrides.extend(a.vehicle.set.iter().cloned());
     let (sc, _) = load_scenario(
-        a.scenario.as_deref(),
-        a.preset.as_deref(),
+        a.vehicle.scenario.as_deref(),
+        a.vehicle.preset.as_deref(),
         &overrides,
         &flags,
     )?;
-    let label = match (&a.scenario, &a.preset) {
+    let label = match (&a.vehicle.scenario, &a.vehicle.preset) {
         (Some(path), _) => path.file_stem().map_or("scenario".into(), |s| {
             motodyn::error::printable(&s.to_string_lossy())
         }),
@@ -277,10 +292,10 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             estimate.ceil() + 1.0
         )));
     }
-    let staging = Staging::new(&a.out, a.force)?;
+    let staging = Staging::new(&a.output.out, a.output.force)?;
     let result = (|| -> Result<Option<String>, CliError> {
         let file = fs::File::create(staging.path("timeseries.csv"))
-            .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+            .map_err(|e| CliError::Input(format!("--out {}: {e}", a.output.out.display())))?;
         let mut writer = TimeSeriesWriter::new(sc.params.powertrain, BufWriter::new(file))
             .map_err(|e| CliError::Input(e.to_string()))?;
         let mut rows = Vec::new();
@@ -301,7 +316,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             // figures need at most ~20 000 points: keep every `stride`-th row so that a long
             // run streams to disk without holding its rows in memory
             last_row = Some(*s);
-            if !a.no_plots && (n_rows % stride == 0 || s.t >= sc.run.duration_s) {
+            if !a.output.no_plots && (n_rows % stride == 0 || s.t >= sc.run.duration_s) {
                 rows.push(*s);
             }
             n_rows += 1;
@@ -315,7 +330,10 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         });
         bar.finish_and_clear();
         if let Some(e) = write_error {
-            return Err(CliError::Input(format!("--out {}: {e}", a.out.display())));
+            return Err(CliError::Input(format!(
+                "--out {}: {e}",
+                a.output.out.display()
+            )));
         }
         writer
             .finish()
@@ -363,7 +381,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
         staging.write("summary.json", json.as_bytes())?;
         staging.write("parameters.toml", parameters_toml(&sc)?.as_bytes())?;
-        if !a.no_plots && !rows.is_empty() {
+        if !a.output.no_plots && !rows.is_empty() {
             motodyn_studies::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
                 .map_err(|e| CliError::Input(e.to_string()))?;
         }
@@ -382,7 +400,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             )
         }))
     })();
-    finish_staged(staging, result, &a.out)
+    finish_staged(staging, result, &a.output.out)
 }
 /// Commit the staged files of a run that went through (printing what was written; a
 /// simulation failure after the rows were written is exit 1 with its message), or remove
