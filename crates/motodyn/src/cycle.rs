@@ -259,7 +259,7 @@ fn energy_per_distance(
         Powertrain::Icem { fuel: Some(f), .. } => Some(f),
         _ => None,
     };
-    let fuel_kg = fuel.map(|f| e.fuel_j / f.lhv_j_per_kg);
+    let fuel_kg = fuel.map(|f| e.j(crate::vehicle::Entry::Fuel) / f.lhv_j_per_kg);
     let net = wh(e.source_j);
     let battery_wh = battery.map(|b| battery_energy_j(&b) / 3600.0);
     let mut ledger = Vec::new();
@@ -273,8 +273,8 @@ fn energy_per_distance(
     }
     EnergyPerDistance {
         distance_km: summary.distance_m / 1000.0,
-        drawn_wh_per_km: net + wh(e.regenerated_j),
-        regenerated_wh_per_km: wh(e.regenerated_j),
+        drawn_wh_per_km: net + wh(e.j(crate::vehicle::Entry::Regenerated)),
+        regenerated_wh_per_km: wh(e.j(crate::vehicle::Entry::Regenerated)),
         net_wh_per_km: net,
         soc_start: battery.and(first.map(|s| s.obs.soc)),
         soc_end: battery.and(last.map(|s| s.obs.soc)),
@@ -284,9 +284,13 @@ fn energy_per_distance(
         fuel_l_per_100km: fuel
             .zip(fuel_kg)
             .map(|(f, m)| m / f.density_kg_m3 * 1e3 / km * 100.0),
-        co2_g_per_km: fuel.map(|f| e.fuel_j * f.co2_kg_per_j * 1e3 / km),
-        engine_efficiency: fuel
-            .and_then(|_| (e.fuel_j > 0.0).then(|| (e.source_j - e.engine_friction_j) / e.fuel_j)),
+        co2_g_per_km: fuel.map(|f| e.j(crate::vehicle::Entry::Fuel) * f.co2_kg_per_j * 1e3 / km),
+        engine_efficiency: fuel.and_then(|_| {
+            (e.j(crate::vehicle::Entry::Fuel) > 0.0).then(|| {
+                (e.source_j - e.j(crate::vehicle::Entry::EngineFriction))
+                    / e.j(crate::vehicle::Entry::Fuel)
+            })
+        }),
         ledger_wh_per_km: ledger,
     }
 }

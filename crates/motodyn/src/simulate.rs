@@ -97,51 +97,19 @@ pub struct LiftOffEvent {
     pub end_s: Option<f64>,
 }
 
-/// Energy accounting over the run (docs/model.md §16; the balance the tests check).
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+/// Energy accounting over the run (docs/model.md §16; the balance the tests check): the
+/// source, the change of stored energy, every ledger entry by name (generated from
+/// [`Entry::ALL`], so a new entry needs nothing here), and the residual. In JSON each entry is
+/// `<name>_j` (0 for an entry the vehicle does not have; the flows `wheel_hub` and `traction`
+/// are left out: they are not terms of the balance).
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct EnergyBalance {
-    /// Energy delivered by the source (engine work or battery chemical energy), J.
+    /// Energy delivered by the source (engine shaft work or battery chemical energy), J.
     pub source_j: f64,
     /// Change of kinetic (and magnetic) energy of the body and every inertia, J.
     pub stored_change_j: f64,
-    /// Aerodynamic drag work, J.
-    pub drag_j: f64,
-    /// Work against the grade (potential energy), J.
-    pub grade_j: f64,
-    /// Tire slip losses `∫Fx·(r·ω − vx)`, J.
-    pub tire_slip_j: f64,
-    /// Torque-converter losses, J.
-    pub converter_j: f64,
-    /// Damper losses, J.
-    pub damper_j: f64,
-    /// Gear-efficiency losses, J.
-    pub gear_j: f64,
-    /// Rolling-resistance losses, J.
-    pub rolling_resistance_j: f64,
-    /// Work displacing the loose layer on the road (water film, snow), J (0 without
-    /// `tire.contaminant_width_m`).
-    pub contaminant_j: f64,
-    /// Resistive (battery, bridge, armature) and motor friction losses, J.
-    pub electrical_and_friction_j: f64,
-    /// Friction-brake losses, J.
-    pub brakes_j: f64,
-    /// Engine friction and pumping losses, J (0 for an engine without friction).
-    pub engine_friction_j: f64,
-    /// Chain losses, J (0 for an ideal final drive).
-    pub chain_j: f64,
-    /// Clutch slip losses, J (0 without a clutch).
-    pub clutch_j: f64,
-    /// Battery internal-resistance losses, J (PMSM drive; 0 otherwise).
-    pub battery_j: f64,
-    /// Inverter conduction losses, J (PMSM drive).
-    pub inverter_j: f64,
-    /// Machine copper and iron losses, J (PMSM drive).
-    pub motor_j: f64,
-    /// Energy returned to the battery by regeneration, J: a part of `source_j` (net), not a
-    /// loss.
-    pub regenerated_j: f64,
-    /// Chemical energy of the fuel burnt, J (ICEM with a fuel model): upstream of the source.
-    pub fuel_j: f64,
+    /// Each entry's energy over the interval, J, by [`Entry::slot`].
+    entries: [f64; Entry::ALL.len()],
     /// source − (stored change + all losses), J.
     pub residual_j: f64,
     /// |residual| / source.
@@ -149,6 +117,20 @@ pub struct EnergyBalance {
 }
 
 impl EnergyBalance {
+    /// The energy of entry `e` over the interval, J (0 if the vehicle does not have it).
+    #[inline]
+    pub fn j(&self, e: Entry) -> f64 {
+        self.entries[e.slot()]
+    }
+
+    /// The entries written in JSON and tables: every entry but the source (its own field) and
+    /// the two flows that are not terms of the balance.
+    pub fn reported() -> impl Iterator<Item = Entry> {
+        Entry::ALL
+            .into_iter()
+            .filter(|e| !matches!(e, Entry::Source | Entry::WheelHub | Entry::Traction))
+    }
+
     /// The balance from sample `first` to sample `last`: every ledger entry by name, the
     /// change of stored energy, and the residual `source − Δstored − Σ losses`.
     pub fn between(first: &Sample, last: &Sample) -> Self {
@@ -161,27 +143,14 @@ impl EnergyBalance {
             .sum();
         let source = e(Entry::Source);
         let residual = source - stored - losses;
+        let mut entries = [0.0; Entry::ALL.len()];
+        for x in Entry::ALL {
+            entries[x.slot()] = e(x);
+        }
         Self {
             source_j: source,
             stored_change_j: stored,
-            drag_j: e(Entry::Drag),
-            grade_j: e(Entry::Grade),
-            tire_slip_j: e(Entry::TireSlip),
-            converter_j: e(Entry::Converter),
-            damper_j: e(Entry::Damper),
-            gear_j: e(Entry::Gear),
-            rolling_resistance_j: e(Entry::RollingResistance),
-            contaminant_j: e(Entry::Contaminant),
-            electrical_and_friction_j: e(Entry::ElectricalAndFriction),
-            brakes_j: e(Entry::Brakes),
-            engine_friction_j: e(Entry::EngineFriction),
-            chain_j: e(Entry::Chain),
-            clutch_j: e(Entry::Clutch),
-            battery_j: e(Entry::Battery),
-            inverter_j: e(Entry::Inverter),
-            motor_j: e(Entry::Motor),
-            regenerated_j: e(Entry::Regenerated),
-            fuel_j: e(Entry::Fuel),
+            entries,
             residual_j: residual,
             relative_residual: if source != 0.0 {
                 (residual / source).abs()
@@ -189,6 +158,21 @@ impl EnergyBalance {
                 residual.abs()
             },
         }
+    }
+}
+
+impl Serialize for EnergyBalance {
+    fn serialize<Ser: serde::Serializer>(&self, ser: Ser) -> Result<Ser::Ok, Ser::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = ser.serialize_map(None)?;
+        m.serialize_entry("source_j", &self.source_j)?;
+        m.serialize_entry("stored_change_j", &self.stored_change_j)?;
+        for e in Self::reported() {
+            m.serialize_entry(&format!("{}_j", e.name()), &self.j(e))?;
+        }
+        m.serialize_entry("residual_j", &self.residual_j)?;
+        m.serialize_entry("relative_residual", &self.relative_residual)?;
+        m.end()
     }
 }
 

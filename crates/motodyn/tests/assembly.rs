@@ -33,11 +33,14 @@ fn energy_balance_closes_over_full_paper_runs() {
             );
             // every loss is a dissipation
             for (what, v) in [
-                ("drag", e.drag_j),
-                ("tire", e.tire_slip_j),
-                ("converter", e.converter_j),
-                ("damper", e.damper_j),
-                ("electrical", e.electrical_and_friction_j),
+                ("drag", e.j(motodyn::vehicle::Entry::Drag)),
+                ("tire", e.j(motodyn::vehicle::Entry::TireSlip)),
+                ("converter", e.j(motodyn::vehicle::Entry::Converter)),
+                ("damper", e.j(motodyn::vehicle::Entry::Damper)),
+                (
+                    "electrical",
+                    e.j(motodyn::vehicle::Entry::ElectricalAndFriction),
+                ),
             ] {
                 assert!(v >= -1e-6 * e.source_j, "{name} {surface}: {what} loss {v}");
             }
@@ -66,7 +69,11 @@ fn energy_balance_closes_with_every_option_on() {
                 "{name} {placement}: residual {:e}",
                 e.relative_residual
             );
-            assert!(e.gear_j > 0.0 && e.rolling_resistance_j > 0.0 && e.grade_j > 0.0);
+            assert!(
+                e.j(motodyn::vehicle::Entry::Gear) > 0.0
+                    && e.j(motodyn::vehicle::Entry::RollingResistance) > 0.0
+                    && e.j(motodyn::vehicle::Entry::Grade) > 0.0
+            );
         }
     }
 }

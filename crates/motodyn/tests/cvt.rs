@@ -83,8 +83,13 @@ fn the_belt_loss_is_the_gear_entry_and_the_ledger_closes() {
     let e = &r.summary.energy;
     eprintln!(
         "CVT belt: gear {:.0} J of {:.0} J, residual {:.1e}",
-        e.gear_j, e.source_j, e.relative_residual
+        e.j(motodyn::vehicle::Entry::Gear),
+        e.source_j,
+        e.relative_residual
     );
-    assert!(e.gear_j > 0.02 * e.source_j, "{e:?}");
+    assert!(
+        e.j(motodyn::vehicle::Entry::Gear) > 0.02 * e.source_j,
+        "{e:?}"
+    );
     assert!(e.relative_residual <= 1e-6, "{e:?}");
 }

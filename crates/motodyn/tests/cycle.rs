@@ -87,9 +87,12 @@ fn an_electric_bike_follows_wmtc_part_1_inside_the_band_and_regenerates() {
         .sum();
     eprintln!(
         "regenerated {:.0} J of {removed:.0} J removed by the decelerations",
-        e.regenerated_j
+        e.j(motodyn::vehicle::Entry::Regenerated)
     );
-    assert!(e.regenerated_j > 0.0 && e.regenerated_j < removed);
+    assert!(
+        e.j(motodyn::vehicle::Entry::Regenerated) > 0.0
+            && e.j(motodyn::vehicle::Entry::Regenerated) < removed
+    );
     assert!(e.relative_residual <= 1e-6, "{e:?}");
     // the SOC falls, and the range follows from the battery's energy and the net figure
     let (s0, s1) = (rep.energy.soc_start.unwrap(), rep.energy.soc_end.unwrap());
@@ -254,7 +257,7 @@ fn a_flat_bsfc_map_gives_its_efficiency_and_per_revolution_fuel_its_integral() {
     p.fuel.bsfc_map_g_per_kwh = vec![250.0; 4];
     let r = simulate(&Vehicle::new(&p).unwrap(), &RunOptions::default()).unwrap();
     let e = &r.summary.energy;
-    let eff = e.source_j / e.fuel_j;
+    let eff = e.source_j / e.j(motodyn::vehicle::Entry::Fuel);
     eprintln!(
         "flat BSFC: efficiency {eff:.9}, residual {:.1e}",
         e.relative_residual
@@ -282,7 +285,7 @@ fn a_flat_bsfc_map_gives_its_efficiency_and_per_revolution_fuel_its_integral() {
         .map(|w| 0.5 * (w[0].obs.prime_speed + w[1].obs.prime_speed) * (w[1].t - w[0].t))
         .sum::<f64>()
         / std::f64::consts::TAU;
-    let kg = r.summary.energy.fuel_j / 43.2e6;
+    let kg = r.summary.energy.j(motodyn::vehicle::Entry::Fuel) / 43.2e6;
     eprintln!("per revolution: {kg:.6} kg against {:.6} kg", turns * 5e-6);
     assert!((kg - turns * 5e-6).abs() < 1e-4 * kg);
 }
@@ -379,7 +382,7 @@ fn a_trace_with_a_grade_column_rides_its_hills_where_the_road_has_them() {
     let g = p.body.gravity_m_s2;
     let sin = |pct: f64| (pct / 100.0f64).atan().sin();
     let exact = m * g * (sin(4.0) * 400.0 + sin(-2.0) * 200.0);
-    let got = r.summary.energy.grade_j;
+    let got = r.summary.energy.j(motodyn::vehicle::Entry::Grade);
     let end = r.samples.last().unwrap().obs.x_m;
     eprintln!("grade work {got:.3} J against {exact:.3} J, at {end:.1} m");
     assert!(end > 800.0, "the bike must pass the last hill ({end} m)");

@@ -157,10 +157,14 @@ fn a_launch_keeps_the_battery_current_within_its_limit_and_closes_the_ledger() {
     let e = &r.summary.energy;
     eprintln!(
         "PMSM launch: top {:.1} km/h, source {:.0} J, battery {:.0} J, inverter {:.0} J, motor {:.0} J, residual {:.1e}",
-        r.summary.max_speed_km_per_h, e.source_j, e.battery_j, e.inverter_j, e.motor_j, e.relative_residual
+        r.summary.max_speed_km_per_h, e.source_j, e.j(motodyn::vehicle::Entry::Battery), e.j(motodyn::vehicle::Entry::Inverter), e.j(motodyn::vehicle::Entry::Motor), e.relative_residual
     );
-    assert!(e.battery_j > 0.0 && e.inverter_j > 0.0 && e.motor_j > 0.0);
-    assert_eq!(e.regenerated_j, 0.0);
+    assert!(
+        e.j(motodyn::vehicle::Entry::Battery) > 0.0
+            && e.j(motodyn::vehicle::Entry::Inverter) > 0.0
+            && e.j(motodyn::vehicle::Entry::Motor) > 0.0
+    );
+    assert_eq!(e.j(motodyn::vehicle::Entry::Regenerated), 0.0);
     assert!(e.relative_residual <= 1e-6, "{e:?}");
 }
 
@@ -228,10 +232,13 @@ fn a_ride_with_regenerative_stops_closes_the_ledger_and_books_the_regenerated_en
     let e = &r.summary.energy;
     eprintln!(
         "regenerative ride: source {:.0} J, regenerated {:.0} J, brakes {:.0} J, residual {:.1e}",
-        e.source_j, e.regenerated_j, e.brakes_j, e.relative_residual
+        e.source_j,
+        e.j(motodyn::vehicle::Entry::Regenerated),
+        e.j(motodyn::vehicle::Entry::Brakes),
+        e.relative_residual
     );
-    assert!(e.regenerated_j > 1000.0, "{e:?}");
-    assert!(e.brakes_j > 0.0);
+    assert!(e.j(motodyn::vehicle::Entry::Regenerated) > 1000.0, "{e:?}");
+    assert!(e.j(motodyn::vehicle::Entry::Brakes) > 0.0);
     assert!(e.relative_residual <= 1e-6, "{e:?}");
     // the battery current changes sign with the regeneration
     assert!(r.samples.iter().any(|s| s.obs.battery_current_a < -1.0));
@@ -246,9 +253,9 @@ fn a_ride_with_regenerative_stops_closes_the_ledger_and_books_the_regenerated_en
         })
         .sum();
     assert!(
-        ((drawn - e.regenerated_j) - e.source_j).abs() <= 1e-3 * drawn,
+        ((drawn - e.j(motodyn::vehicle::Entry::Regenerated)) - e.source_j).abs() <= 1e-3 * drawn,
         "drawn {drawn} − regenerated {} against the net {}",
-        e.regenerated_j,
+        e.j(motodyn::vehicle::Entry::Regenerated),
         e.source_j
     );
 }

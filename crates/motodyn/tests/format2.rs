@@ -65,7 +65,7 @@ fn a_rider_schedule_from_a_file_is_the_hand_built_rider() {
         assert_eq!(x.obs.vx_m_s, y.obs.vx_m_s, "t = {}", x.t);
     }
     assert!(
-        a.summary.energy.brakes_j > 1000.0,
+        a.summary.energy.j(motodyn::vehicle::Entry::Brakes) > 1000.0,
         "the brakes were applied"
     );
 }

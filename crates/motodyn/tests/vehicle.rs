@@ -192,12 +192,12 @@ fn throttle_brake_throttle_in_one_run_closes_the_ledger() {
         let e = &r.summary.energy;
         eprintln!(
             "{name}: v {v8:.2} -> {v11:.2} -> {v20:.2} m/s, brakes {:.0} J, residual {:.1e}, events {}",
-            e.brakes_j, e.relative_residual, r.summary.solver.events
+            e.j(motodyn::vehicle::Entry::Brakes), e.relative_residual, r.summary.solver.events
         );
         assert!(
-            e.brakes_j > 1000.0,
+            e.j(motodyn::vehicle::Entry::Brakes) > 1000.0,
             "{name}: brakes dissipated only {} J",
-            e.brakes_j
+            e.j(motodyn::vehicle::Entry::Brakes)
         );
         assert!(
             e.relative_residual <= 1e-6,
@@ -480,7 +480,7 @@ fn the_idle_governor_holds_the_engine_where_its_torque_meets_its_friction() {
         "idle: {:.2} rpm simulated, {:.2} rpm from the balance; friction {:.0} J, residual {:.1e}",
         we * 60.0 / (2.0 * std::f64::consts::PI),
         lo * 60.0 / (2.0 * std::f64::consts::PI),
-        r.summary.energy.engine_friction_j,
+        r.summary.energy.j(motodyn::vehicle::Entry::EngineFriction),
         r.summary.energy.relative_residual
     );
     close(we, lo, 1e-5);
@@ -488,7 +488,7 @@ fn the_idle_governor_holds_the_engine_where_its_torque_meets_its_friction() {
     assert!(r.samples[0].obs.prime_speed < rpm_to_rad_s(900.0));
     // friction work ≈ Tf·ω·t and the ledger closes with it
     let tf = e.friction_torque(lo);
-    assert!(r.summary.energy.engine_friction_j > 0.8 * tf * lo * 10.0);
+    assert!(r.summary.energy.j(motodyn::vehicle::Entry::EngineFriction) > 0.8 * tf * lo * 10.0);
     assert!(r.summary.energy.relative_residual <= 1e-6);
 }
 
@@ -532,13 +532,13 @@ fn an_ideal_chain_is_the_rear_final_drive_and_a_lossy_one_books_its_loss() {
     }
     eprintln!(
         "chain loss {:.1} J (rows: {:.1} J), residual {:.1e}; speed at 20 s {:.2} vs {:.2} km/h",
-        e.chain_j,
+        e.j(motodyn::vehicle::Entry::Chain),
         expected,
         e.relative_residual,
         lossy.summary.final_speed_km_per_h,
         b.summary.final_speed_km_per_h
     );
-    assert!((e.chain_j - expected).abs() <= 2e-3 * expected);
+    assert!((e.j(motodyn::vehicle::Entry::Chain) - expected).abs() <= 2e-3 * expected);
     assert!(e.relative_residual <= 1e-6);
     assert!(lossy.summary.final_speed_km_per_h < b.summary.final_speed_km_per_h);
     // a lossy chain needs the series damper
@@ -627,7 +627,10 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     }
     assert_eq!(r.samples.last().unwrap().obs.gear, 4.0);
     let e = &r.summary.energy;
-    assert!(e.gear_j > 0.0 && e.relative_residual <= 1e-6, "{e:?}");
+    assert!(
+        e.j(motodyn::vehicle::Entry::Gear) > 0.0 && e.relative_residual <= 1e-6,
+        "{e:?}"
+    );
 }
 
 /// The shipped example `scenarios/six-speed-launch.toml`.
@@ -709,9 +712,15 @@ fn a_clutch_launch_from_idle_and_six_speed_shifts() {
     let e = &r.summary.energy;
     eprintln!(
         "launch: clutch {:.0} J, engine friction {:.0} J, gear {:.0} J, residual {:.1e}",
-        e.clutch_j, e.engine_friction_j, e.gear_j, e.relative_residual
+        e.j(motodyn::vehicle::Entry::Clutch),
+        e.j(motodyn::vehicle::Entry::EngineFriction),
+        e.j(motodyn::vehicle::Entry::Gear),
+        e.relative_residual
     );
-    assert!(e.clutch_j > 0.0 && e.engine_friction_j > 0.0);
+    assert!(
+        e.j(motodyn::vehicle::Entry::Clutch) > 0.0
+            && e.j(motodyn::vehicle::Entry::EngineFriction) > 0.0
+    );
     assert!(e.relative_residual <= 1e-6);
     // the engine idled on its governor with the lever pulled, and moved the bike after
     let at = |t: f64| r.samples.iter().find(|s| s.t >= t - 1e-9).unwrap();
@@ -875,4 +884,40 @@ fn the_rider_selects_the_gears_and_the_schedule_keeps_out() {
         e.contains("rider.phase[0].gear") && e.contains("gearbox"),
         "{e}"
     );
+}
+
+#[test]
+fn the_energy_balance_is_written_entry_by_entry_from_the_ledger_table() {
+    // summary.json's energy object is generated from Entry::ALL: one `<name>_j` per entry of
+    // the balance (0 for one the vehicle lacks), the flows left out, each the ledger's value
+    use motodyn::simulate::EnergyBalance;
+    use motodyn::vehicle::Entry;
+    let p = preset("paper-icem", "dry").unwrap();
+    let r = simulate(&Vehicle::new(&p).unwrap(), &RunOptions::default()).unwrap();
+    let e = &r.summary.energy;
+    let json = serde_json::to_value(e).unwrap();
+    let keys: Vec<&str> = json
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    let mut want = vec![
+        "source_j".to_string(),
+        "stored_change_j".into(),
+        "residual_j".into(),
+        "relative_residual".into(),
+    ];
+    for x in EnergyBalance::reported() {
+        want.push(format!("{}_j", x.name()));
+        let last = r.samples.last().unwrap().energy(x) - r.samples[0].energy(x);
+        assert_eq!(json[format!("{}_j", x.name())].as_f64().unwrap(), e.j(x));
+        assert_eq!(e.j(x), last, "{}", x.name());
+    }
+    let mut got: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+    got.sort();
+    want.sort();
+    assert_eq!(got, want);
+    assert!(!got.contains(&"wheel_hub_j".to_string()));
+    assert!(e.j(Entry::Drag) > 0.0 && e.j(Entry::Battery) == 0.0);
 }
