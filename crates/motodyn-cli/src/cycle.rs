@@ -15,6 +15,9 @@ use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
+/// Most memory the rows a cycle run keeps for its report may take, MB.
+const MAX_CYCLE_ROWS_MB: f64 = 2000.0;
+
 #[derive(Args)]
 pub struct CycleArgs {
     /// The cycle: a built-in name (wmtc-part1, wmtc-part2, wmtc-part3) or a CSV file with the
@@ -66,6 +69,21 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         return Err(CliError::Input(format!(
             "--interval {}: expected an interval in (0, 10] s",
             a.interval
+        )));
+    }
+    // the report and the figures keep every written row: refuse before running what would
+    // not fit (a day-long trace at a millisecond)
+    let rows = (trace.duration_s() / a.interval).ceil() + 1.0;
+    let mb = rows * std::mem::size_of::<Sample>() as f64 / 1e6;
+    if mb > MAX_CYCLE_ROWS_MB {
+        return Err(CliError::Input(format!(
+            "--interval {}: {} s of trace would keep {rows:.0} rows ({mb:.0} MB) in memory for the report; expected an interval of at least {} s",
+            a.interval,
+            trace.duration_s(),
+            motodyn::error::num(
+                (trace.duration_s() * std::mem::size_of::<Sample>() as f64 / (MAX_CYCLE_ROWS_MB * 1e6))
+                    .max(a.interval),
+            )
         )));
     }
     let mut setup = sc.setup();

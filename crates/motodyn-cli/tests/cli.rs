@@ -1795,6 +1795,31 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
         "time_s,speed_km_per_h,grade_percent\n0,0,0\n10,20,130\n",
     )
     .unwrap();
+    // a day-long trace at a millisecond would not fit in memory: refused before running
+    let mut day = String::from("time_s,speed_km_per_h\n");
+    for t in (0..=86_400).step_by(600) {
+        day.push_str(&format!("{t},30\n"));
+    }
+    std::fs::write(dir.path().join("day.csv"), day).unwrap();
+    let o = motodyn(
+        &[
+            "cycle",
+            "day.csv",
+            electric,
+            "--interval",
+            "0.001",
+            "--out",
+            "x",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("--interval 0.001")
+            && text(&o).contains("expected an interval of at least"),
+        "{}",
+        text(&o)
+    );
     let o = motodyn(&["cycle", "steep.csv", electric, "--out", "x"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
