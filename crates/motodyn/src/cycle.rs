@@ -225,8 +225,7 @@ fn cause_of(vehicle: &Vehicle, s: &Sample) -> Cause {
     // little of the drive force the rider sets at that limit)
     if let Some(f) = &vehicle.rider.follower {
         let used = |k: usize, fx: f64, fz: f64| {
-            let seg = vehicle.route.segment(o.segment[k]);
-            let top = vehicle.tire_law.force(seg.peak_slip, fz, &seg.road).0;
+            let top = vehicle.peak_force(o.segment[k], fz);
             top > 0.0 && fx.abs() >= 0.95 * f.params.grip_use * top
         };
         if used(0, o.fx_front_n, o.fz_front_n) || used(2, o.fx_rear_n, o.fz_rear_n) {

@@ -26,13 +26,22 @@ pub fn electric_bike() -> ModelParams {
 }
 
 pub fn ride(p: &ModelParams, cycle: &str, rtol: f64) -> (Vehicle, RunResult) {
-    let trace = SpeedTrace::builtin(cycle).unwrap();
+    ride_trace(p, SpeedTrace::builtin(cycle).unwrap(), None, rtol)
+}
+
+/// Ride `trace` on `route` (the parameters' uniform road without one), rows every 0.1 s.
+pub fn ride_trace(
+    p: &ModelParams,
+    trace: SpeedTrace,
+    route: Option<motodyn::road::Route>,
+    rtol: f64,
+) -> (Vehicle, RunResult) {
     let duration = trace.duration_s();
     let v = Vehicle::build(
         p,
         Setup {
             rider: Rider::follow(trace, FollowerParams::default()),
-            route: None,
+            route,
             abs: false,
             tire_law: TireLaw::Surface,
         },
@@ -358,26 +367,7 @@ fn a_trace_with_a_grade_column_rides_its_hills_where_the_road_has_them() {
     for (got, want) in starts[1..].iter().zip([150.0, 550.0, 750.0]) {
         assert!((got - want).abs() < 1e-9, "{starts:?}");
     }
-    let v = Vehicle::build(
-        &p,
-        Setup {
-            rider: Rider::follow(trace.clone(), FollowerParams::default()),
-            route: Some(route),
-            abs: false,
-            tire_law: TireLaw::Surface,
-        },
-    )
-    .unwrap();
-    let r = simulate(
-        &v,
-        &RunOptions {
-            rtol: 1e-9,
-            duration_s: trace.duration_s(),
-            output_interval_s: 0.1,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let (v, r) = ride_trace(&p, trace, Some(route), 1e-9);
     let m = p.body.mass_kg;
     let g = p.body.gravity_m_s2;
     let sin = |pct: f64| (pct / 100.0f64).atan().sin();

@@ -22,6 +22,15 @@ fn pmsm_bike() -> ModelParams {
     p
 }
 
+/// Equivalent mass of the coasting bike at the wheel: `m + ΣJw/r² + Jm·G²/r²` (two wheels, the
+/// rotor through the reduction G).
+fn m_eff(p: &ModelParams, g: f64) -> f64 {
+    let r = p.tire.rolling_radius_m;
+    p.body.mass_kg
+        + 2.0 * p.tire.wheel_inertia_kg_m2 / (r * r)
+        + p.pmsm.rotor_inertia_kg_m2 * g * g / (r * r)
+}
+
 fn build(p: &ModelParams, rider: Rider) -> Vehicle {
     Vehicle::build(
         p,
@@ -62,11 +71,8 @@ fn coast_regeneration_decelerates_at_the_closed_form_rate_and_charges_the_batter
     let v = build(&p, Rider::full_throttle(0.0));
     let y0 = v.cruise_state(20.0);
     let run = states_from(&v, &y0, 8.0);
-    let r = p.tire.rolling_radius_m;
-    let g = 4.0;
-    let m_eff = p.body.mass_kg
-        + 2.0 * p.tire.wheel_inertia_kg_m2 / (r * r)
-        + p.pmsm.rotor_inertia_kg_m2 * g * g / (r * r);
+    let (r, g) = (p.tire.rolling_radius_m, 4.0);
+    let m_eff = m_eff(&p, g);
     let a = g * 30.0 / r / m_eff;
     let at = |t: f64| run.iter().find(|s| s.0 >= t).unwrap();
     let (s1, s7) = (at(1.0), at(7.0));
@@ -104,11 +110,7 @@ fn a_water_film_decelerates_a_coasting_bike_as_the_closed_form_says() {
     let v0 = 20.0;
     let y0 = v.cruise_state(v0);
     let run = states_from(&v, &y0, 8.0);
-    let r = p.tire.rolling_radius_m;
-    let g = 4.0;
-    let m_eff = p.body.mass_kg
-        + 2.0 * p.tire.wheel_inertia_kg_m2 / (r * r)
-        + p.pmsm.rotor_inertia_kg_m2 * g * g / (r * r);
+    let m_eff = m_eff(&p, 4.0);
     let k = 0.5 * 0.75 * 1000.0 * 2e-3 * 0.15;
     // from t1 = 3 s on, when the start's slip transient has settled (the cruise state starts
     // at zero slip; the tires take the film's drag at a small slip that costs 4e-4 of the

@@ -1222,11 +1222,19 @@ impl Vehicle {
     /// N: the tire law at the peak slip of the road under each wheel, at the present loads.
     #[inline(always)]
     fn grip<S: Real>(&self, c: &Contact<S>, mode: &Mode) -> (S, S) {
-        let at = |k: usize, fz: S| {
-            let seg = self.route.segment(mode.seg[k]);
-            self.tire_law.force(S::cst(seg.peak_slip), fz, &seg.road).0 * self.body.n
-        };
-        (at(0, c.lt.fz_front_n), at(2, c.lt.fz_rear_n))
+        (
+            self.peak_force(mode.seg[0], c.lt.fz_front_n) * self.body.n,
+            self.peak_force(mode.seg[2], c.lt.fz_rear_n) * self.body.n,
+        )
+    }
+
+    /// Peak longitudinal force of one tire at normal load `fz` on route segment `segment`, N:
+    /// the tire law at the peak slip of that segment's road (the follower's grip limit and the
+    /// cycle report's grip cause both read it).
+    #[inline(always)]
+    pub fn peak_force<S: Real>(&self, segment: usize, fz: S) -> S {
+        let seg = self.route.segment(segment);
+        self.tire_law.force(S::cst(seg.peak_slip), fz, &seg.road).0
     }
 
     /// The regenerative braking force the brakes can ask of the PMSM at the rear wheel now,
