@@ -1082,7 +1082,8 @@ fn the_energy_balance_is_written_entry_by_entry_from_the_ledger_table() {
 
 /// The six-speed preset's launch from idle (issue 13 "done when"): every upshift at the
 /// scheduled 9500 rpm, in order, each interrupting the drive for the configured 0.08 s, and
-/// the steps per shift shrinking with the tolerance as a 4th-order method's do (no chatter).
+/// no chatter: the steps per shift shrink with the tolerance as a 4th-order method's do, and
+/// the clutch's slip speed after each engagement rises and falls once to the lock.
 /// Measured (rtol 1e-6 / 1e-5): 70, 72, 69, 64, 63 / 43, 45, 43, 43, 41 — the issue's "≤ 40"
 /// is not met by RODAS4 (docs/decisions.md); Rodas5P meets it at the default run's accuracy
 /// (the test after `rodas5p_converges_to_the_runs_of_rodas4_in_fewer_steps`).
@@ -1110,6 +1111,67 @@ fn the_six_speed_preset_shifts_on_schedule_without_chatter() {
         let ratio = *a as f64 / *b as f64;
         assert!((1.2..=2.4).contains(&ratio), "{steps:?} vs {loose:?}");
     }
+    // chatter seen directly: after each engagement the clutch's slip speed Δω = ωe − ω_hub
+    // rises once to its peak (the hub snapped to the new gear's speed while the engine still
+    // turns at the old one), falls once to the lock and stays on the engine's side (Δω > 0:
+    // the clutch torque never reverses). A chattering clutch would swing back and forth about
+    // the lock. Direction changes smaller than 5 % of the regularisation's slip speed ωs are
+    // not counted (the tolerance's noise on a 1000 rad/s engine speed is 1e-3 rad/s), and at
+    // the window's end (0.2 s after the engagement) the clutch is locked, |Δω| < 2·ωs.
+    let ws = p.clutch.slip_speed_rad_s;
+    for rtol in [1e-5, 1e-6, 1e-8] {
+        let slips = clutch_slip_after_engagements(&v, 40.0, rtol);
+        assert_eq!(slips.len(), 5, "rtol {rtol:e}");
+        for (k, d) in slips.iter().enumerate() {
+            let (mut reversals, mut dir, mut last) = (0, 0.0f64, d[0]);
+            for &x in &d[1..] {
+                if (x - last).abs() > 0.05 * ws {
+                    let now = (x - last).signum();
+                    reversals += usize::from(dir != 0.0 && now != dir);
+                    (dir, last) = (now, x);
+                }
+            }
+            let low = d.iter().cloned().fold(f64::INFINITY, f64::min);
+            let peak = d.iter().cloned().fold(0.0, f64::max);
+            let end = *d.last().unwrap();
+            eprintln!(
+                "rtol {rtol:e}, shift {}: Δω min {low:.3}, peak {peak:.1}, end {end:.3} rad/s, \
+                 {reversals} reversal(s) over {} steps",
+                k + 1,
+                d.len()
+            );
+            assert_eq!(reversals, 1, "rtol {rtol:e}, shift {}: {d:?}", k + 1);
+            assert!(low > 0.0 && peak > 10.0 * ws && end < 2.0 * ws, "{d:?}");
+        }
+    }
+}
+
+/// The clutch's slip speed ωe − ω_hub at the end of every step from each engagement (a
+/// shift's end) to 0.2 s after it, one list per shift.
+fn clutch_slip_after_engagements(v: &Vehicle, t_end: f64, rtol: f64) -> Vec<Vec<f64>> {
+    let (ie, ihub) = (v.idx.engine.unwrap(), v.idx.prime.unwrap());
+    let options = motodyn::solver::SolverOptions {
+        rtol,
+        ..Default::default()
+    };
+    let mut slips: Vec<Vec<f64>> = Vec::new();
+    let (mut was_shifting, mut engaged_s) = (false, f64::NAN);
+    drive(v, 0.0, &v.initial_state(), t_end, options, |step, mode| {
+        let shifting = mode.shift_end_s.is_some();
+        if let Some(end) = mode.shift_end_s {
+            engaged_s = end;
+        } else if was_shifting {
+            slips.push(Vec::new());
+        }
+        was_shifting = shifting;
+        if !shifting && step.t0 >= engaged_s - 1e-12 && step.t0 < engaged_s + 0.2 {
+            let y = step.end_state();
+            slips.last_mut().unwrap().push(y[ie] - y[ihub]);
+        }
+        true
+    })
+    .unwrap();
+    slips
 }
 
 /// A run of `duration_s` at `rtol` with `method`, 0.01 s output.
