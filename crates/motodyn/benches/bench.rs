@@ -3,8 +3,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use motodyn::presets::preset;
-use motodyn::simulate::{simulate_streaming, RunOptions};
-use motodyn::solver::{JacobianKind, OdeSystem, MAX_DYN, MAX_STATES};
+use motodyn::simulate::{drive, simulate_streaming, RunOptions};
+use motodyn::solver::{JacobianKind, OdeSystem, SolverOptions, MAX_DYN, MAX_STATES};
 use motodyn::vehicle::{Running, Vehicle};
 use std::hint::black_box;
 
@@ -35,6 +35,35 @@ fn runs(c: &mut Criterion) {
                 })
             })
         });
+        // what the peers of docs/performance.md return (issue 12's measure): the states at the
+        // 2001 output times from the dense output, no observables, no rows
+        let y0 = v.initial_state();
+        let n = v.idx.dim;
+        let mut states = vec![0.0; 2001 * n];
+        c.bench_function(
+            &format!("{name} dry 20 s, rtol 1e-6, states at 2001 times"),
+            |b| {
+                b.iter(|| {
+                    let mut k = 1;
+                    states[..n].copy_from_slice(&y0);
+                    let end = drive(
+                        black_box(&v),
+                        0.0,
+                        &y0,
+                        20.0,
+                        SolverOptions::default(),
+                        |s, _| {
+                            while k < 2001 && k as f64 * 0.01 <= s.t1() {
+                                s.interpolate(k as f64 * 0.01, &mut states[k * n..(k + 1) * n]);
+                                k += 1;
+                            }
+                            true
+                        },
+                    );
+                    black_box((states[2000 * n], end.is_ok()))
+                })
+            },
+        );
         // the same with the finite-difference Jacobian (the method before the exact one)
         let fd = RunOptions {
             jacobian: JacobianKind::FiniteDifference,

@@ -425,8 +425,8 @@ struct SummaryBuilder {
 /// Speed levels of the summary's crossing times, m/s.
 const CROSSINGS: [f64; 2] = [50.0 / 3.6, 100.0 / 3.6];
 
-/// Most steps kept for locating the settle times (792 bytes each: 3.2 MB); a longer run
-/// reports them to the resolution of its points.
+/// Most steps kept for locating the settle times (1392 bytes each with its mode: 5.7 MB); a
+/// longer run reports them to the resolution of its points.
 const KEPT_STEPS: usize = 4096;
 
 /// Golden-section iterations for a maximum inside a step (the interval shrinks by 0.618 per
