@@ -155,8 +155,9 @@ fn run(
                 "to_m = {to}: expected a distance > 0 m"
             )));
         }
-        let (p, rider) =
-            py.detach(|| motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to)));
+        let (p, rider) = py.detach(|| {
+            motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to), &sc.run)
+        });
         setup.rider = rider;
         plan = Some(p);
     }

@@ -327,7 +327,8 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
                 "--to {to}: expected a distance > 0 m"
             )));
         }
-        let (rp, rider) = motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to));
+        let (rp, rider) =
+            motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to), &sc.run);
         setup.rider = rider;
         plan = Some(rp);
     }

@@ -309,7 +309,7 @@ fn the_rider_who_keeps_to_his_sight_distance_stops_before_an_obstacle() {
     for sight in [40.0, 80.0] {
         p.look_ahead.sight_distance_m = sight;
         p.look_ahead.obstacle_at_m = 500.0;
-        let (plan, rider) = rider_for(&rt, &p, None);
+        let (plan, rider) = rider_for(&rt, &p, None, 1e-6);
         let v = Vehicle::build(
             &p,
             Setup {
@@ -354,6 +354,48 @@ fn the_rider_who_keeps_to_his_sight_distance_stops_before_an_obstacle() {
     }
 }
 
+/// The look-ahead rider's sight-distance speeds come from simulated stops integrated at the
+/// run's accuracy (`run.rtol`, `run.method`). Oracle: convergence — each stretch's speed is a
+/// whole km/h read off stops that RODAS4 and Rodas5P, sharing no stage, compute to about 1e-6,
+/// so both methods give the same plan, at rtol 1e-6 and 1e-8; the plan is also the same as
+/// the one from the stop functions called directly at that accuracy.
+#[test]
+fn the_look_ahead_plan_is_the_same_with_either_method_at_the_runs_accuracy() {
+    use motodyn::rider::look_ahead::rider_for;
+    use motodyn::simulate::RunOptions;
+    use motodyn::solver::Method;
+    let p = crate::common::scenario_params("electric-35kw");
+    let rt = route(&[
+        (0.0, "dry", f64::INFINITY, f64::INFINITY),
+        (300.0, "wet", f64::INFINITY, f64::INFINITY),
+        (600.0, "snow", f64::INFINITY, f64::INFINITY),
+    ]);
+    let speeds = |rtol: f64, method: Method| -> Vec<f64> {
+        let run = RunOptions {
+            rtol,
+            method,
+            ..Default::default()
+        };
+        let (plan, _) = rider_for(&rt, &p, None, &run);
+        plan.stretches.iter().map(|s| s.speed_m_s * 3.6).collect()
+    };
+    let reference = speeds(1e-6, Method::Rodas4);
+    eprintln!("planned speeds {reference:?} km/h");
+    assert_eq!(reference.len(), 3);
+    // the wetter the road, the slower the plan: the sight distance binds there
+    assert!(
+        reference[0] > reference[1] && reference[1] > reference[2],
+        "{reference:?}"
+    );
+    for (rtol, method) in [
+        (1e-6, Method::Rodas5p),
+        (1e-8, Method::Rodas4),
+        (1e-8, Method::Rodas5p),
+    ] {
+        assert_eq!(speeds(rtol, method), reference, "rtol {rtol:e}, {method:?}");
+    }
+}
+
 #[test]
 fn the_rider_slows_before_an_icy_stretch_at_a_comfortable_deceleration() {
     use motodyn::rider::look_ahead::{rider_for, Limit};
@@ -364,7 +406,7 @@ fn the_rider_slows_before_an_icy_stretch_at_a_comfortable_deceleration() {
         (0.0, "dry", f64::INFINITY, f64::INFINITY),
         (300.0, "ice", f64::INFINITY, f64::INFINITY),
     ]);
-    let (plan, rider) = rider_for(&rt, &p, Some(450.0));
+    let (plan, rider) = rider_for(&rt, &p, Some(450.0), 1e-6);
     // far from the ice he cruises; on it the sight distance sets his speed
     // (from rest he reaches his cruise at 2 m/s² after 156 m)
     assert_eq!(plan.target.speed_at(170.0), 90.0 / 3.6);

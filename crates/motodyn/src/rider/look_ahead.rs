@@ -99,12 +99,16 @@ pub const SIGHT_SPAN_M: f64 = 2000.0;
 /// The look-ahead rider of `p` on `route` (`docs/model.md` §10.2): the plan, and the rider
 /// who follows it with the follower tuning of `p`, ending at `end_at_m`; with an obstacle
 /// (`look_ahead.obstacle_at_m` > 0) he sees it at the sight distance, reacts and makes the
-/// emergency stop of `p.manoeuvre`, the run ending at the stop.
+/// emergency stop of `p.manoeuvre`, the run ending at the stop. The stops behind the
+/// sight-distance speeds are integrated at `accuracy` (the run's `run.rtol` and
+/// `run.method`, as `advise` does).
 pub fn rider_for(
     route: &Route,
     p: &crate::vehicle::ModelParams,
     end_at_m: Option<f64>,
+    accuracy: impl Into<crate::stopping::Accuracy>,
 ) -> (RoutePlan, crate::rider::Rider) {
+    let accuracy = accuracy.into();
     let la = &p.look_ahead;
     // the sight-distance speed every SIGHT_STEP_M: the highest whole km/h from which a
     // simulated emergency stop seen there ends within the sight distance, on the road ahead
@@ -113,7 +117,7 @@ pub fn rider_for(
     let stop_veh = crate::stopping::stop_vehicle_on(p, false, Some(route.clone())).ok();
     let sight = |x: f64| -> f64 {
         let Some(veh) = &stop_veh else { return 0.0 };
-        crate::stopping::safe_speed_from(veh, x, la.sight_distance_m, la.reaction_time_s, 1e-6)
+        crate::stopping::safe_speed_from(veh, x, la.sight_distance_m, la.reaction_time_s, accuracy)
             .map_or(0.0, |k| k as f64 / 3.6)
     };
     let plan = RoutePlan::with_sight_speeds(
