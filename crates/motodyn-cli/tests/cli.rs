@@ -2132,6 +2132,8 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
             "paper-icem",
             "--set",
             "body.mass_kg=200",
+            "--method",
+            "rodas5p",
             "--lib",
             "libstand-in.so",
             "--out",
@@ -2171,6 +2173,8 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
     assert!(xml.contains("<Real unit=\"kg\" start=\"200.0\"/>"), "{xml}");
     let sc = read("resources/scenario.toml");
     assert!(sc.contains("mass_kg = 200.0"), "{sc}");
+    // the method is fixed at export: the FMU integrates with the scenario it carries
+    assert!(sc.contains("method = \"rodas5p\""), "{sc}");
     // exists without --force, no .fmu, a scenario with its own rider, a bad key, no binary:
     // exit 2, one message, nothing written
     let rider = d.join("rider.toml");

@@ -59,6 +59,31 @@ fn stepped_full_throttle_run_is_the_run_in_one_piece() {
     assert!((b.source_j - w.source_j).abs() < 1e-7 * w.source_j);
 }
 
+/// The integration method is the scenario's (`run.method`, fixed when an FMU is exported with
+/// `--method`): stepped with Rodas5P, the run is Rodas5P's run in one piece, and over 1 s
+/// communication steps at rtol 1e-6 it takes fewer solver steps than RODAS4 (measured 212
+/// against 292; 185 against 262 in one piece, docs/performance.md).
+#[test]
+fn the_stepped_run_integrates_with_the_scenarios_method() {
+    let sc = paper(&["run.rtol=1e-10", "run.method=\"rodas5p\""]);
+    let whole = simulate(&sc.vehicle().unwrap(), &sc.run).unwrap();
+    let mut co = CoSimulation::new(&sc).unwrap();
+    let start = co.inputs();
+    let steps = stepped(&mut co, 0.01, 20.0, |_| start);
+    let worst = worst_speed(&steps, &whole.samples, 0.5, 1e-3);
+    assert!(worst < 1e-7, "worst relative speed difference {worst:e}");
+    let solver_steps = |method: &str| {
+        let sc = paper(&[&format!("run.method=\"{method}\"")]);
+        let mut co = CoSimulation::new(&sc).unwrap();
+        let start = co.inputs();
+        stepped(&mut co, 1.0, 20.0, |_| start);
+        co.stats().steps
+    };
+    let (n4, n5) = (solver_steps("rodas4"), solver_steps("rodas5p"));
+    eprintln!("1 s communication steps: {n4} RODAS4 steps, {n5} Rodas5P steps");
+    assert!(n5 < n4, "{n5} vs {n4}");
+}
+
 #[test]
 fn inputs_held_over_steps_act_as_the_schedules_phases() {
     // throttle off and both brakes full at 10 s, drive connected: a schedule of two phases
