@@ -337,13 +337,7 @@ impl CoSimulation {
         let mode = vehicle.initial_mode(0.0, &y0);
         let mut y = [0.0; MAX_STATES];
         y[..y0.len()].copy_from_slice(&y0);
-        let options = SolverOptions {
-            rtol: sc.run.rtol,
-            max_steps: sc.run.max_steps as usize,
-            jacobian: sc.run.jacobian,
-            method: sc.run.method,
-            ..SolverOptions::default()
-        };
+        let options = sc.run.solver_options();
         let now = sample(&vehicle, 0.0, &y0, &mode);
         Ok(Self {
             next_step_s: options.initial_step_s,

@@ -48,6 +48,18 @@ impl Default for RunOptions {
 }
 
 impl RunOptions {
+    /// The integrator's options of a run: its tolerance, step budget, Jacobian and method
+    /// (the rest as [`SolverOptions::default`]).
+    pub fn solver_options(&self) -> SolverOptions {
+        SolverOptions {
+            rtol: self.rtol,
+            max_steps: self.max_steps as usize,
+            jacobian: self.jacobian,
+            method: self.method,
+            ..SolverOptions::default()
+        }
+    }
+
     /// Check ranges (keys under `prefix`).
     pub fn check(&self, prefix: &str) -> Check {
         let mut c = Check::new(prefix);
@@ -858,13 +870,7 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     let mut k: u64 = 1;
     let mut buf = [0.0; MAX_STATES];
     let n = vehicle.idx.dim;
-    let options = SolverOptions {
-        rtol: opts.rtol,
-        max_steps: opts.max_steps as usize,
-        jacobian: opts.jacobian,
-        method: opts.method,
-        ..SolverOptions::default()
-    };
+    let options = opts.solver_options();
     builder.lift_from(0.0, first.obs.lift_off);
     let mut last_row_t = Some(0.0);
     // the steps with their modes, for locating the settle times afterwards (bounded)
