@@ -357,8 +357,7 @@ fn the_rider_who_keeps_to_his_sight_distance_stops_before_an_obstacle() {
 /// The look-ahead rider's sight-distance speeds come from simulated stops integrated at the
 /// run's accuracy (`run.rtol`, `run.method`). Oracle: convergence — each stretch's speed is a
 /// whole km/h read off stops that RODAS4 and Rodas5P, sharing no stage, compute to about 1e-6,
-/// so both methods give the same plan, at rtol 1e-6 and 1e-8; the plan is also the same as
-/// the one from the stop functions called directly at that accuracy.
+/// so both methods give the same plan, at rtol 1e-6 and 1e-8.
 #[test]
 fn the_look_ahead_plan_is_the_same_with_either_method_at_the_runs_accuracy() {
     use motodyn::rider::look_ahead::rider_for;
