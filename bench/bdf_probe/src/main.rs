@@ -34,6 +34,8 @@ struct Work {
     factorisations: usize,
     /// Triangular solves with the LU (Newton iterations for BDF, stages for Rosenbrock).
     solves: usize,
+    /// Events located (the Rosenbrock runs; the BDF integrates one mode).
+    events: usize,
 }
 
 /// The exact Jacobian at the last point asked for: diffsol asks for J·v one column at a time
@@ -125,6 +127,7 @@ fn bdf(sys: &Running, y0: &[f64], rtol: f64) -> (Vec<f64>, Work) {
         jacobians: jac_count.get(),
         factorisations: st.number_of_linear_solver_setups,
         solves: st.number_of_nonlinear_solver_iterations,
+        events: 0,
     };
     (speed, work)
 }
@@ -156,6 +159,7 @@ fn rosenbrock(v: &Vehicle, y0: &[f64], options: SolverOptions) -> (Vec<f64>, Wor
         jacobians: st.jacobians,
         factorisations: st.factorisations,
         solves: stages * (st.steps + st.rejected_steps),
+        events: st.events,
     };
     (speed, work)
 }
@@ -193,11 +197,7 @@ fn main() {
         rtol: 1e-10,
         ..Default::default()
     };
-    let (reference, _) = rosenbrock(&v, &y0, tight);
-    let events = motodyn::simulate::drive(&v, 0.0, &y0, T_END, tight, |_, _| true)
-        .expect("the reference run")
-        .stats
-        .events;
+    let (reference, Work { events, .. }) = rosenbrock(&v, &y0, tight);
     if events > 0 {
         eprintln!("{name}: the run has {events} events; this probe integrates one mode only");
         std::process::exit(2);
@@ -264,11 +264,7 @@ fn main() {
             }
             times.sort_by(f64::total_cmp);
             let (speed, w) = out.expect("at least one repeat");
-            let worst = speed
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).abs() / b.abs().max(0.01 * top))
-                .fold(0.0, f64::max);
+            let worst = motodyn::simulate::worst_speed_error(&speed, &reference);
             let priced = (w.rhs as f64 * c_rhs
                 + w.jacobians as f64 * c_jac
                 + w.factorisations as f64 * c_lu

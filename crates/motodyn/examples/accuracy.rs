@@ -16,18 +16,18 @@ fn main() {
         let reference = run(1e-10);
         for rtol in [1e-6, 1e-7, 1e-8] {
             let r = run(rtol);
-            let vmax = reference
-                .samples
+            let speeds = |r: &motodyn::simulate::RunResult| -> Vec<f64> {
+                r.samples.iter().map(|s| s.obs.vx_m_s).collect()
+            };
+            let (a, b) = (speeds(&r), speeds(&reference));
+            let worst_floor = motodyn::simulate::worst_speed_error(&a, &b);
+            // without the floor (the first row, where both start at the same speed, left out)
+            let worst = a
                 .iter()
-                .map(|s| s.obs.vx_m_s)
+                .zip(&b)
+                .skip(1)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1e-300))
                 .fold(0.0, f64::max);
-            let mut worst: f64 = 0.0;
-            let mut worst_floor: f64 = 0.0;
-            for (a, b) in r.samples.iter().zip(&reference.samples).skip(1) {
-                let d = (a.obs.vx_m_s - b.obs.vx_m_s).abs();
-                worst = worst.max(d / b.obs.vx_m_s.abs().max(1e-300));
-                worst_floor = worst_floor.max(d / b.obs.vx_m_s.abs().max(0.01 * vmax));
-            }
             println!("{name} rtol {rtol:e}: worst relative {worst:.2e}, with 1 % floor {worst_floor:.2e}, steps {}", r.summary.solver.steps);
         }
     }

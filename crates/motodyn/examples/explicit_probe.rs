@@ -93,15 +93,12 @@ fn main() {
     let n = sys.dim();
     let scale: Vec<f64> = (0..n).map(|i| sys.scale(i)).collect();
     let vx = v.idx.vx;
-    let top = reference
-        .iter()
-        .map(|s| s.end_state()[vx])
-        .fold(0.0, f64::max);
     let (mut t, mut y, mut h): (f64, _, f64) = (0.0, y0.clone(), 1e-4);
     let mut k = vec![vec![0.0; n]; 7];
     sys.rhs(t, &y, &mut k[0]);
     let (mut rhs, mut accepted, mut rejected) = (1usize, 0usize, 0usize);
-    let (mut worst, mut steps) = (0.0f64, Vec::new());
+    // the speed at each accepted step, and the reference's there
+    let (mut ours, mut theirs, mut steps) = (Vec::new(), Vec::new(), Vec::new());
     let (mut stage, mut at) = (vec![0.0; n], vec![0.0; n]);
     let mut r = 0;
     while t < t_end {
@@ -132,7 +129,8 @@ fn main() {
                 r += 1;
             }
             reference[r].interpolate(t, &mut at);
-            worst = worst.max((y[vx] - at[vx]).abs() / at[vx].abs().max(0.01 * top));
+            ours.push(y[vx]);
+            theirs.push(at[vx]);
         } else {
             rejected += 1;
         }
@@ -170,6 +168,7 @@ fn main() {
             v.idx.omega_front, v.idx.omega_rear, vx
         ));
     }
+    let worst = motodyn::simulate::worst_speed_error(&ours, &theirs);
     steps.sort_by(f64::total_cmp);
     println!(
         "{name}, Dormand-Prince 5(4) at rtol {rtol:e}: {accepted} steps ({rejected} rejected), \

@@ -88,11 +88,7 @@ fn main() {
             }
             times.sort_by(f64::total_cmp);
             let (speed, work, per_shift) = out.unwrap();
-            let worst = speed
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).abs() / b.abs().max(0.01 * top))
-                .fold(0.0, f64::max);
+            let worst = motodyn::simulate::worst_speed_error(&speed, &reference);
             println!(
                 "{:<8} {rtol:.0e} {:>6} {:>6} {:>5}   {:>8.3}            {worst:.1e}            {per_shift:?}",
                 format!("{method:?}"),

@@ -822,6 +822,24 @@ pub fn drive_from(
     }
 }
 
+/// The accuracy measure of docs/performance.md (issue 12): the largest speed error of `speeds`
+/// against `reference` at the same output times, relative to the reference speed with a
+/// floor of 1 % of the reference's top speed (a run from rest would otherwise divide by a
+/// speed near zero). Both are speeds in m/s at paired times, of equal length.
+pub fn worst_speed_error(speeds: &[f64], reference: &[f64]) -> f64 {
+    assert_eq!(
+        speeds.len(),
+        reference.len(),
+        "speeds at paired output times"
+    );
+    let top = reference.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    speeds
+        .iter()
+        .zip(reference)
+        .map(|(a, b)| (a - b).abs() / b.abs().max(0.01 * top))
+        .fold(0.0, f64::max)
+}
+
 /// Output time `k·dt`, snapped to the nanosecond grid when it is within rounding of it, so
 /// that 3 × 0.3 s is written as 0.9 s and not 0.8999999999999999 s.
 #[inline]

@@ -141,3 +141,17 @@ fn crossings_peaks_and_settle_times_match_a_fine_tight_reference() {
         );
     }
 }
+
+/// The accuracy measure of docs/performance.md, by hand: reference top speed 20 m/s, so the
+/// floor is 0.2 m/s. At 10.1 m/s an error of 0.1 counts relative to the speed, 0.1/10.1; at
+/// 0.001 m/s (a start from rest) an error of 0.002 counts relative to the floor, 0.002/0.2
+/// = 0.01 (relative to the speed it would be 2).
+#[test]
+fn the_speed_error_measure_is_relative_with_a_one_percent_floor() {
+    use motodyn::simulate::worst_speed_error;
+    let e = worst_speed_error(&[0.0, 10.0, 20.0], &[0.0, 10.1, 20.0]);
+    assert!((e - 0.1 / 10.1).abs() < 1e-15, "{e}");
+    let e = worst_speed_error(&[0.003, 10.0, 20.0], &[0.001, 10.0, 20.0]);
+    assert!((e - 0.01).abs() < 1e-15, "{e}");
+    assert_eq!(worst_speed_error(&[5.0, 20.0], &[5.0, 20.0]), 0.0);
+}

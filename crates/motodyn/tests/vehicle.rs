@@ -1190,23 +1190,15 @@ fn run_with(
     simulate(v, &opts).unwrap()
 }
 
-/// Worst speed error on the output grid of `run` against `reference` (relative, floor 1 % of
-/// the top speed, as docs/performance.md measures).
+/// [`motodyn::simulate::worst_speed_error`] of `run` against `reference` on their output grid.
 fn worst_speed_error(
     run: &motodyn::simulate::RunResult,
     reference: &motodyn::simulate::RunResult,
 ) -> f64 {
-    let top = reference
-        .samples
-        .iter()
-        .map(|s| s.obs.vx_m_s)
-        .fold(0.0, f64::max);
-    assert_eq!(run.samples.len(), reference.samples.len());
-    run.samples
-        .iter()
-        .zip(&reference.samples)
-        .map(|(a, b)| (a.obs.vx_m_s - b.obs.vx_m_s).abs() / b.obs.vx_m_s.max(0.01 * top))
-        .fold(0.0, f64::max)
+    let speeds = |r: &motodyn::simulate::RunResult| -> Vec<f64> {
+        r.samples.iter().map(|s| s.obs.vx_m_s).collect()
+    };
+    motodyn::simulate::worst_speed_error(&speeds(run), &speeds(reference))
 }
 
 /// `run.method = "rodas5p"` (Rodas5P, order 5(4)) against RODAS4 on the vehicle. Oracle:
