@@ -82,6 +82,45 @@ fn runs(c: &mut Criterion) {
     }
 }
 
+/// A realistic preset following a WMTC part (the drive-cycle rider of `motodyn cycle`), rows
+/// every 0.1 s as that command writes them.
+fn cycles(c: &mut Criterion) {
+    use motodyn::chassis::tire::TireLaw;
+    use motodyn::rider::{FollowerParams, Rider, SpeedTrace};
+    use motodyn::vehicle::Setup;
+    let mut g = c.benchmark_group("cycles");
+    g.sample_size(10);
+    for name in ["e-scooter-31kw", "naked-650"] {
+        let trace = SpeedTrace::builtin("wmtc-part1").unwrap();
+        let opts = RunOptions {
+            duration_s: trace.duration_s(),
+            output_interval_s: 0.1,
+            ..Default::default()
+        };
+        let v = Vehicle::build(
+            &preset(name, "dry").unwrap(),
+            Setup {
+                rider: Rider::follow(trace, FollowerParams::default()),
+                route: None,
+                abs: false,
+                tire_law: TireLaw::Surface,
+            },
+        )
+        .unwrap();
+        g.bench_function(
+            format!("{name} WMTC part 1, rtol 1e-6, 0.1 s output"),
+            |b| {
+                b.iter(|| {
+                    simulate_streaming(black_box(&v), &opts, |s| {
+                        black_box(s);
+                    })
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
 fn kernels(c: &mut Criterion) {
     // validation is linear in the number of problems (issue 11 item 6): 20 000 unknown keys
     let mut many = String::from("format = 1\npreset = \"paper-icem\"\n[body]\n");
@@ -116,5 +155,5 @@ fn kernels(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, runs, kernels);
+criterion_group!(benches, runs, cycles, kernels);
 criterion_main!(benches);

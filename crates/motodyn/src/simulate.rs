@@ -748,9 +748,13 @@ pub fn drive_from(
         });
     }
     loop {
-        let t_stop = vehicle
+        let trigger = vehicle
             .next_time_trigger(&mode)
             .map_or(t_end, |tp| tp.min(t_end));
+        // a kink of the commands that changes no mode (a point of the followed trace): the
+        // integration stops there and goes on in the same mode, so no step straddles it
+        let kink = vehicle.next_command_kink(&mode, t).filter(|&k| k < trigger);
+        let t_stop = kink.unwrap_or(trigger);
         let spent = stats.steps + stats.rejected_steps;
         let solver = Rodas4::new(SolverOptions {
             initial_step_s: h.max(1e-9).min(options.max_step_s),
@@ -807,6 +811,9 @@ pub fn drive_from(
             End::Reached => {
                 if t_stop >= t_end {
                     return Ok(end(stats, y, mode, None));
+                }
+                if kink.is_some() {
+                    continue;
                 }
                 stats.events += 1;
                 mode = vehicle.at_time_trigger(mode, t, &mut y[..n]);

@@ -435,3 +435,97 @@ fn the_scooter_follows_the_three_wmtc_parts_except_where_its_power_ends() {
         assert!(fastest >= 0.98 * top, "{fastest} vs the top speed {top}");
     }
 }
+
+#[test]
+fn the_followers_kinks_are_the_trace_points_now_and_a_preview_ahead() {
+    // a trace over time is linear between its points, so the commands, which read it at t and
+    // at t + tp, have kinks at t_k and t_k − tp (hand values)
+    use motodyn::rider::Follower;
+    let csv = "time_s,speed_km_per_h\n0,0\n1,10\n2,20\n4,20\n";
+    let follower = |tp: f64| Follower {
+        trace: SpeedTrace::from_csv("kinks", csv).unwrap(),
+        params: FollowerParams {
+            preview_s: tp,
+            ..FollowerParams::default()
+        },
+        max_decel_m_s2: None,
+    };
+    let f = follower(1.0);
+    let cases = [
+        (-0.5, Some(0.0)),
+        (0.0, Some(1.0)),
+        (0.25, Some(1.0)),
+        (1.0, Some(2.0)),
+        (2.0, Some(3.0)),
+        (2.5, Some(3.0)),
+        (3.0, Some(4.0)),
+        (3.5, Some(4.0)),
+        (4.0, None),
+    ];
+    for (t, want) in cases {
+        assert_eq!(f.next_kink_after(t), want, "tp 1 s, after {t} s");
+    }
+    let f = follower(0.5);
+    for (t, want) in [
+        (0.0, Some(0.5)),
+        (0.5, Some(1.0)),
+        (1.0, Some(1.5)),
+        (3.6, Some(4.0)),
+    ] {
+        assert_eq!(f.next_kink_after(t), want, "tp 0.5 s, after {t} s");
+    }
+    // a plan over distance has its kinks in position, not in time
+    let mut g = follower(1.0);
+    g.trace = SpeedTrace::along_distance("plan", &[(0.0, 5.0), (100.0, 10.0)]).unwrap();
+    assert_eq!(g.next_kink_after(0.0), None);
+}
+
+#[test]
+fn no_step_straddles_a_kink_of_the_followed_trace_and_the_speed_converges() {
+    // the integration restarts at every point of the trace (now and a preview ahead), as at
+    // the end of an input ramp: no step of the solver crosses one, and the speed at rtol 1e-6
+    // is within 1e-5 of an rtol-1e-10 run (docs/performance.md's measure; it was 1.2e-5 to
+    // 1.6e-5 for the three realistic presets when the steps crossed the kinks)
+    for name in ["e-scooter-31kw", "scooter-125"] {
+        let p = preset(name, "dry").unwrap();
+        let (v, coarse) = ride(&p, "wmtc-part1", 1e-6);
+        let (_, fine) = ride(&p, "wmtc-part1", 1e-10);
+        let f = v.rider.follower.as_ref().unwrap();
+        let kinks: Vec<f64> = f
+            .trace
+            .points()
+            .flat_map(|(t, _)| [t, t - f.params.preview_s])
+            .collect();
+        let opts = RunOptions {
+            duration_s: f.trace.duration_s(),
+            ..Default::default()
+        };
+        let mut steps = 0;
+        motodyn::simulate::drive(
+            &v,
+            0.0,
+            &v.initial_state(),
+            opts.duration_s,
+            opts.solver_options(),
+            |s, _| {
+                steps += 1;
+                let inside = kinks
+                    .iter()
+                    .find(|&&k| k > s.t0 + 1e-12 && k < s.t1() - 1e-12);
+                assert!(
+                    inside.is_none(),
+                    "{name}: the step {} + {} s crosses the kink at {inside:?} s",
+                    s.t0,
+                    s.h
+                );
+                true
+            },
+        )
+        .unwrap();
+        assert!(steps > 600, "{name}: {steps} steps");
+        let speeds = |r: &RunResult| r.samples.iter().map(|s| s.obs.vx_m_s).collect::<Vec<_>>();
+        let err = motodyn::simulate::worst_speed_error(&speeds(&coarse), &speeds(&fine));
+        eprintln!("{name}: {steps} steps, speed error {err:.2e}");
+        assert!(err < 1e-5, "{name}: speed error {err:e}");
+    }
+}

@@ -213,3 +213,61 @@ fn event_and_cut_step(method: Method) {
     // the cut step's continuous extension is the whole step's: accurate to the tolerance
     assert!(worst < 1e-8, "dense output error {worst:e}");
 }
+
+/// y' = 0 before t = 1 and 1000 from t = 1 on: a jump of the right-hand side exactly at the
+/// end of the integration, as when a switch of the commands falls on a time the integration
+/// stops at.
+struct JumpAtTheEnd;
+
+impl OdeSystem for JumpAtTheEnd {
+    fn dyn_dim(&self) -> usize {
+        1
+    }
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, t: f64, _y: &[f64], dy: &mut [f64]) {
+        dy[0] = if t >= 1.0 { 1000.0 } else { 0.0 };
+    }
+    fn autonomous(&self) -> bool {
+        false
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+}
+
+#[test]
+fn a_jump_at_the_end_time_is_reached_in_a_bounded_number_of_steps() {
+    // the steps that end on the jump are rejected (their last stage sees it) until one is
+    // short enough for the tolerance; a rejected step must then get shorter, not be stretched
+    // back to the end time over and over (it was: 5 million rejections at t = 402 s of a
+    // drive cycle, where a stop of the trace began on a restart time)
+    for method in METHODS {
+        for rtol in [1e-6, 1e-10] {
+            let solver = Rodas4::new(SolverOptions {
+                rtol,
+                method,
+                max_steps: 100_000,
+                ..Default::default()
+            });
+            let out = solver
+                .integrate(&JumpAtTheEnd, 0.5, &[0.0], 1.0, |_| true)
+                .unwrap_or_else(|f| panic!("{method:?} rtol {rtol}: {:?}", f.error));
+            let steps = out.stats.steps + out.stats.rejected_steps;
+            assert_eq!(out.t, 1.0);
+            // y stays 0 before the jump; what the last step takes of it is of the order of the
+            // tolerance (its error estimate, which sees the jump, is within it)
+            assert!(
+                out.y()[0].abs() <= 100.0 * rtol,
+                "{method:?} {rtol}: y {}",
+                out.y()[0]
+            );
+            eprintln!(
+                "{method:?} rtol {rtol}: {steps} step attempts, y {:e}",
+                out.y()[0]
+            );
+            assert!(steps < 500, "{method:?} rtol {rtol}: {steps} step attempts");
+        }
+    }
+}

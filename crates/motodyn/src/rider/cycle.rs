@@ -264,12 +264,37 @@ impl SpeedTrace {
     /// Index `k` with `t_k ≤ t < t_{k+1}` (clamped to the ends).
     #[inline]
     fn interval(&self, t: f64) -> usize {
+        let ts = &self.times_s;
+        let n = ts.len();
+        // a first guess from the mean spacing is the interval of an evenly spaced trace (a
+        // drive cycle at 1 Hz) or its neighbour; the binary search finds any other
+        let g = (t - ts[0]) * (n - 1) as f64 / (ts[n - 1] - ts[0]);
+        if g >= 0.0 && g < (n - 1) as f64 {
+            let k = g as usize;
+            for k in [k, k.wrapping_sub(1), k + 1] {
+                if k <= n - 2 && ts[k] <= t && (k == n - 2 || t < ts[k + 1]) {
+                    return k;
+                }
+            }
+        }
+        self.interval_by_search(t)
+    }
+
+    /// [`SpeedTrace::interval`] by binary search.
+    fn interval_by_search(&self, t: f64) -> usize {
         let n = self.times_s.len();
         match self.times_s.binary_search_by(|x| x.total_cmp(&t)) {
             Ok(k) => k.min(n - 2),
             Err(0) => 0,
             Err(k) => (k - 1).min(n - 2),
         }
+    }
+
+    /// The first point of the trace strictly after `t` (`None` past the last one).
+    #[inline]
+    pub fn next_point_after(&self, t: f64) -> Option<f64> {
+        let k = self.times_s.partition_point(|&x| x <= t);
+        self.times_s.get(k).copied()
     }
 
     /// Target speed at `t`, m/s: linear between the points, the end values beyond them.
@@ -502,6 +527,22 @@ impl Follower {
         }
     }
 
+    /// The first time after `t` at which the commands have a kink of the trace: a point of
+    /// a trace over time, read now or `tp` ahead (`None` on a plan over distance, whose kinks
+    /// are in position, or past the trace's end).
+    pub fn next_kink_after(&self, t: f64) -> Option<f64> {
+        if self.trace.axis != Axis::Time {
+            return None;
+        }
+        let tp = self.params.preview_s;
+        let now = self.trace.next_point_after(t);
+        let ahead = self.trace.next_point_after(t + tp).map(|tk| tk - tp);
+        match (now, ahead) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// Throttle and brake commands (§10.1) and the integral's rate with anti-windup: the
     /// integral stops while a command is saturated in the direction the error pushes.
     #[inline]
@@ -594,6 +635,38 @@ impl Follower {
             brake_front: bf,
             brake_rear: br,
             integral_rate,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_guessed_interval_is_the_binary_searchs() {
+        // an evenly spaced trace (the guess is right or one off by rounding), an uneven one
+        // (the guess is often wrong), times before, on, between and past the points
+        let even = SpeedTrace::builtin("wmtc-part1").unwrap();
+        let uneven = SpeedTrace::from_csv(
+            "uneven",
+            "time_s,speed_km_per_h\n0,0\n0.1,5\n3,20\n3.1,21\n40,30\n41,0\n",
+        )
+        .unwrap();
+        for trace in [&even, &uneven] {
+            let (t0, t1) = (trace.times_s[0], trace.duration_s());
+            let mut times: Vec<f64> = trace.times_s.clone();
+            times.extend(trace.times_s.iter().map(|t| t.next_up()));
+            times.extend(trace.times_s.iter().map(|t| t.next_down()));
+            times.extend((0..=20_000).map(|i| t0 - 1.0 + (t1 - t0 + 2.0) * i as f64 / 20_000.0));
+            for t in times {
+                assert_eq!(
+                    trace.interval(t),
+                    trace.interval_by_search(t),
+                    "{}: t = {t}",
+                    trace.name
+                );
+            }
         }
     }
 }

@@ -549,7 +549,11 @@ impl Rodas4 {
                 stats.jacobians += 1;
                 need_jac = false;
             }
-            if t + h > t_end || (t_end - (t + h)) < 1e-12 * t_end.abs().max(1.0) {
+            // a step that would end past the end time, or leave a sliver of rounding size
+            // before it, ends on it — but a step just rejected is not stretched back (it
+            // would be rejected again, for ever, when the right-hand side jumps on the end)
+            if t + h > t_end || (!last_rejected && (t_end - (t + h)) < 1e-12 * t_end.abs().max(1.0))
+            {
                 h = t_end - t;
             }
             // E = I/(γh) − J on the dynamic block

@@ -1449,6 +1449,17 @@ impl Vehicle {
         self.fill_events((y[self.idx.x], y[self.idx.vx]), we, mode, &c.lt, uses, g);
     }
 
+    /// The first time after `t` at which the rider's commands have a kink that changes no
+    /// mode: a point of the trace the follower reads, now or its preview ahead
+    /// (`Follower::next_kink_after`; `docs/model.md` §10.1). `None` without a follower in
+    /// command, on a plan over distance, or past the trace's end.
+    pub fn next_command_kink(&self, mode: &Mode, t: f64) -> Option<f64> {
+        match &self.rider.follower {
+            Some(f) if mode.phase < self.rider.follow_phases => f.next_kink_after(t),
+            _ => None,
+        }
+    }
+
     /// Time of the next time trigger: the end of a shift in progress, the end of an input
     /// ramp, or the next phase's start if it starts at a time.
     pub fn next_time_trigger(&self, mode: &Mode) -> Option<f64> {
