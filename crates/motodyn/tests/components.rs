@@ -904,3 +904,60 @@ fn the_ledger_table_puts_every_entry_at_its_slot() {
         "the hub components follow the fixed entries"
     );
 }
+
+#[test]
+fn the_upshift_line_is_linear_in_the_throttle_between_its_two_speeds() {
+    use motodyn::powertrain::gearbox::{Gearbox, GearboxParams};
+    use motodyn::units::rpm_to_rad_s;
+    let p = GearboxParams {
+        ratios: vec![2.846, 2.125, 1.632],
+        upshift_rpm: 9500.0,
+        part_throttle_upshift_rpm: 4500.0,
+        downshift_rpm: 3000.0,
+        ..GearboxParams::default()
+    };
+    assert!(p.check("transmission").finish().is_ok());
+    let gb = Gearbox::new(&p).unwrap();
+    // hand values: 4500 + (9500 − 4500)·u rpm, u clamped to [0, 1]
+    for (u, rpm) in [
+        (0.0, 4500.0),
+        (0.3, 6000.0),
+        (1.0, 9500.0),
+        (-0.2, 4500.0),
+        (1.5, 9500.0),
+    ] {
+        let w = gb.upshift_speed(u);
+        assert!(
+            (w - rpm_to_rad_s(rpm)).abs() < 1e-12 * w,
+            "u {u}: {w} rad/s"
+        );
+    }
+    // the event rises through zero on the line, in every gear but the top one
+    let w = rpm_to_rad_s(6000.0);
+    assert!(gb.upshift_event(w * (1.0 - 1e-9), 0.3, 0) < 0.0);
+    assert!(gb.upshift_event(w * (1.0 + 1e-9), 0.3, 1) > 0.0);
+    assert_eq!(gb.upshift_event(2.0 * w, 0.3, 2), -1.0);
+    // without the closed-throttle speed the line is the full-throttle speed at every throttle
+    let flat = Gearbox::new(&GearboxParams {
+        part_throttle_upshift_rpm: 0.0,
+        ..p.clone()
+    })
+    .unwrap();
+    assert_eq!(flat.upshift_speed(0.0), rpm_to_rad_s(9500.0));
+    // checks that name both keys: above the full-throttle speed, and so low that an upshift
+    // at closed throttle would fall below the downshift speed (4000 × 2.125/2.846 < 3000)
+    for (part, want) in [
+        (9600.0, "part_throttle_upshift_rpm <= upshift_rpm"),
+        (4000.0, "downshift_rpm < part_throttle_upshift_rpm"),
+    ] {
+        let bad = GearboxParams {
+            part_throttle_upshift_rpm: part,
+            ..p.clone()
+        };
+        let msg = bad.check("transmission").finish().unwrap_err().to_string();
+        assert!(
+            msg.contains("transmission.part_throttle_upshift_rpm") && msg.contains(want),
+            "{part}: {msg}"
+        );
+    }
+}

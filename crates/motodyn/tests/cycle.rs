@@ -529,3 +529,115 @@ fn no_step_straddles_a_kink_of_the_followed_trace_and_the_speed_converges() {
         assert!(err < 1e-5, "{name}: speed error {err:e}");
     }
 }
+
+#[test]
+fn the_naked_650_shifts_up_on_its_throttle_line_along_wmtc_part_1() {
+    // the preset's upshift line: 3500 rpm at closed throttle to 9500 rpm at full throttle
+    // (docs/model.md §7); a rider following the urban part shifts up at part throttle, where
+    // the one full-throttle speed kept him in first gear for the whole part (7200 rpm at
+    // 57 km/h)
+    let p = preset("naked-650", "dry").unwrap();
+    let (v, r) = ride(&p, "wmtc-part1", 1e-6);
+    let gb = v.gearbox.unwrap();
+    let upshifts = upshifts_on_the_line(&v, r.summary.duration_s);
+    let top = upshifts.iter().map(|s| s.3 + 1).max().unwrap_or(1);
+    eprintln!(
+        "{} upshifts, top gear {top}, first {:?}",
+        upshifts.len(),
+        &upshifts[..upshifts.len().min(4)]
+    );
+    assert!(top >= 3 && upshifts.len() >= 6, "{upshifts:?}");
+    // still inside the band, and the engine far from its full-throttle upshift speed
+    let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
+    assert_eq!(rep.rows_outside, 0);
+    let w_max = r
+        .samples
+        .iter()
+        .map(|s| s.obs.prime_speed)
+        .fold(0.0, f64::max);
+    assert!(
+        w_max < 0.7 * gb.omega_up,
+        "{} rpm",
+        motodyn::units::rad_s_to_rpm(w_max)
+    );
+    // at lower engine speeds and higher loads the engine burns less per km than in first gear
+    let mut first = p.clone();
+    first.transmission.part_throttle_upshift_rpm = 0.0;
+    let (vf, rf) = ride(&first, "wmtc-part1", 1e-6);
+    let repf = CycleReport::from_run(&vf, &rf.samples, &rf.summary).unwrap();
+    let (l, lf) = (
+        rep.energy.fuel_l_per_100km.unwrap(),
+        repf.energy.fuel_l_per_100km.unwrap(),
+    );
+    eprintln!("{l:.3} L/100 km shifting, {lf:.3} in first gear");
+    assert!(rf.samples.iter().all(|s| s.obs.gear <= 1.0));
+    assert!(l < 0.95 * lf, "{l} vs {lf} L/100 km");
+}
+
+#[test]
+fn without_a_throttle_lag_the_upshift_line_reads_the_riders_command() {
+    // the test bike's engine with no throttle lag: the throttle is the follower's command, a
+    // function of the state, and the event functions of the bisection come from the whole
+    // evaluation (Vehicle::events)
+    let mut p = crate::common::six_speed_cycle_bike();
+    p.engine.throttle_time_constant_s = 0.0;
+    p.transmission.part_throttle_upshift_rpm = 3000.0;
+    let (v, r) = ride(&p, "wmtc-part1", 1e-6);
+    assert!(v.idx.throttle.is_none());
+    let upshifts = upshifts_on_the_line(&v, r.summary.duration_s);
+    eprintln!(
+        "{} upshifts: {:?}",
+        upshifts.len(),
+        &upshifts[..upshifts.len().min(4)]
+    );
+    assert!(upshifts.len() >= 6, "{upshifts:?}");
+}
+
+/// Every upshift of a ride of `v` (time, engine speed, throttle, new gear index), each checked
+/// to lie on the gearbox's upshift line at the throttle the engine saw (to 1e-6), below its
+/// full-throttle end (a cycle never asks for full throttle at an upshift).
+fn upshifts_on_the_line(v: &Vehicle, duration_s: f64) -> Vec<(f64, f64, f64, usize)> {
+    let gb = v.gearbox.unwrap();
+    let ie = v.idx.engine.unwrap();
+    let mut upshifts = Vec::new();
+    let (mut gear, mut was_shifting) = (0, false);
+    motodyn::simulate::drive(
+        v,
+        0.0,
+        &v.initial_state(),
+        duration_s,
+        RunOptions::default().solver_options(),
+        |step, mode| {
+            let shifting = mode.shift_end_s.is_some();
+            if shifting && !was_shifting && mode.gear > gear {
+                // the throttle at the event, in the gear being left
+                let y = step.start_state();
+                let before = motodyn::vehicle::Mode {
+                    gear,
+                    shift_end_s: None,
+                    ..*mode
+                };
+                let u = motodyn::simulate::sample(v, step.t0, y, &before)
+                    .obs
+                    .throttle;
+                upshifts.push((step.t0, y[ie], u, mode.gear));
+            }
+            if !shifting {
+                gear = mode.gear;
+            }
+            was_shifting = shifting;
+            true
+        },
+    )
+    .unwrap();
+    for &(t, w, u, g) in &upshifts {
+        let line = gb.upshift_speed(u);
+        assert!(
+            (w - line).abs() < 1e-6 * line,
+            "upshift to gear {} at {t} s: {w} rad/s at throttle {u}, the line {line}",
+            g + 1
+        );
+        assert!(line < 0.999 * gb.omega_up, "throttle {u} at {t} s");
+    }
+    upshifts
+}

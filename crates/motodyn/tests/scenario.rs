@@ -98,6 +98,10 @@ fn every_documented_key_can_be_set() {
         if key.starts_with("transmission.") {
             sets.insert(0, "transmission.ratios=[2.0, 1.5]".into());
         }
+        if key == "transmission.part_throttle_upshift_rpm" {
+            // the closed-throttle end of a line needs its full-throttle end
+            sets.insert(1, "transmission.upshift_rpm=9000.0".into());
+        }
         if key.starts_with("cvt.") {
             sets.insert(0, "cvt.ratio_map=[2.0, 1.0]".into());
             sets.insert(0, "cvt.ratio_map_rpm=[3000.0, 6000.0]".into());

@@ -22,8 +22,13 @@ pub struct GearboxParams {
     pub efficiency: f64,
     /// Shift time: the drive is interrupted (ignition cut, gearbox in neutral) for this long, s.
     pub shift_time_s: f64,
-    /// Engine speed at which the schedule shifts up, rpm (0: no automatic upshift).
+    /// Engine speed at which the schedule shifts up at full throttle, rpm (0: no automatic
+    /// upshift).
     pub upshift_rpm: f64,
+    /// Engine speed at which the schedule shifts up at closed throttle, rpm; between closed and
+    /// full throttle the upshift speed is linear in the throttle (0: `upshift_rpm` at every
+    /// throttle).
+    pub part_throttle_upshift_rpm: f64,
     /// Engine speed below which the schedule shifts down, rpm (0: no automatic downshift).
     pub downshift_rpm: f64,
     /// Gear at the start (1 = first).
@@ -39,6 +44,7 @@ impl Default for GearboxParams {
             efficiency: 1.0,
             shift_time_s: 0.1,
             upshift_rpm: 0.0,
+            part_throttle_upshift_rpm: 0.0,
             downshift_rpm: 0.0,
             initial_gear: 1,
         }
@@ -75,6 +81,21 @@ impl GearboxParams {
         c.within("shift_time_s", self.shift_time_s, 0.0, 5.0);
         c.within("upshift_rpm", self.upshift_rpm, 0.0, 1e5);
         c.within("downshift_rpm", self.downshift_rpm, 0.0, 1e5);
+        c.within(
+            "part_throttle_upshift_rpm",
+            self.part_throttle_upshift_rpm,
+            0.0,
+            1e5,
+        );
+        if self.part_throttle_upshift_rpm > 0.0
+            && !(self.upshift_rpm > 0.0 && self.part_throttle_upshift_rpm <= self.upshift_rpm)
+        {
+            c.fail_pair(
+                ("part_throttle_upshift_rpm", self.part_throttle_upshift_rpm),
+                ("upshift_rpm", self.upshift_rpm),
+                "part_throttle_upshift_rpm <= upshift_rpm, with an upshift_rpm > 0 (the closed-throttle end of the upshift line)",
+            );
+        }
         if n > 0 && !(1..=n as u32).contains(&self.initial_gear) {
             c.fail(
                 "initial_gear",
@@ -83,19 +104,24 @@ impl GearboxParams {
             );
         }
         // no hunting: after an upshift at `up` the engine turns at up·r(i+1)/r(i), which must
-        // stay above `down`
-        if self.upshift_rpm > 0.0 && self.downshift_rpm > 0.0 && n >= 2 {
+        // stay above `down` — for the lowest upshift speed, the closed throttle's if it is set
+        let (lowest, key) = if self.part_throttle_upshift_rpm > 0.0 {
+            (self.part_throttle_upshift_rpm, "part_throttle_upshift_rpm")
+        } else {
+            (self.upshift_rpm, "upshift_rpm")
+        };
+        if lowest > 0.0 && self.downshift_rpm > 0.0 && n >= 2 {
             let worst = self
                 .ratios
                 .windows(2)
                 .map(|w| w[1] / w[0])
                 .fold(f64::INFINITY, f64::min);
-            if self.downshift_rpm >= self.upshift_rpm * worst {
+            if self.downshift_rpm >= lowest * worst {
                 c.fail_pair(
                     ("downshift_rpm", self.downshift_rpm),
-                    ("upshift_rpm", self.upshift_rpm),
+                    (key, lowest),
                     &format!(
-                        "downshift_rpm < upshift_rpm × {worst:.4} (the smallest step ratio), so that an upshift does not fall below the downshift speed"
+                        "downshift_rpm < {key} × {worst:.4} (the smallest step ratio), so that an upshift does not fall below the downshift speed"
                     ),
                 );
             }
@@ -116,8 +142,10 @@ pub struct Gearbox {
     pub efficiency: f64,
     /// Shift time, s.
     pub shift_time_s: f64,
-    /// Upshift engine speed, rad/s (0: none).
+    /// Upshift engine speed at full throttle, rad/s (0: none).
     pub omega_up: f64,
+    /// Upshift engine speed at closed throttle, rad/s (0: `omega_up` at every throttle).
+    pub omega_up_closed: f64,
     /// Downshift engine speed, rad/s (0: none).
     pub omega_down: f64,
     /// Initial gear index (0 = first).
@@ -139,6 +167,7 @@ impl Gearbox {
             efficiency: p.efficiency,
             shift_time_s: p.shift_time_s,
             omega_up: rpm_to_rad_s(p.upshift_rpm),
+            omega_up_closed: rpm_to_rad_s(p.part_throttle_upshift_rpm),
             omega_down: rpm_to_rad_s(p.downshift_rpm),
             initial: p.initial_gear as usize - 1,
         })
@@ -150,12 +179,24 @@ impl Gearbox {
         self.primary_ratio * self.ratios[g.min(self.gears - 1)]
     }
 
-    /// Upshift event function at engine speed ω in gear `g`: rises through zero when ω reaches
-    /// the upshift speed (−1 in top gear or without an upshift speed).
+    /// The upshift speed at throttle `u`, rad/s: `ω_up` without a closed-throttle speed, else
+    /// the line `ω_c + (ω_up − ω_c)·u` (u clamped to [0, 1]; docs/model.md §7).
     #[inline]
-    pub fn upshift_event(&self, omega: f64, g: usize) -> f64 {
+    pub fn upshift_speed(&self, u: f64) -> f64 {
+        if self.omega_up_closed > 0.0 {
+            self.omega_up_closed + (self.omega_up - self.omega_up_closed) * u.clamp(0.0, 1.0)
+        } else {
+            self.omega_up
+        }
+    }
+
+    /// Upshift event function at engine speed ω and throttle u in gear `g`: rises through zero
+    /// when ω reaches the upshift speed at that throttle (−1 in top gear or without an upshift
+    /// speed).
+    #[inline]
+    pub fn upshift_event(&self, omega: f64, u: f64, g: usize) -> f64 {
         if self.omega_up > 0.0 && g + 1 < self.gears {
-            omega - self.omega_up
+            omega - self.upshift_speed(u)
         } else {
             -1.0
         }

@@ -1259,7 +1259,8 @@ impl Vehicle {
         if let Some(g) = g {
             let we = ix.engine.map_or(0.0, |i| y[i].re());
             let uses = (c.lateral_use_front.re(), c.lateral_use_rear.re());
-            self.fill_events((y[ix.x].re(), vx.re()), we, mode, &lt.values(), uses, g);
+            let engine = (we, obs.throttle);
+            self.fill_events((y[ix.x].re(), vx.re()), engine, mode, &lt.values(), uses, g);
         }
         obs
     }
@@ -1389,10 +1390,12 @@ impl Vehicle {
         }
     }
 
+    /// The event functions from what they depend on: position and speed, the engine's speed and
+    /// throttle position, the load transfer and the tires' lateral use.
     fn fill_events(
         &self,
         (x, vx): (f64, f64),
-        omega_e: f64,
+        (omega_e, throttle): (f64, f64),
         mode: &Mode,
         lt: &crate::chassis::body::LoadTransfer,
         lateral_use: (f64, f64),
@@ -1423,7 +1426,7 @@ impl Vehicle {
         let engaged = self.rider.phases()[mode.phase].drive_connected;
         let (up, down) = match (self.gearbox, mode.shift_end_s) {
             (Some(gb), None) if engaged && !self.rider.selects_gears() => (
-                gb.upshift_event(omega_e, mode.gear),
+                gb.upshift_event(omega_e, throttle, mode.gear),
                 gb.downshift_event(omega_e, mode.gear),
             ),
             _ => (-1.0, -1.0),
@@ -1443,10 +1446,29 @@ impl Vehicle {
 
     /// Event functions at `(t, y)` in `mode` (all rise through zero when they occur).
     pub fn events(&self, t: f64, y: &[f64], mode: &Mode, g: &mut [f64]) {
+        let throttle = match self.idx.throttle {
+            Some(i) => y[i],
+            // a part-throttle upshift line reads the throttle, here a command of the rider:
+            // the whole evaluation gives it (and these same event functions)
+            None if self.gearbox.is_some_and(|gb| gb.omega_up_closed > 0.0) => {
+                self.evaluate_with_events(t, y, mode, None, Some(g));
+                return;
+            }
+            // (read by no event function)
+            None => 0.0,
+        };
         let (c, _) = self.contact_at(t, y, mode);
         let we = self.idx.engine.map_or(0.0, |i| y[i]);
         let uses = (c.lateral_use_front, c.lateral_use_rear);
-        self.fill_events((y[self.idx.x], y[self.idx.vx]), we, mode, &c.lt, uses, g);
+        let engine = (we, throttle);
+        self.fill_events(
+            (y[self.idx.x], y[self.idx.vx]),
+            engine,
+            mode,
+            &c.lt,
+            uses,
+            g,
+        );
     }
 
     /// The first time after `t` at which the rider's commands have a kink that changes no
