@@ -147,18 +147,24 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
             "time_s,speed_km_per_h,target_speed_km_per_h,band_low_km_per_h,band_high_km_per_h"
         )
         .map_err(io)?;
+        // the numbers as the time series writes them (shortest round-trip text)
+        let mut numbers = motodyn::output::NumberText::default();
         for s in &rows {
             let (lo, hi) = trace.band(s.t, dv, dt);
-            writeln!(
-                t,
-                "{},{},{},{},{}",
+            let values = [
                 s.t,
                 m_s_to_km_h(s.obs.vx_m_s),
                 m_s_to_km_h(trace.speed_at(s.t)),
                 m_s_to_km_h(lo),
-                m_s_to_km_h(hi)
-            )
-            .map_err(io)?;
+                m_s_to_km_h(hi),
+            ];
+            for (i, x) in values.into_iter().enumerate() {
+                if i > 0 {
+                    t.push(b',');
+                }
+                numbers.push(&mut t, x);
+            }
+            t.push(b'\n');
         }
         staging.write("trace.csv", &t)?;
         let mut value = serde_json::json!({

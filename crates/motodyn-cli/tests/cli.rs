@@ -1796,6 +1796,21 @@ fn cycle_rides_wmtc_part_1_and_reports_the_band_and_the_energy() {
         "time_s,speed_km_per_h,target_speed_km_per_h,band_low_km_per_h,band_high_km_per_h\n"
     ));
     assert_eq!(trace.lines().count(), 6002);
+    // every number in the shortest text that round-trips (the time series' own), and the
+    // target column the trace's own speed to the last bit
+    let cycle = motodyn::rider::SpeedTrace::builtin("wmtc-part1").unwrap();
+    let mut numbers = motodyn::output::NumberText::default();
+    for line in trace.lines().skip(1) {
+        let fields: Vec<&str> = line.split(',').collect();
+        let values: Vec<f64> = fields.iter().map(|f| f.parse().unwrap()).collect();
+        for (f, &x) in fields.iter().zip(&values) {
+            let mut shortest = Vec::new();
+            numbers.push(&mut shortest, x);
+            assert_eq!(f.as_bytes(), &shortest[..], "{line}");
+        }
+        let want = motodyn::units::m_s_to_km_h(cycle.speed_at(values[0]));
+        assert_eq!(values[2].to_bits(), want.to_bits(), "{line}");
+    }
 }
 
 #[test]

@@ -420,9 +420,24 @@ pub struct TimeSeriesWriter<W: Write> {
     channels: Vec<&'static Channel>,
     out: W,
     buf: Vec<u8>,
-    /// Shortest round-trip formatting of numbers (Żmij: the same digits as `{}` and Ryū,
-    /// faster than both — the CSV was most of a whole `motodyn run`, docs/performance.md).
-    numbers: zmij::Buffer,
+    numbers: NumberText,
+}
+
+/// The text of numbers in motodyn's CSV files: the shortest representation that round-trips
+/// (Żmij: the same digits as `{}` and Ryū, faster than both — the CSV was most of a whole
+/// `motodyn run`, docs/performance.md), `NaN` and `inf` spelled as Rust does, integral values
+/// without ".0" (`3`, not `3.0`).
+#[derive(Default)]
+pub struct NumberText(zmij::Buffer);
+
+impl NumberText {
+    /// Append the text of `x` to `out`.
+    #[inline]
+    pub fn push(&mut self, out: &mut Vec<u8>, x: f64) {
+        let text = self.0.format(x);
+        let text = text.strip_suffix(".0").unwrap_or(text);
+        out.extend_from_slice(text.as_bytes());
+    }
 }
 
 /// Append `field` to a CSV row, quoted if it holds a comma, a quote or a line break.
@@ -460,7 +475,7 @@ impl<W: Write> TimeSeriesWriter<W> {
             channels,
             out: w,
             buf,
-            numbers: zmij::Buffer::new(),
+            numbers: NumberText::default(),
         })
     }
 
@@ -471,13 +486,7 @@ impl<W: Write> TimeSeriesWriter<W> {
                 self.buf.push(b',');
             }
             match c.value {
-                // shortest representation that round-trips (`NaN`, `inf` spelled as Rust
-                // does); integral values without ".0", as before (`3`, not `3.0`)
-                Value::Number(f) => {
-                    let text = self.numbers.format(f(s));
-                    let text = text.strip_suffix(".0").unwrap_or(text);
-                    self.buf.extend_from_slice(text.as_bytes());
-                }
+                Value::Number(f) => self.numbers.push(&mut self.buf, f(s)),
                 Value::Text(f) => push_field(&mut self.buf, f(s)),
             }
         }
