@@ -82,12 +82,10 @@ fn runs(c: &mut Criterion) {
     }
 }
 
-/// A realistic preset following a WMTC part (the drive-cycle rider of `motodyn cycle`), rows
-/// every 0.1 s as that command writes them.
+/// A realistic preset following a WMTC part, its vehicle built as `motodyn cycle` builds it
+/// (the scenario's setup, its `[follower]`), rows every 0.1 s as that command writes them.
 fn cycles(c: &mut Criterion) {
-    use motodyn::chassis::tire::TireLaw;
-    use motodyn::rider::{FollowerParams, Rider, SpeedTrace};
-    use motodyn::vehicle::Setup;
+    use motodyn::rider::{Rider, SpeedTrace};
     let mut g = c.benchmark_group("cycles");
     g.sample_size(10);
     for name in ["e-scooter-31kw", "naked-650"] {
@@ -97,16 +95,10 @@ fn cycles(c: &mut Criterion) {
             output_interval_s: 0.1,
             ..Default::default()
         };
-        let v = Vehicle::build(
-            &preset(name, "dry").unwrap(),
-            Setup {
-                rider: Rider::follow(trace, FollowerParams::default()),
-                route: None,
-                abs: false,
-                tire_law: TireLaw::Surface,
-            },
-        )
-        .unwrap();
+        let sc = motodyn::scenario::from_preset(name, &[]).unwrap();
+        let mut setup = sc.setup();
+        setup.rider = Rider::follow(trace, sc.params.follower.clone());
+        let v = Vehicle::build(&sc.params, setup).unwrap();
         g.bench_function(
             format!("{name} WMTC part 1, rtol 1e-6, 0.1 s output"),
             |b| {

@@ -537,10 +537,7 @@ impl Follower {
         let tp = self.params.preview_s;
         let now = self.trace.next_point_after(t);
         let ahead = self.trace.next_point_after(t + tp).map(|tk| tk - tp);
-        match (now, ahead) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
+        [now, ahead].into_iter().flatten().reduce(f64::min)
     }
 
     /// Throttle and brake commands (§10.1) and the integral's rate with anti-windup: the
