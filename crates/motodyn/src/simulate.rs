@@ -3,9 +3,9 @@
 
 use crate::chassis::body::LiftOff;
 use crate::error::{Check, SimError};
-use crate::solver::rodas4::Failure;
+use crate::solver::rosenbrock::Failure;
 use crate::solver::{
-    End, JacobianKind, Method, Rodas4, SolverOptions, SolverStats, Step, MAX_STATES,
+    End, JacobianKind, Method, Rosenbrock, SolverOptions, SolverStats, Step, MAX_STATES,
 };
 use crate::units::m_s_to_km_h;
 use crate::vehicle::{Entry, Mode, Observables, Running, Transition, Vehicle};
@@ -756,7 +756,7 @@ pub fn drive_from(
         let kink = vehicle.next_command_kink(&mode, t).filter(|&k| k < trigger);
         let t_stop = kink.unwrap_or(trigger);
         let spent = stats.steps + stats.rejected_steps;
-        let solver = Rodas4::new(SolverOptions {
+        let solver = Rosenbrock::new(SolverOptions {
             initial_step_s: h.max(1e-9).min(options.max_step_s),
             max_steps: options.max_steps.saturating_sub(spent).max(1),
             ..options

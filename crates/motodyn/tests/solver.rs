@@ -1,7 +1,7 @@
 //! The Rosenbrock integrator (RODAS4 and Rodas5P) against closed-form solutions.
 
 use motodyn::chassis::body::{Body, BodyParams};
-use motodyn::solver::{Method, OdeSystem, Rodas4, SolverOptions};
+use motodyn::solver::{Method, OdeSystem, Rosenbrock, SolverOptions};
 
 const METHODS: [Method; 2] = [Method::Rodas4, Method::Rodas5p];
 
@@ -32,7 +32,7 @@ impl OdeSystem for ProtheroRobinson {
 
 fn max_dense_error(lambda: f64, rtol: f64, method: Method) -> (f64, f64, usize) {
     let sys = ProtheroRobinson { lambda };
-    let solver = Rodas4::new(SolverOptions {
+    let solver = Rosenbrock::new(SolverOptions {
         rtol,
         method,
         ..Default::default()
@@ -128,7 +128,7 @@ fn coasting_body_follows_closed_form() {
     let body = Body::new(&bp, &motodyn::road::Environment::of(&bp));
     let k = body.drag_factor_kg_m / body.mass_kg;
     let v0 = 30.0;
-    let solver = Rodas4::new(SolverOptions {
+    let solver = Rosenbrock::new(SolverOptions {
         rtol: 1e-8,
         ..Default::default()
     });
@@ -184,7 +184,7 @@ fn events_are_located_and_the_cut_step_keeps_its_dense_output() {
 }
 
 fn event_and_cut_step(method: Method) {
-    let solver = Rodas4::new(SolverOptions {
+    let solver = Rosenbrock::new(SolverOptions {
         rtol: 1e-10,
         method,
         ..Default::default()
@@ -245,7 +245,7 @@ fn a_jump_at_the_end_time_is_reached_in_a_bounded_number_of_steps() {
     // drive cycle, where a stop of the trace began on a restart time)
     for method in METHODS {
         for rtol in [1e-6, 1e-10] {
-            let solver = Rodas4::new(SolverOptions {
+            let solver = Rosenbrock::new(SolverOptions {
                 rtol,
                 method,
                 max_steps: 100_000,

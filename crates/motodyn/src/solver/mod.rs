@@ -5,9 +5,9 @@
 //! here rather than taken from a crate.
 
 pub mod linalg;
-pub mod rodas4;
+pub mod rosenbrock;
 
-pub use rodas4::{End, JacobianKind, Method, Outcome, Rodas4, SolverOptions, Step};
+pub use rosenbrock::{End, JacobianKind, Method, Outcome, Rosenbrock, SolverOptions, Step};
 
 /// Largest number of states a system may have (dynamic + quadrature).
 pub const MAX_STATES: usize = 32;

@@ -373,9 +373,9 @@ impl Outcome {
     }
 }
 
-/// The RODAS4 integrator.
+/// The Rosenbrock integrator: RODAS4 or Rodas5P by [`SolverOptions::method`].
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Rodas4 {
+pub struct Rosenbrock {
     /// Options.
     pub options: SolverOptions,
 }
@@ -394,7 +394,7 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-impl Rodas4 {
+impl Rosenbrock {
     /// Integrator with the given options.
     pub fn new(options: SolverOptions) -> Self {
         Self { options }
