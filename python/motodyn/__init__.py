@@ -99,7 +99,7 @@ def _scenario_args(scenario: str | os.PathLike | Mapping[str, Any] | None) -> di
         return {"json_text": json.dumps(scenario)}
     path = Path(scenario)
     try:
-        return {"toml_text": path.read_text(encoding="utf-8")}
+        return {"toml_text": path.read_text(encoding="utf-8"), "toml_path": str(path)}
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
     except UnicodeDecodeError as e:
@@ -178,7 +178,6 @@ def cycle(cycle: str | os.PathLike,
     name = str(cycle)
     if Path(name).suffix.lower() == ".csv" or Path(name).exists():
         text = _read(cycle, "cycle files are UTF-8 CSV")
-        name = Path(name).stem
     return _result(_motodyn.cycle(name, cycle_csv=text, preset=preset,
                                   set=_overrides(set, None, surface), interval_s=interval_s,
                                   **_scenario_args(scenario)))

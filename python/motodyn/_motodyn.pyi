@@ -13,6 +13,7 @@ def run(
     preset: str | None = None,
     toml_text: str | None = None,
     json_text: str | None = None,
+    toml_path: str | None = None,
     set: Sequence[str] = ...,
     route_text: str | None = None,
     route_csv: bool = False,
@@ -25,6 +26,7 @@ def cycle(
     preset: str | None = None,
     toml_text: str | None = None,
     json_text: str | None = None,
+    toml_path: str | None = None,
     set: Sequence[str] = ...,
     interval_s: float = 0.1,
 ) -> _RunOutput: ...
@@ -32,6 +34,7 @@ def advise(
     preset: str | None = None,
     toml_text: str | None = None,
     json_text: str | None = None,
+    toml_path: str | None = None,
     set: Sequence[str] = ...,
     sight_distances_m: Sequence[float] = ...,
 ) -> str: ...

@@ -24,13 +24,22 @@ create_exception!(
     "A run the solver could not finish (the message says where and why)."
 );
 
-/// The scenario of a preset or of TOML text (or JSON text of a dict), with overrides.
+/// The scenario of a preset or of TOML text (read from the file `toml_path`, for the
+/// messages) or JSON text of a dict, with overrides. Its problems are reported as the
+/// command line reports them: `FILE:LINE:COLUMN: …`, `preset NAME: …`, `scenario: …`.
 fn load(
     preset: Option<&str>,
     toml_text: Option<&str>,
     json_text: Option<&str>,
+    toml_path: Option<&str>,
     set: &[String],
 ) -> PyResult<Scenario> {
+    let source = match (preset, toml_text, json_text) {
+        (_, Some(_), _) => toml_path.map_or("scenario".into(), motodyn::error::printable),
+        (_, None, Some(_)) => "scenario".into(),
+        (Some(name), None, None) => format!("preset {}", motodyn::error::printable(name)),
+        (None, None, None) => String::new(),
+    };
     let parsed = match (preset, toml_text, json_text) {
         (_, Some(text), _) => scenario::parse(text, set),
         (_, None, Some(json)) => {
@@ -54,7 +63,7 @@ fn load(
             )));
         }
     };
-    parsed.map_err(|e| ScenarioError::new_err(e.to_string()))
+    parsed.map_err(|e| ScenarioError::new_err(e.located(&source, |_| String::new())))
 }
 
 /// One column of the time series: numbers, or words (`lift_off`).
@@ -112,20 +121,21 @@ fn simulate(
 /// Run a scenario, optionally on a route (`route_text`, CSV when `route_csv`) ridden by the
 /// look-ahead rider (`look_ahead`, to `to_m`).
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, json_text=None, set=Vec::new(), route_text=None, route_csv=false, look_ahead=false, to_m=None))]
+#[pyo3(signature = (preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), route_text=None, route_csv=false, look_ahead=false, to_m=None))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
     preset: Option<&str>,
     toml_text: Option<&str>,
     json_text: Option<&str>,
+    toml_path: Option<&str>,
     set: Vec<String>,
     route_text: Option<&str>,
     route_csv: bool,
     look_ahead: bool,
     to_m: Option<f64>,
 ) -> PyResult<RunOutput> {
-    let mut sc = load(preset, toml_text, json_text, &set)?;
+    let mut sc = load(preset, toml_text, json_text, toml_path, &set)?;
     if let Some(text) = route_text {
         if let Some(o) = set
             .iter()
@@ -168,10 +178,10 @@ fn run(
     })
 }
 
-/// Ride a drive cycle (a built-in name, or CSV text named `name`) as `motodyn cycle` does:
-/// the run and the cycle report (JSON).
+/// Ride a drive cycle (a built-in name, or the CSV text of the file at path `cycle`) as
+/// `motodyn cycle` does: the run and the cycle report (JSON).
 #[pyfunction]
-#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, json_text=None, set=Vec::new(), interval_s=0.1))]
+#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), interval_s=0.1))]
 #[allow(clippy::too_many_arguments)]
 fn cycle(
     py: Python<'_>,
@@ -180,12 +190,13 @@ fn cycle(
     preset: Option<&str>,
     toml_text: Option<&str>,
     json_text: Option<&str>,
+    toml_path: Option<&str>,
     set: Vec<String>,
     interval_s: f64,
 ) -> PyResult<RunOutput> {
     use motodyn::rider::{Rider, SpeedTrace};
     let trace = match cycle_csv {
-        Some(text) => SpeedTrace::from_csv(cycle, text),
+        Some(text) => SpeedTrace::from_csv_file(std::path::Path::new(cycle), text),
         None => SpeedTrace::builtin(cycle).ok_or_else(|| {
             let names: Vec<&str> = motodyn::rider::cycle::BUILTIN_CYCLES
                 .iter()
@@ -204,7 +215,7 @@ fn cycle(
             "interval_s = {interval_s}: expected an interval in (0, 10] s"
         )));
     }
-    let sc = load(preset, toml_text, json_text, &set)?;
+    let sc = load(preset, toml_text, json_text, toml_path, &set)?;
     let mut setup = sc.setup();
     if trace.has_grade() {
         if setup.route.is_some() || sc.params.body.grade_deg != 0.0 {
@@ -232,16 +243,17 @@ fn cycle(
 
 /// The suitable-speed advice of `motodyn advise` as JSON.
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, json_text=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0]))]
+#[pyo3(signature = (preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0]))]
 fn advise(
     py: Python<'_>,
     preset: Option<&str>,
     toml_text: Option<&str>,
     json_text: Option<&str>,
+    toml_path: Option<&str>,
     set: Vec<String>,
     sight_distances_m: Vec<f64>,
 ) -> PyResult<String> {
-    let sc = load(preset, toml_text, json_text, &set)?;
+    let sc = load(preset, toml_text, json_text, toml_path, &set)?;
     if let Some(d) = sight_distances_m
         .iter()
         .find(|d| !(d.is_finite() && **d > 0.0 && **d <= 10_000.0))

@@ -70,6 +70,26 @@ def test_bad_input_raises_a_scenario_error_naming_the_key(kwargs, words):
     assert isinstance(e.value, ValueError)
 
 
+def test_a_scenario_files_problems_are_located_as_the_cli_locates_them(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('format = 2\npreset = "paper-icem"\n\n[body]\nmass_kgg = 3\nmass_kg = -5\n')
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(scenario=bad)
+    assert str(e.value).splitlines() == [
+        f"{bad}:5:1: body.mass_kgg = 3: expected a known key (did you mean `body.mass_kg`?); "
+        "every key is listed in docs/scenario-format.md",
+        f"{bad}:6:1: body.mass_kg = -5: expected a finite number > 0",
+    ]
+    # the same lines as `motodyn validate` (after its count of the problems)
+    cli_out = subprocess.run([cli(), "validate", str(bad)], capture_output=True, text=True)
+    assert cli_out.returncode == 2
+    assert cli_out.stderr.splitlines()[1:] == str(e.value).splitlines()
+    # a preset's problem names the preset, as `motodyn run --preset` does
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.cycle("wmtc-part1", preset="paper-icem", set={"body.mass_kg": -5})
+    assert str(e.value) == "preset paper-icem: body.mass_kg = -5: expected a finite number > 0"
+
+
 def test_presets_schema_and_advice():
     names = [p["name"] for p in motodyn.presets()]
     assert names[:2] == ["paper-icem", "paper-em"]
@@ -181,3 +201,13 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     assert r.timeseries["position_m"].iloc[-1] <= r.summary["distance_m"]
     with pytest.raises(motodyn.ScenarioError, match="route"):
         motodyn.run(preset="paper-icem", look_ahead=True)
+    # a bad trace file: the message names the file as given, and its line
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,speed_km_per_h\n0,0\n1,10\n1,20\n")
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.cycle(bad, scenario=scen)
+    assert f"{bad} line 4: time_s = 1: expected a time after the previous row's 1" in str(e.value)
+    # a good one is named by its stem, as the CLI names it
+    good = tmp_path / "short.csv"
+    good.write_text("time_s,speed_km_per_h\n0,0\n10,20\n20,0\n")
+    assert motodyn.cycle(good, scenario=scen).report["cycle"] == "short"

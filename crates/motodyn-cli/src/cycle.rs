@@ -50,10 +50,7 @@ fn trace(name: &str) -> Result<SpeedTrace, CliError> {
         )));
     }
     let text = read_text(&path, "cycle files are UTF-8 CSV")?;
-    let stem = path.file_stem().map_or("cycle".into(), |s| {
-        motodyn::error::printable(&s.to_string_lossy())
-    });
-    SpeedTrace::from_csv(&stem, &text).map_err(|e| CliError::Input(e.to_string()))
+    SpeedTrace::from_csv_file(&path, &text).map_err(|e| CliError::Input(e.to_string()))
 }
 
 pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {

@@ -198,21 +198,15 @@ const FLAG_KEYS: [(&str, &str); 6] = [
     ("--initial-condition", "initial_condition"),
 ];
 
+/// The problems located in `source`, each naming the flag it came from, if any.
 pub fn describe(errors: &ParamErrors, flags_used: &[&str], source: &str) -> String {
-    errors
-        .lines(|e| {
-            let flag = FLAG_KEYS
-                .iter()
-                .find(|(f, k)| *k == e.key && flags_used.contains(f))
-                .map(|(f, _)| format!(" (from {f})"))
-                .unwrap_or_default();
-            // `FILE:LINE:COLUMN: …` for a key written in the file (editors jump to it)
-            match e.at {
-                Some((line, col)) => format!("{source}:{line}:{col}: {}{flag}", e.message()),
-                None => format!("{source}: {}{flag}", e.message()),
-            }
-        })
-        .join("\n")
+    errors.located(source, |e| {
+        FLAG_KEYS
+            .iter()
+            .find(|(f, k)| *k == e.key && flags_used.contains(f))
+            .map(|(f, _)| format!(" (from {f})"))
+            .unwrap_or_default()
+    })
 }
 
 /// Every parameter of a run and its run options, as a scenario file that reproduces it

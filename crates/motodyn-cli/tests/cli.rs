@@ -1841,10 +1841,12 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
     );
     assert_eq!(o.status.code(), Some(2));
     let t = text(&o);
+    // the message names the file as given (the trace itself is named by its stem)
     assert!(
-        t.contains("bad line 3: speed_km_per_h = `abc`: expected a number"),
+        t.contains("bad.csv line 3: speed_km_per_h = `abc`: expected a number"),
         "{t}"
     );
+    assert!(!dir.path().join("x").exists(), "nothing is written");
     // the study's DC-motor drive cannot take the follower's command: the key that fixes it
     let o = motodyn(
         &["cycle", "wmtc-part1", "--preset", "paper-em", "--out", "x"],
@@ -1911,7 +1913,7 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
     let o = motodyn(&["cycle", "steep.csv", electric, "--out", "x"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o).contains("steep line 3: grade_percent = 130: expected a grade in [-100, 100]"),
+        text(&o).contains("steep.csv line 3: grade_percent = 130: expected a grade in [-100, 100]"),
         "{}",
         text(&o)
     );

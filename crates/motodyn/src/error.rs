@@ -101,6 +101,17 @@ impl ParamErrors {
         }
         out
     }
+
+    /// The problems as the command line reports them, a line each: `SOURCE:LINE:COLUMN: …`
+    /// for a key written in the file (editors jump to it), `SOURCE: …` for one that is not (a
+    /// preset's value, an override), each followed by `suffix` of the problem.
+    pub fn located(&self, source: &str, suffix: impl Fn(&ParamError) -> String) -> String {
+        self.lines(|e| match e.at {
+            Some((line, col)) => format!("{source}:{line}:{col}: {}{}", e.message(), suffix(e)),
+            None => format!("{source}: {}{}", e.message(), suffix(e)),
+        })
+        .join("\n")
+    }
 }
 
 /// Failure of a simulation after its parameters were accepted.

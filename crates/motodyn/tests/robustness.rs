@@ -194,3 +194,79 @@ fn every_csv_number_reads_back_as_the_exact_value_written() {
         assert!(numbers > 50_000, "{numbers}");
     }
 }
+
+/// Significant digits of a decimal number's text (`-1.25e-7` has 3, `120` has 2).
+fn significant_digits(text: &str) -> usize {
+    let mantissa = text.split(['e', 'E']).next().unwrap();
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    let digits = digits.trim_start_matches('0');
+    let digits = if mantissa.contains('.') {
+        digits
+    } else {
+        // an integer's trailing zeros are its exponent, not digits
+        digits.trim_end_matches('0')
+    };
+    digits.len().max(1)
+}
+
+#[test]
+fn number_text_is_the_shortest_decimal_that_reads_back() {
+    // An oracle apart from the formatter: every text reads back to the value's bits, and no
+    // decimal with one significant digit fewer does (the correctly rounded one, by the
+    // standard library's `{:.*e}`, and its two neighbours in the last digit).
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut values = vec![
+        0.1,
+        1.0 / 3.0,
+        2.0f64.powi(53),
+        1e23,
+        5e-324,
+        f64::MIN_POSITIVE,
+        f64::MAX,
+        -0.0,
+        120.0,
+        -3.0,
+        89.11659044806164,
+        1.3784268828970996e-8,
+    ];
+    for _ in 0..20_000 {
+        // xorshift64*: bit patterns over every exponent
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        let x = f64::from_bits(state.wrapping_mul(0x2545_f491_4f6c_dd1d));
+        if x.is_finite() {
+            values.push(x);
+        }
+    }
+    let mut numbers = motodyn::output::NumberText::default();
+    for &x in &values {
+        let mut out = Vec::new();
+        numbers.push(&mut out, x);
+        let text = std::str::from_utf8(&out).unwrap();
+        assert_eq!(
+            text.parse::<f64>().unwrap().to_bits(),
+            x.to_bits(),
+            "{text}"
+        );
+        assert!(!text.ends_with(".0"), "{text}: integral values without .0");
+        let d = significant_digits(text);
+        if d > 1 {
+            let fewer = format!("{:.*e}", d - 2, x.abs());
+            let (mantissa, exponent) = fewer.split_once('e').unwrap();
+            let m: i64 = mantissa.replace('.', "").parse().unwrap();
+            for candidate in [m - 1, m, m + 1] {
+                let c = format!("{}{candidate}e{}", if x < 0.0 { "-" } else { "" }, {
+                    exponent.parse::<i32>().unwrap() - (d as i32 - 2)
+                });
+                let back: f64 = c.parse().unwrap();
+                assert_ne!(back.to_bits(), x.to_bits(), "{text}: {c} is shorter");
+            }
+        }
+    }
+    for (x, want) in [(f64::NAN, "NaN"), (f64::INFINITY, "inf"), (-7.0, "-7")] {
+        let mut out = Vec::new();
+        numbers.push(&mut out, x);
+        assert_eq!(std::str::from_utf8(&out).unwrap(), want);
+    }
+}

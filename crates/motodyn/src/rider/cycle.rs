@@ -183,6 +183,17 @@ impl SpeedTrace {
         })
     }
 
+    /// Read a trace from the CSV text of the file at `path` (as [`Self::from_csv`]): the
+    /// errors name the file as given, the trace is named by the file's stem.
+    pub fn from_csv_file(path: &std::path::Path, text: &str) -> Result<Self, TraceError> {
+        let shown = crate::error::printable(&path.display().to_string());
+        let mut trace = Self::from_csv(&shown, text)?;
+        trace.name = path.file_stem().map_or("cycle".into(), |s| {
+            crate::error::printable(&s.to_string_lossy())
+        });
+        Ok(trace)
+    }
+
     /// A trace over distance: `points` are `(distance m, speed m/s)` with strictly rising
     /// distances (at least two).
     pub fn along_distance(name: &str, points: &[(f64, f64)]) -> Result<Self, TraceError> {
