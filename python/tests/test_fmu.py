@@ -1,6 +1,7 @@
 """The FMU (issue 17) checked by a real FMI client, FMPy: it validates the model description,
 and its runs match `motodyn run` — constant full throttle, inputs that close the throttle and
-brake at 10 s, a parameter set through FMI — within 1e-7 relative after 0.5 s at rtol 1e-10."""
+brake at 10 s, a parameter set through FMI — within 1e-7 relative after 0.5 s at rtol 1e-10;
+and a state got, set back and serialised into another instance continues bit for bit."""
 
 from __future__ import annotations
 
@@ -207,3 +208,56 @@ def test_every_kind_of_powertrain_matches_the_cli(vehicle, tmp_path):
     csv = cli_run(tmp_path, *args, "--rtol", "1e-10", "--duration", "20")
     assert worst(r, csv, floor_km_h=1.0) < TOL
     assert r["speed_km_per_h"][-1] > 50.0
+
+
+def test_an_importer_rolls_the_fmu_back_and_carries_its_state_to_another_instance(tmp_path):
+    # what a master algorithm with step rejection does: get the state, step, set it back and
+    # step again; and a state serialised by one instance, read by another
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    fmu = export(tmp_path, "--preset", "naked-650")
+    md = fmpy.read_model_description(str(fmu))
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    where = extract(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+
+    def instance(name):
+        s = FMU2Slave(guid=md.guid, unzipDirectory=where,
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        s.instantiate()
+        s.setupExperiment(tolerance=1e-8, startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        return s
+
+    def ride(s, t, n):
+        """n steps of 0.02 s from t, braking from the 10th: speed and gear after each."""
+        seen = []
+        for k in range(n):
+            if k == 10:
+                s.setReal([vr["throttle_command"], vr["brake_command_front"]], [0.0, 0.6])
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=0.02)
+            t += 0.02
+            seen.append(tuple(s.getReal([vr["speed_km_per_h"], vr["gear"]])))
+        return seen
+
+    a = instance("a")
+    t = 0.0
+    for _ in range(150):
+        a.doStep(currentCommunicationPoint=t, communicationStepSize=0.02)
+        t += 0.02
+    state = a.getFMUstate()
+    first = ride(a, t, 60)
+    a.setFMUstate(state)
+    assert ride(a, t, 60) == first
+    data = a.serializeFMUstate(state)
+    a.freeFMUstate(state)
+    b = instance("b")
+    b.setFMUstate(b.deSerializeFMUstate(data))
+    assert ride(b, t, 60) == first
+    # it rode on: in gear after the launch, slower after the brakes
+    assert max(g for _, g in first) >= 2 and first[-1][0] < first[9][0] - 10
+    for s in (a, b):
+        s.terminate()
+        s.freeInstance()

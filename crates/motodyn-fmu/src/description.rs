@@ -322,8 +322,8 @@ pub fn model_description(
     canRunAsynchronuously="false"
     canBeInstantiatedOnlyOncePerProcess="false"
     canNotUseMemoryManagementFunctions="true"
-    canGetAndSetFMUstate="false"
-    canSerializeFMUstate="false"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
     providesDirectionalDerivative="false"/>
   <UnitDefinitions>
 {units_xml}  </UnitDefinitions>

@@ -12,6 +12,7 @@
 //! from `fmi2Instantiate`).
 
 pub mod description;
+pub mod state;
 
 use description::{RealVar, Variables};
 use motodyn::cosim::{override_text, CoInputs, CoSimulation, ParamValue};
@@ -70,6 +71,35 @@ enum Phase {
     Stepping,
     Terminated,
     Failed,
+}
+
+impl Phase {
+    const ALL: [Phase; 5] = [
+        Phase::Instantiated,
+        Phase::Initialization,
+        Phase::Stepping,
+        Phase::Terminated,
+        Phase::Failed,
+    ];
+
+    /// Its code in a serialised state.
+    fn code(self) -> u8 {
+        Self::ALL.iter().position(|&p| p == self).expect("a phase") as u8
+    }
+}
+
+/// An FMU state (`fmi2FMUstate`): everything of an instance that `fmi2SetFMUstate` puts back
+/// (the co-simulation whole, so that getting and setting cost a copy, not a rebuild).
+#[derive(Debug, Clone)]
+struct Snapshot {
+    guid: String,
+    params: Vec<(ParamValue, bool)>,
+    inputs: CoInputs,
+    tolerance: Option<f64>,
+    start_time: f64,
+    sim: CoSimulation,
+    dirty: bool,
+    phase: Phase,
 }
 
 /// One FMU instance.
@@ -152,33 +182,120 @@ impl Instance {
 
     /// The scenario with the parameters the importer set, and the vehicle built from it.
     fn rebuild(&mut self) -> Result<(), String> {
-        let overrides: Vec<String> = self
-            .vars
-            .interface
-            .parameters
+        self.sim = self.build_sim(&self.params, self.tolerance, self.start_time, self.inputs)?;
+        self.dirty = false;
+        Ok(())
+    }
+
+    /// The co-simulation of the FMU's scenario with `params` (those set override it), the
+    /// experiment's tolerance (unless `run.rtol` is set) and start time, and `inputs`.
+    fn build_sim(
+        &self,
+        params: &[(ParamValue, bool)],
+        tolerance: Option<f64>,
+        start_time: f64,
+        inputs: CoInputs,
+    ) -> Result<CoSimulation, String> {
+        let names = &self.vars.interface.parameters;
+        let overrides: Vec<String> = names
             .iter()
-            .zip(&self.params)
+            .zip(params)
             .filter(|(_, (_, set))| *set)
             .map(|((k, _), (v, _))| override_text(k, v))
             .collect();
         let sc: Scenario = scenario::parse(&self.scenario_text, &overrides)
             .map_err(|e| format!("parameters: {e}"))?;
         let mut sim = CoSimulation::new(&sc).map_err(|e| e.to_string())?;
-        let rtol_set = self
-            .vars
-            .interface
-            .parameters
+        let rtol_set = names
             .iter()
-            .zip(&self.params)
+            .zip(params)
             .any(|((k, _), (_, set))| k == "run.rtol" && *set);
-        if let (Some(tol), false) = (self.tolerance, rtol_set) {
+        if let (Some(tol), false) = (tolerance, rtol_set) {
             sim.set_rtol(tol)?;
         }
-        sim.set_start_time(self.start_time)?;
-        sim.set_inputs(self.inputs)?;
-        self.sim = sim;
-        self.dirty = false;
+        sim.set_start_time(start_time)?;
+        sim.set_inputs(inputs)?;
+        Ok(sim)
+    }
+
+    /// The instance's state, to put back later.
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            guid: description::guid(&self.scenario_text),
+            params: self.params.clone(),
+            inputs: self.inputs,
+            tolerance: self.tolerance,
+            start_time: self.start_time,
+            sim: self.sim.clone(),
+            dirty: self.dirty,
+            phase: self.phase,
+        }
+    }
+
+    /// Put `s` back (a state of this FMU, checked by its GUID).
+    fn put_back(&mut self, s: &Snapshot) -> Result<(), String> {
+        let ours = description::guid(&self.scenario_text);
+        if s.guid != ours {
+            return Err(format!(
+                "the state is of the FMU {}, this instance is of {ours}",
+                s.guid
+            ));
+        }
+        self.params.clone_from(&s.params);
+        self.inputs = s.inputs;
+        self.tolerance = s.tolerance;
+        self.start_time = s.start_time;
+        self.sim.clone_from(&s.sim);
+        self.dirty = s.dirty;
+        self.phase = s.phase;
         Ok(())
+    }
+
+    /// A state from its bytes ([`state::decode`]): the FMU's GUID and the list of its
+    /// parameters must be this instance's; the vehicle is rebuilt from the parameters and the
+    /// co-simulation's state restored onto it.
+    fn snapshot_from_bytes(&self, bytes: &[u8]) -> Result<Snapshot, String> {
+        let saved = state::decode(bytes)?;
+        let ours = description::guid(&self.scenario_text);
+        if saved.guid != ours {
+            return Err(format!(
+                "the state was saved by the FMU {}, this one is {ours}",
+                saved.guid
+            ));
+        }
+        let phase = *Phase::ALL
+            .get(saved.phase as usize)
+            .ok_or_else(|| format!("phase {}: expected 0 to 4", saved.phase))?;
+        let names = &self.vars.interface.parameters;
+        if saved.params.len() != names.len() {
+            return Err(format!(
+                "{} parameters in the state, {} in this FMU",
+                saved.params.len(),
+                names.len()
+            ));
+        }
+        for ((k, ours), (theirs, _)) in names.iter().zip(&saved.params) {
+            if std::mem::discriminant(ours) != std::mem::discriminant(theirs) {
+                return Err(format!("{k}: a Real and an Integer parameter"));
+            }
+        }
+        let mut sim = self.build_sim(
+            &saved.params,
+            saved.tolerance,
+            saved.start_time,
+            saved.inputs,
+        )?;
+        sim.restore(&saved.co)?;
+        Ok(Snapshot {
+            guid: saved.guid,
+            params: saved.params,
+            inputs: saved.inputs,
+            tolerance: saved.tolerance,
+            start_time: saved.start_time,
+            sim,
+            dirty: saved.dirty,
+            phase,
+        })
     }
 
     fn get_real(&mut self, vr: c_uint) -> Result<f64, String> {
@@ -745,62 +862,176 @@ fn unsupported(c: *mut c_void, what: &str, why: &str) -> Fmi2Status {
     })
 }
 
-/// `fmi2GetFMUstate`: not supported (`canGetAndSetFMUstate = false`).
+/// `fmi2GetFMUstate`: a copy of the instance (parameters, inputs, phase, the co-simulation's
+/// state), into `*state` if it holds one this FMU returned, else newly allocated.
+///
+/// # Safety
+/// `state` is null or points to an `fmi2FMUstate` that is null or one this FMU returned and
+/// has not freed.
 #[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: *mut c_void, _state: *mut *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2GetFMUstate", "canGetAndSetFMUstate is false")
+pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
+    with(c, "fmi2GetFMUstate", |inst| {
+        if state.is_null() {
+            return inst.error("fmi2GetFMUstate: no place for the state (null)".into());
+        }
+        let snap = inst.snapshot();
+        // SAFETY: checked non-null; the importer's storage
+        let slot = unsafe { &mut *state };
+        match unsafe { (*slot as *mut Snapshot).as_mut() } {
+            Some(old) => *old = snap,
+            None => *slot = Box::into_raw(Box::new(snap)) as *mut c_void,
+        }
+        FMI2_OK
+    })
 }
 
-/// `fmi2SetFMUstate`: not supported.
+/// `fmi2SetFMUstate`: the instance as it was when `state` was taken (also after a failed
+/// step: the importer rolls back to a state before it).
+///
+/// # Safety
+/// `state` is null or a state this FMU returned and has not freed.
 #[no_mangle]
-pub extern "C" fn fmi2SetFMUstate(c: *mut c_void, _state: *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2SetFMUstate", "canGetAndSetFMUstate is false")
+pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> Fmi2Status {
+    with(c, "fmi2SetFMUstate", |inst| {
+        // SAFETY: a state from fmi2GetFMUstate or fmi2DeSerializeFMUstate, or null
+        let Some(snap) = (unsafe { (state as *const Snapshot).as_ref() }) else {
+            return inst.error("fmi2SetFMUstate: no state (null)".into());
+        };
+        match inst.put_back(snap) {
+            Ok(()) => FMI2_OK,
+            Err(e) => inst.error(format!("fmi2SetFMUstate: {e}")),
+        }
+    })
 }
 
-/// `fmi2FreeFMUstate`: not supported.
+/// `fmi2FreeFMUstate`: frees `*state` and sets it to null (a null state is nothing to free).
+///
+/// # Safety
+/// `state` is null or points to an `fmi2FMUstate` that is null or one this FMU returned and
+/// has not freed.
 #[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _state: *mut *mut c_void) -> Fmi2Status {
-    unsupported(c, "fmi2FreeFMUstate", "canGetAndSetFMUstate is false")
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
+    with(c, "fmi2FreeFMUstate", |_| {
+        if !state.is_null() {
+            // SAFETY: checked non-null; the state is this FMU's box, freed once
+            unsafe {
+                if !(*state).is_null() {
+                    drop(Box::from_raw(*state as *mut Snapshot));
+                }
+                *state = std::ptr::null_mut();
+            }
+        }
+        FMI2_OK
+    })
 }
 
-/// `fmi2SerializedFMUstateSize`: not supported.
+/// The bytes of `state` ([`state::encode`]).
+///
+/// # Safety
+/// `state` is null or a state this FMU returned and has not freed.
+unsafe fn bytes_of(state: *mut c_void) -> Option<Vec<u8>> {
+    let snap = (state as *const Snapshot).as_ref()?;
+    Some(state::encode(&state::Saved {
+        guid: snap.guid.clone(),
+        phase: snap.phase.code(),
+        dirty: snap.dirty,
+        tolerance: snap.tolerance,
+        start_time: snap.start_time,
+        params: snap.params.clone(),
+        inputs: snap.inputs,
+        co: snap.sim.save(),
+    }))
+}
+
+/// `fmi2SerializedFMUstateSize`: the number of bytes of `state` serialised.
+///
+/// # Safety
+/// `state` is null or a state this FMU returned and has not freed; `size` null or writable.
 #[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: *mut c_void,
-    _state: *mut c_void,
-    _size: *mut usize,
+    state: *mut c_void,
+    size: *mut usize,
 ) -> Fmi2Status {
-    unsupported(
-        c,
-        "fmi2SerializedFMUstateSize",
-        "canSerializeFMUstate is false",
-    )
+    with(c, "fmi2SerializedFMUstateSize", |inst| {
+        if size.is_null() {
+            return inst.error("fmi2SerializedFMUstateSize: no place for the size (null)".into());
+        }
+        // SAFETY: the importer's state, or null
+        match unsafe { bytes_of(state) } {
+            Some(b) => {
+                // SAFETY: checked non-null; the importer's storage
+                unsafe { *size = b.len() };
+                FMI2_OK
+            }
+            None => inst.error("fmi2SerializedFMUstateSize: no state (null)".into()),
+        }
+    })
 }
 
-/// `fmi2SerializeFMUstate`: not supported.
+/// `fmi2SerializeFMUstate`: `state` as bytes (`docs/fmu.md`) into `bytes`, which holds `size`
+/// (as `fmi2SerializedFMUstateSize` gave).
+///
+/// # Safety
+/// `state` is null or a state this FMU returned and has not freed; `bytes` null or writable
+/// for `size` bytes.
 #[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: *mut c_void,
-    _state: *mut c_void,
-    _bytes: *mut c_char,
-    _size: usize,
+    state: *mut c_void,
+    bytes: *mut c_char,
+    size: usize,
 ) -> Fmi2Status {
-    unsupported(c, "fmi2SerializeFMUstate", "canSerializeFMUstate is false")
+    with(c, "fmi2SerializeFMUstate", |inst| {
+        // SAFETY: the importer's state, or null
+        let Some(b) = (unsafe { bytes_of(state) }) else {
+            return inst.error("fmi2SerializeFMUstate: no state (null)".into());
+        };
+        if bytes.is_null() || size < b.len() {
+            return inst.error(format!(
+                "fmi2SerializeFMUstate: room for {size} bytes{}: the state takes {} (fmi2SerializedFMUstateSize)",
+                if bytes.is_null() { " at null" } else { "" },
+                b.len()
+            ));
+        }
+        // SAFETY: checked non-null and at least b.len() bytes long
+        unsafe { std::ptr::copy_nonoverlapping(b.as_ptr(), bytes as *mut u8, b.len()) };
+        FMI2_OK
+    })
 }
 
-/// `fmi2DeSerializeFMUstate`: not supported.
+/// `fmi2DeSerializeFMUstate`: a state from the bytes `fmi2SerializeFMUstate` wrote (by this
+/// FMU, in this or another process), into `*state` as `fmi2GetFMUstate` does.
+///
+/// # Safety
+/// `bytes` is null or readable for `size` bytes; `state` as for [`fmi2GetFMUstate`].
 #[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: *mut c_void,
-    _bytes: *const c_char,
-    _size: usize,
-    _state: *mut *mut c_void,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut *mut c_void,
 ) -> Fmi2Status {
-    unsupported(
-        c,
-        "fmi2DeSerializeFMUstate",
-        "canSerializeFMUstate is false",
-    )
+    with(c, "fmi2DeSerializeFMUstate", |inst| {
+        if bytes.is_null() || state.is_null() {
+            return inst.error(
+                "fmi2DeSerializeFMUstate: no bytes or no place for the state (null)".into(),
+            );
+        }
+        // SAFETY: checked non-null, readable for size bytes as the importer says
+        let data = unsafe { std::slice::from_raw_parts(bytes as *const u8, size) };
+        let snap = match inst.snapshot_from_bytes(data) {
+            Ok(s) => s,
+            Err(e) => return inst.error(format!("fmi2DeSerializeFMUstate: {e}")),
+        };
+        // SAFETY: checked non-null; the importer's storage
+        let slot = unsafe { &mut *state };
+        match unsafe { (*slot as *mut Snapshot).as_mut() } {
+            Some(old) => *old = snap,
+            None => *slot = Box::into_raw(Box::new(snap)) as *mut c_void,
+        }
+        FMI2_OK
+    })
 }
 
 /// `fmi2GetDirectionalDerivative`: not supported.

@@ -225,11 +225,187 @@ fn misuse_is_an_fmi_error_with_a_message_never_a_panic() {
     assert_eq!(fmi2ExitInitializationMode(c), FMI2_ERROR);
     let e = last_error(c);
     assert!(e.contains("body.mass_kg") && e.contains("-5"), "{e}");
+    // a state needs a place to go
+    // SAFETY: a null place is refused, not written
+    assert_eq!(
+        unsafe { fmi2GetFMUstate(c, std::ptr::null_mut()) },
+        FMI2_ERROR
+    );
+    assert!(last_error(c).contains("no place for the state"));
     // unsupported services say so
-    assert_eq!(fmi2GetFMUstate(c, std::ptr::null_mut()), FMI2_ERROR);
-    assert!(last_error(c).contains("canGetAndSetFMUstate is false"));
+    assert_eq!(fmi2CancelStep(c), FMI2_ERROR);
+    assert!(last_error(c).contains("not supported"));
     assert_eq!(fmi2GetBoolean(c, null(), 0, std::ptr::null_mut()), FMI2_OK);
     assert_eq!(fmi2GetBoolean(c, &0, 1, std::ptr::null_mut()), FMI2_ERROR);
     // SAFETY: the instance, not used afterwards
     unsafe { fmi2FreeInstance(c) };
+}
+
+/// Initialise `c` at rtol 1e-8 from t = 0.
+fn initialise(c: *mut c_void) {
+    assert_eq!(fmi2SetupExperiment(c, 1, 1e-8, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+}
+
+/// Steps of 0.02 s from `t` to `t + 1` with the front brake at 0.5 after 0.3 s: the bits of
+/// the speed and the rear slip after each.
+fn brake_from(c: *mut c_void, vars: &Variables, mut t: f64) -> Vec<[u64; 2]> {
+    let (speed, slip, brake, throttle) = (
+        vr_of(vars, "speed_km_per_h"),
+        vr_of(vars, "slip_rear"),
+        vr_of(vars, "brake_command_front"),
+        vr_of(vars, "throttle_command"),
+    );
+    let mut seen = Vec::new();
+    for k in 0..50 {
+        if k == 15 {
+            assert_eq!(set(c, throttle, 0.0), FMI2_OK);
+            assert_eq!(set(c, brake, 0.5), FMI2_OK);
+        }
+        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
+        t += 0.02;
+        seen.push([get(c, speed).to_bits(), get(c, slip).to_bits()]);
+    }
+    seen
+}
+
+#[test]
+fn a_state_got_set_and_serialised_rolls_the_fmu_back_bit_for_bit() {
+    // the six-speed bike mid-launch: its gear and shift are part of the state
+    let (_dir, uri, text) = resources("naked-650", &[]);
+    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
+    let vars = Variables::of(&sc).unwrap();
+    let xml = model_description(&text, &sc, "test").unwrap();
+    assert!(xml.contains("canGetAndSetFMUstate=\"true\""));
+    assert!(xml.contains("canSerializeFMUstate=\"true\""));
+    let c = instantiate(&uri, &text);
+    initialise(c);
+    let mut t = 0.0;
+    for _ in 0..100 {
+        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK);
+        t += 0.02;
+    }
+    let mut state: *mut c_void = std::ptr::null_mut();
+    // SAFETY: a place for a state; the state is this FMU's
+    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut state) }, FMI2_OK);
+    assert!(!state.is_null());
+    let first = brake_from(c, &vars, t);
+    // rolled back: the same second again, to the bit
+    // SAFETY: the state got above
+    assert_eq!(unsafe { fmi2SetFMUstate(c, state) }, FMI2_OK);
+    assert_eq!(brake_from(c, &vars, t), first);
+    // serialised, and read back by another instance of the same FMU, not yet initialised
+    let mut size = 0usize;
+    // SAFETY: the state and a place for its size
+    assert_eq!(
+        unsafe { fmi2SerializedFMUstateSize(c, state, &mut size) },
+        FMI2_OK
+    );
+    assert!(size > 100 && size < 2000, "{size} bytes");
+    let mut bytes = vec![0 as std::ffi::c_char; size];
+    // too small a buffer is refused with the size needed
+    // SAFETY: a buffer of size - 1 bytes, said so
+    assert_eq!(
+        unsafe { fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), size - 1) },
+        FMI2_ERROR
+    );
+    assert!(
+        last_error(c).contains(&format!("the state takes {size}")),
+        "{}",
+        last_error(c)
+    );
+    // SAFETY: a buffer of size bytes
+    assert_eq!(
+        unsafe { fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), size) },
+        FMI2_OK
+    );
+    // SAFETY: the state, freed once; the pointer is set to null
+    assert_eq!(unsafe { fmi2FreeFMUstate(c, &mut state) }, FMI2_OK);
+    assert!(state.is_null());
+    // SAFETY: freeing nothing is nothing
+    assert_eq!(unsafe { fmi2FreeFMUstate(c, &mut state) }, FMI2_OK);
+    let d = instantiate(&uri, &text);
+    let mut read: *mut c_void = std::ptr::null_mut();
+    // SAFETY: the bytes written above, and a place for the state
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(d, bytes.as_ptr(), size, &mut read) },
+        FMI2_OK,
+        "{}",
+        last_error(d)
+    );
+    // SAFETY: the state read above
+    assert_eq!(unsafe { fmi2SetFMUstate(d, read) }, FMI2_OK);
+    assert_eq!(brake_from(d, &vars, t), first);
+    // a state of this instance got again into the same place (overwritten, not leaked)
+    let held = read;
+    // SAFETY: the place holds this FMU's state
+    assert_eq!(unsafe { fmi2GetFMUstate(d, &mut read) }, FMI2_OK);
+    assert_eq!(read, held);
+    // bytes that are not a state, cut short, or of another FMU: refused with the reason
+    let mut other: *mut c_void = std::ptr::null_mut();
+    let garbage = [7 as std::ffi::c_char; 64];
+    // SAFETY: 64 readable bytes
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(d, garbage.as_ptr(), 64, &mut other) },
+        FMI2_ERROR
+    );
+    assert!(last_error(d).contains("not a motodyn FMU state"));
+    // SAFETY: the first half of the bytes
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(d, bytes.as_ptr(), size / 2, &mut other) },
+        FMI2_ERROR
+    );
+    assert!(last_error(d).contains("(truncated?)"), "{}", last_error(d));
+    assert!(other.is_null());
+    let (_dir2, uri2, text2) = resources("paper-icem", &[]);
+    let e = instantiate(&uri2, &text2);
+    // SAFETY: the bytes of the six-speed bike's FMU
+    assert_eq!(
+        unsafe { fmi2DeSerializeFMUstate(e, bytes.as_ptr(), size, &mut other) },
+        FMI2_ERROR
+    );
+    assert!(
+        last_error(e).contains(&format!("this one is {}", guid(&text2))),
+        "{}",
+        last_error(e)
+    );
+    // and its in-memory state cannot be set on another FMU either
+    // SAFETY: a live state of the FMU d (a state of another FMU, refused by its GUID)
+    assert_eq!(unsafe { fmi2SetFMUstate(e, read) }, FMI2_ERROR);
+    assert!(last_error(e).contains("the state is of the FMU"));
+    // SAFETY: the states and instances, each freed once
+    unsafe {
+        assert_eq!(fmi2FreeFMUstate(d, &mut read), FMI2_OK);
+        fmi2FreeInstance(c);
+        fmi2FreeInstance(d);
+        fmi2FreeInstance(e);
+    }
+}
+
+#[test]
+fn a_failed_step_is_rolled_back_by_the_state_before_it() {
+    // the importer's retry: a step that fails (here its budget of solver steps) leaves the
+    // instance failed; the state got before it puts it back, and a shorter step goes on
+    let (_dir, uri, text) = resources("paper-icem", &["run.max_steps=60"]);
+    let c = instantiate(&uri, &text);
+    initialise(c);
+    let mut state: *mut c_void = std::ptr::null_mut();
+    // SAFETY: a place for a state
+    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut state) }, FMI2_OK);
+    assert_eq!(fmi2DoStep(c, 0.0, 20.0, 1), FMI2_ERROR);
+    assert_eq!(fmi2DoStep(c, 0.0, 0.01, 1), FMI2_ERROR);
+    assert!(
+        last_error(c).contains("failed earlier"),
+        "{}",
+        last_error(c)
+    );
+    // SAFETY: the state got above
+    assert_eq!(unsafe { fmi2SetFMUstate(c, state) }, FMI2_OK);
+    assert_eq!(fmi2DoStep(c, 0.0, 0.01, 1), FMI2_OK, "{}", last_error(c));
+    // SAFETY: the state and the instance, each freed once
+    unsafe {
+        assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
 }

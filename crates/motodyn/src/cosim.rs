@@ -189,6 +189,48 @@ const NOT_OUTPUTS: [&str; 5] = [
     "drive_connected",
 ];
 
+/// What a co-simulation carries from one step to the next beyond its scenario: the state to
+/// save and to restore ([`CoSimulation::save`], [`CoSimulation::restore`]; an FMU's
+/// `fmi2GetFMUstate` and its serialised state). A co-simulation built from the same scenario
+/// and restored to it continues bit for bit as the one it was saved from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoState {
+    /// Fingerprint of the vehicle's state layout (which state sits where), so that a state
+    /// is put back only onto a vehicle of the same states.
+    pub layout: u64,
+    /// Time reached, s.
+    pub t: f64,
+    /// State vector (the vehicle's `dim` states).
+    pub y: Vec<f64>,
+    /// Discrete mode.
+    pub mode: Mode,
+    /// The solver's next step size, s.
+    pub next_step_s: f64,
+    /// Relative tolerance in use.
+    pub rtol: f64,
+    /// Solver work so far.
+    pub stats: SolverStats,
+    /// The inputs held over the next step.
+    pub inputs: CoInputs,
+    /// The rider's commands of the last step (throttle, front and rear brake): the outputs
+    /// at `t` were computed with them.
+    pub commands: [f64; 3],
+    /// Grade (%) and friction scale of the road of the last step (`None`: no step yet).
+    pub road_inputs: Option<(f64, f64)>,
+}
+
+/// A fingerprint of `v`'s state layout: which state sits where (not their scales), FNV-1a
+/// over its description.
+fn layout_of(v: &Vehicle) -> u64 {
+    let mut idx = v.idx;
+    idx.scale = [0.0; MAX_STATES];
+    format!("{idx:?}")
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        })
+}
+
 /// The variables an importer sees, for one scenario.
 #[derive(Debug, Clone)]
 pub struct Interface {
@@ -284,6 +326,8 @@ pub fn override_text(key: &str, v: &ParamValue) -> String {
 pub struct CoSimulation {
     vehicle: Vehicle,
     road: RoadCondition,
+    /// The scenario's road, before any step's inputs replaced it.
+    start_route: Route,
     /// The grade and friction scale the route was last built from (`None`: not yet).
     road_inputs: Option<(f64, f64)>,
     inputs: CoInputs,
@@ -341,6 +385,7 @@ impl CoSimulation {
         let now = sample(&vehicle, 0.0, &y0, &mode);
         Ok(Self {
             next_step_s: options.initial_step_s,
+            start_route: vehicle.route.clone(),
             vehicle,
             road,
             road_inputs: None,
@@ -433,14 +478,7 @@ impl CoSimulation {
         let n = self.vehicle.idx.dim;
         let road = (i.grade_percent, i.friction_scale);
         if self.road_inputs != Some(road) {
-            self.vehicle.route = Route::uniform(
-                (i.grade_percent / 100.0).atan(),
-                RoadCondition {
-                    friction_scale: i.friction_scale,
-                    ..self.road
-                },
-            );
-            self.road_inputs = Some(road);
+            self.set_road(road);
             // a new grade or grip may lift a wheel or set one down: the mode follows the state
             self.mode = self.vehicle.settle(self.mode, self.t, &self.y[..n]);
         }
@@ -478,5 +516,110 @@ impl CoSimulation {
                 Err(f.error)
             }
         }
+    }
+
+    /// The uniform road of grade `road.0` % and friction scale `road.1` on the scenario's
+    /// surface.
+    fn set_road(&mut self, road: (f64, f64)) {
+        self.vehicle.route = Route::uniform(
+            (road.0 / 100.0).atan(),
+            RoadCondition {
+                friction_scale: road.1,
+                ..self.road
+            },
+        );
+        self.road_inputs = Some(road);
+    }
+
+    /// The state to carry on from later ([`CoSimulation::restore`]).
+    pub fn save(&self) -> CoState {
+        let p = &self.vehicle.rider.phases()[0];
+        CoState {
+            layout: layout_of(&self.vehicle),
+            t: self.t,
+            y: self.y[..self.vehicle.idx.dim].to_vec(),
+            mode: self.mode,
+            next_step_s: self.next_step_s,
+            rtol: self.options.rtol,
+            stats: self.stats,
+            inputs: self.inputs,
+            commands: [p.throttle, p.brake_front, p.brake_rear],
+            road_inputs: self.road_inputs,
+        }
+    }
+
+    /// Carry on from `s`, saved from a co-simulation of the same scenario: every value is
+    /// checked (the length of the state, finite numbers, the mode's gear and route segments,
+    /// the inputs' ranges), so a state from elsewhere is refused with the reason.
+    pub fn restore(&mut self, s: &CoState) -> Result<(), String> {
+        let n = self.vehicle.idx.dim;
+        if s.y.len() != n || s.layout != layout_of(&self.vehicle) {
+            return Err(format!(
+                "the state has {} values in layout {:016x}, this vehicle {n} in {:016x}: it was saved from a vehicle of other states",
+                s.y.len(),
+                s.layout,
+                layout_of(&self.vehicle)
+            ));
+        }
+        if let Some(k) = s.y.iter().position(|v| !v.is_finite()) {
+            return Err(format!("state value {k} is {}: expected finite", s.y[k]));
+        }
+        if !(s.t.is_finite() && s.next_step_s.is_finite() && s.next_step_s > 0.0) {
+            return Err(format!(
+                "time {} s, next step {} s: expected finite, the step > 0",
+                s.t, s.next_step_s
+            ));
+        }
+        let gears = self.vehicle.gearbox.as_ref().map_or(1, |g| g.gears);
+        if s.mode.gear >= gears || s.mode.seg.iter().any(|&g| g != 0) || s.mode.phase != 0 {
+            return Err(format!(
+                "mode gear {} (this vehicle has {}), route segments {:?} and rider phase {}: expected a gear it has, segment 0 and phase 0 (the uniform road and the commanded rider)",
+                s.mode.gear + 1,
+                gears,
+                s.mode.seg,
+                s.mode.phase
+            ));
+        }
+        let mut inputs = self.inputs;
+        for (i, v) in s.inputs.to_array().into_iter().enumerate() {
+            inputs.set(i, v)?;
+        }
+        let [throttle, front, rear] = s.commands;
+        let mut rider = self.vehicle.rider.clone();
+        rider
+            .set_commands(throttle, front, rear)
+            .map_err(|e| format!("the last step's commands: {}", e.0))?;
+        if let Some((grade, scale)) = s.road_inputs {
+            let mut check = self.inputs;
+            check.set(3, grade)?;
+            check.set(4, scale)?;
+        }
+        let mut options = self.options;
+        let (lo, hi) = crate::simulate::RTOL_RANGE;
+        if !(s.rtol.is_finite() && (lo..=hi).contains(&s.rtol)) {
+            return Err(format!(
+                "tolerance {}: expected a number in [{lo:e}, {hi:e}]",
+                s.rtol
+            ));
+        }
+        options.rtol = s.rtol;
+        // checked: now take it
+        self.vehicle.rider = rider;
+        match s.road_inputs {
+            Some(road) => self.set_road(road),
+            None => {
+                self.vehicle.route = self.start_route.clone();
+                self.road_inputs = None;
+            }
+        }
+        self.t = s.t;
+        self.y[..n].copy_from_slice(&s.y);
+        self.mode = s.mode;
+        self.next_step_s = s.next_step_s;
+        self.options = options;
+        self.stats = s.stats;
+        self.inputs = inputs;
+        self.now = sample(&self.vehicle, self.t, &self.y[..n], &self.mode);
+        Ok(())
     }
 }

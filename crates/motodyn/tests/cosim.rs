@@ -225,3 +225,83 @@ fn the_interface_lists_inputs_outputs_and_numeric_keys() {
     assert!(matches!(speed.source, OutputSource::Channel(_)));
     assert_eq!(speed.source.value(co.now()), 0.0);
 }
+
+/// The bits of everything observable now: the state saved and the speed and engine outputs.
+fn observed(co: &CoSimulation) -> (motodyn::cosim::CoState, [u64; 3]) {
+    let s = co.now();
+    (
+        co.save(),
+        [
+            s.obs.vx_m_s.to_bits(),
+            s.obs.slip_rear.to_bits(),
+            s.t.to_bits(),
+        ],
+    )
+}
+
+#[test]
+fn a_state_restored_in_a_fresh_co_simulation_continues_bit_for_bit() {
+    // the six-speed bike: the mode carries its gear (and a shift under way) across the save
+    let sc = scenario::from_preset("naked-650", &[]).unwrap();
+    let mut a = CoSimulation::new(&sc).unwrap();
+    let full = a.inputs();
+    stepped(&mut a, 0.05, 4.0, |_| full);
+    let saved = a.save();
+    assert!(saved.mode.gear >= 1, "in gear {}", saved.mode.gear + 1);
+    // the same from here: a new grade and grip, then the brakes
+    let after = |t: f64| CoInputs {
+        grade_percent: 4.0,
+        friction_scale: 0.7,
+        throttle: if t < 1.0 { 1.0 } else { 0.0 },
+        brake_front: if t < 1.0 { 0.0 } else { 0.6 },
+        ..full
+    };
+    let go_on = |co: &mut CoSimulation| {
+        let mut seen = Vec::new();
+        for k in 0..40 {
+            co.set_inputs(after(k as f64 * 0.05)).unwrap();
+            co.step(0.05).unwrap();
+            seen.push(observed(co));
+        }
+        seen
+    };
+    let first = go_on(&mut a);
+    // the original rolled back, and a co-simulation built afresh from the scenario
+    a.restore(&saved).unwrap();
+    assert_eq!(a.save(), saved);
+    let again = go_on(&mut a);
+    let mut b = CoSimulation::new(&sc).unwrap();
+    b.restore(&saved).unwrap();
+    let fresh = go_on(&mut b);
+    assert_eq!(first, again);
+    assert_eq!(first, fresh);
+    // the ride did change in those 2 s: braked on a wet hill
+    let (end, _) = first.last().unwrap();
+    assert!(end.y != saved.y && end.t > saved.t + 1.99);
+}
+
+#[test]
+fn a_state_from_another_vehicle_or_out_of_range_is_refused_with_the_reason() {
+    let mut icem = CoSimulation::new(&paper(&[])).unwrap();
+    let em = CoSimulation::new(&scenario::from_preset("paper-em", &[]).unwrap()).unwrap();
+    let e = icem.restore(&em.save()).unwrap_err();
+    assert!(e.contains("saved from a vehicle of other states"), "{e}");
+    let good = icem.save();
+    let before = observed(&icem);
+    type Spoil = fn(&mut motodyn::cosim::CoState);
+    let cases: [(Spoil, &str); 5] = [
+        (|s| s.y[0] = f64::NAN, "state value 0 is NaN"),
+        (|s| s.mode.gear = 3, "mode gear 4 (this vehicle has 1)"),
+        (|s| s.next_step_s = 0.0, "the step > 0"),
+        (|s| s.inputs.throttle = 2.0, "throttle_command = 2"),
+        (|s| s.rtol = 1.0, "tolerance 1"),
+    ];
+    for (spoil, why) in cases {
+        let mut bad = good.clone();
+        spoil(&mut bad);
+        let e = icem.restore(&bad).unwrap_err();
+        assert!(e.contains(why), "{e}");
+        // nothing of a refused state is taken
+        assert_eq!(observed(&icem), before);
+    }
+}
