@@ -72,7 +72,8 @@ pub struct VehicleArgs {
     #[arg(long, conflicts_with = "scenario")]
     pub preset: Option<String>,
     /// Override any parameter with the key names of the scenario files, e.g.
-    /// --set body.mass_kg=200 (repeatable).
+    /// --set body.mass_kg=200, or one item of a list by its index from 0, e.g.
+    /// --set rider.phase[1].brake_front=0.5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     #[command(flatten)]

@@ -801,7 +801,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 53, "rows of docs/errors.md");
+    assert_eq!(n, 55, "rows of docs/errors.md");
 }
 
 #[test]

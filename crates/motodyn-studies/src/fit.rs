@@ -255,15 +255,25 @@ impl FitProblem {
                 ));
                 continue;
             }
-            let mut cur = Some(&reference);
-            for part in p.key.split('.') {
-                cur = cur.and_then(|c| c.get(part));
-            }
-            if !matches!(cur, Some(toml::Value::Float(_))) {
+            // a key of the format, or an item of one of the scenario's lists
+            let numeric = if p.key.contains('[') {
+                scenario::parse(&self.scenario, &self.overrides)
+                    .ok()
+                    .map(|sc| toml::Value::Table(sc.to_table()))
+                    .is_some_and(|t| {
+                        matches!(scenario::value_at(&t, &p.key), Some(toml::Value::Float(_)))
+                    })
+            } else {
+                matches!(
+                    scenario::value_at(&reference, &p.key),
+                    Some(toml::Value::Float(_))
+                )
+            };
+            if !numeric {
                 errors.push(ParamError::new(
                     "--param",
                     &p.key,
-                    "a numeric scalar key of the scenario format (docs/scenario-format.md)",
+                    "a numeric scalar key of the scenario format (docs/scenario-format.md), or a number in one of the scenario's lists (transmission.ratios[5])",
                 ));
                 continue;
             }

@@ -170,3 +170,35 @@ fn scalar_fields_are_the_summary_json_fields() {
     }
     assert_eq!(s.scalar("nope"), None);
 }
+
+#[test]
+fn recovers_an_item_of_a_list_the_riders_throttle_in_a_phase() {
+    // the scenario's own schedule: a part-throttle phase from the start, closed at 15 s
+    let text = format!(
+        "format = {FORMAT_VERSION}\npreset = \"paper-em\"\n\
+         [[rider.phase]]\nthrottle = 0.6\n\
+         [[rider.phase]]\nstart_s = 15.0\nthrottle = 0.0\n"
+    );
+    let truth = motodyn::scenario::parse(&text, &[]).unwrap();
+    let s = simulate(&truth.vehicle().unwrap(), &truth.run)
+        .unwrap()
+        .summary;
+    let problem = |key: &str| FitProblem {
+        scenario: text.clone(),
+        overrides: vec![],
+        params: vec![FitParam::parse(&format!("{key}=0.3:1.0")).unwrap()],
+        targets: vec![Target::parse_scalar(&format!("distance_m={}", s.distance_m)).unwrap()],
+    };
+    let r = problem("rider.phase[0].throttle").solve().unwrap();
+    assert_eq!(r.values[0].0, "rider.phase[0].throttle");
+    let u = r.values[0].1;
+    assert!((u / 0.6 - 1.0).abs() < 1e-3, "fitted throttle {u}");
+    // an item that is not a number, and a list the scenario does not have, are refused
+    for (key, why) in [
+        ("rider.phase[0].drive", "a numeric scalar key"),
+        ("rider.phase[2].throttle", "a numeric scalar key"),
+    ] {
+        let e = problem(key).solve().unwrap_err().to_string();
+        assert!(e.contains(why) && e.contains(key), "{key}: {e}");
+    }
+}

@@ -181,3 +181,46 @@ fn ranges_are_written_without_float_noise_and_huge_products_are_refused_before_a
     .unwrap_err();
     assert!(e.to_string().contains("axes = 1e21 cases"), "{e}");
 }
+
+#[test]
+fn an_axis_over_an_item_of_a_list_is_the_run_with_that_item_set() {
+    // the naked-650's fourth gear, taken from its preset's list: each row is the single run
+    // with that one ratio set and the others kept
+    let file = r#"
+format = 1
+[base]
+preset = "naked-650"
+set = ["run.duration_s=8"]
+[axes]
+"transmission.ratios[3]" = [1.25, 1.35]
+"#;
+    let s = Sweep::parse(file, no_files).unwrap();
+    let res = s.run(&[0, 1], |_| {});
+    for (r, ratio) in res.iter().zip(["1.25", "1.35"]) {
+        let sc = motodyn::scenario::from_preset(
+            "naked-650",
+            &[
+                "run.duration_s=8".into(),
+                format!("transmission.ratios[3]={ratio}"),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            sc.params.transmission.ratios[3],
+            ratio.parse::<f64>().unwrap()
+        );
+        assert_eq!(
+            sc.params.transmission.ratios[2], 1.632,
+            "the preset's third gear"
+        );
+        let single = simulate(&sc.vehicle().unwrap(), &sc.run).unwrap().summary;
+        assert_eq!(r.outcome.as_ref().unwrap(), &single);
+    }
+    // the two rows differ: the ratio took effect (fourth gear is reached within 8 s)
+    assert_ne!(res[0].outcome, res[1].outcome);
+    // an index beyond the list is the axis's error, with the list's length
+    let e = Sweep::parse(&file.replace("ratios[3]", "ratios[9]"), no_files)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("an index from 0 to 5"), "{e}");
+}

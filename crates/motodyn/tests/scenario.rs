@@ -294,3 +294,86 @@ fn a_section_of_the_other_powertrain_is_refused_key_by_key() {
     let ok = "format = 2\npreset = \"paper-em\"\n[gearbox]\nratio = 8.0\n";
     assert!(parse(ok, &[]).is_ok(), "{:?}", parse(ok, &[]).err());
 }
+
+#[test]
+fn an_override_sets_one_item_of_a_list_by_its_index() {
+    let o = |v: &[&str]| -> Vec<String> { v.iter().map(|s| s.to_string()).collect() };
+    // a rider's phase written in the file: the same as the file edited
+    let file = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/throttle-brake-throttle.toml"
+    ))
+    .unwrap();
+    let set = parse(
+        &file,
+        &o(&[
+            "rider.phase[1].brake_front=0.5",
+            "rider.phase[2].start_s=13",
+        ]),
+    )
+    .unwrap();
+    let edited = file
+        .replace("brake_front = 1.0", "brake_front = 0.5")
+        .replace("start_s = 12.0", "start_s = 13.0");
+    assert_ne!(edited, file);
+    let want = parse(&edited, &[]).unwrap();
+    assert_eq!(set.sections, want.sections);
+    assert_eq!(set.params, want.params);
+    // an item of a preset's list: that item changes, the others stay the preset's
+    let gears = from_preset("naked-650", &o(&["transmission.ratios[0]=2.9"])).unwrap();
+    let preset = preset_params("naked-650").unwrap();
+    assert_eq!(gears.params.transmission.ratios[0], 2.9);
+    assert_eq!(
+        gears.params.transmission.ratios[1..],
+        preset.transmission.ratios[1..]
+    );
+    // and the list's own checks apply to the item, named by its index
+    let m = messages(
+        "format = 2\npreset = \"paper-icem\"\n",
+        &["torque_converter.speed_ratio[3]=0.55"],
+    );
+    assert_eq!(
+        m,
+        ["torque_converter.speed_ratio[3] = 0.55: expected a strictly increasing grid"]
+    );
+}
+
+#[test]
+fn an_item_that_is_not_there_is_refused_with_what_is() {
+    let m = messages(
+        "format = 2\npreset = \"naked-650\"\n",
+        &["transmission.ratios[6]=0.9"],
+    );
+    assert_eq!(
+        m,
+        ["transmission.ratios[6] = 0.9: expected an index from 0 to 5 (transmission.ratios has 6 items)"]
+    );
+    let m = messages(
+        "format = 2\npreset = \"paper-icem\"\n",
+        &["rider.phase[0].throttle=0.5"],
+    );
+    assert_eq!(
+        m,
+        ["rider.phase[0].throttle = 0.5: expected an item of a list: rider.phase is no list of the scenario or of its preset (write the list in the file first)"]
+    );
+    let m = messages(
+        "format = 2\n[body]\nmass_kg = 200\n",
+        &["body.mass_kg[0]=3"],
+    );
+    assert_eq!(
+        m,
+        ["body.mass_kg = 200: expected a list, to take its item [0]"]
+    );
+    let m = messages("format = 2\n", &["body.mass_kg[0]=3"]);
+    assert!(m[0].contains("body.mass_kg is no list"), "{m:?}");
+    for bad in [
+        "rider.phase[x].throttle=1",
+        "rider.phase[1.throttle=1",
+        "a[]=1",
+        "[0]=1",
+    ] {
+        let m = messages("format = 2\n", &[bad]);
+        assert!(m[0].starts_with("--set = "), "{bad}: {m:?}");
+        assert!(m[0].contains("rider.phase[1].brake_front=0.5"), "{m:?}");
+    }
+}

@@ -679,22 +679,64 @@ pub(crate) fn resolve_surface(
     }
 }
 
-/// Parse an override `key.path=value`. The value is read as a TOML value, or as a string if
-/// it is not one (so `--set layout=rear` works without quotes).
+/// One step of an override's key: a key of a table, or an item of a list by its index from 0
+/// (`phase[1]` in `rider.phase[1].throttle`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum KeyStep<'a> {
+    Key(&'a str),
+    Item(&'a str, usize),
+}
+
+/// The steps of a dotted key (`None` if it is not one: a part that is empty, holds other
+/// characters than letters, digits and `_`, or an index that is not a whole number).
+fn key_steps(key: &str) -> Option<Vec<KeyStep<'_>>> {
+    key.split('.')
+        .map(|part| {
+            let (name, index) = match part.split_once('[') {
+                Some((name, rest)) => {
+                    let digits = rest.strip_suffix(']')?;
+                    if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
+                        return None;
+                    }
+                    (name, Some(digits.parse::<usize>().ok()?))
+                }
+                None => (part, None),
+            };
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return None;
+            }
+            Some(match index {
+                Some(i) => KeyStep::Item(name, i),
+                None => KeyStep::Key(name),
+            })
+        })
+        .collect()
+}
+
+/// The value at a dotted key of `value` (with items of lists by index, as in overrides:
+/// `rider.phase[1].brake_front`), if there is one.
+pub fn value_at<'v>(value: &'v Value, key: &str) -> Option<&'v Value> {
+    key_steps(key)?
+        .into_iter()
+        .try_fold(value, |cur, step| match step {
+            KeyStep::Key(k) => cur.get(k),
+            KeyStep::Item(k, i) => cur.get(k)?.get(i),
+        })
+}
+
+/// Parse an override `key.path=value`; the key may name an item of a list by its index from 0
+/// (`rider.phase[1].brake_front=0.5`, `transmission.ratios[0]=3.0`). The value is read as a
+/// TOML value, or as a string if it is not one (so `--set layout=rear` works without quotes).
 pub fn parse_override(text: &str) -> Result<(String, Value), ParamError> {
     let Some((key, raw)) = text.split_once('=') else {
         return Err(err("--set", text, "key.path=value, e.g. body.mass_kg=200"));
     };
     let key = key.trim();
-    if key.is_empty()
-        || key
-            .split('.')
-            .any(|p| p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
-    {
+    if key_steps(key).is_none() {
         return Err(err(
             "--set",
             text,
-            "a dotted key of letters, digits and _, e.g. body.mass_kg=200",
+            "a dotted key of letters, digits and _, a list's item by its index from 0, e.g. body.mass_kg=200 or rider.phase[1].brake_front=0.5",
         ));
     }
     let raw = raw.trim();
@@ -705,36 +747,111 @@ pub fn parse_override(text: &str) -> Result<(String, Value), ParamError> {
     Ok((key.to_string(), value))
 }
 
-fn set_path(t: &mut Table, key: &str, value: Value) -> Result<(), ParamError> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().expect("non-empty");
-    let mut cur = t;
-    let mut path = String::new();
-    for p in parts {
-        if !path.is_empty() {
-            path.push('.');
+/// Set `key` (checked by [`parse_override`]) to `value` in the scenario's table `t`. A list
+/// the scenario does not write is taken from `base` (its preset's parameters) before one of
+/// its items is set, so that `--preset paper-icem --set torque_converter.speed_ratio[3]=…`
+/// changes that item of the preset's table and keeps the others.
+fn set_path(
+    t: &mut Table,
+    key: &str,
+    value: Value,
+    base: Option<&Table>,
+) -> Result<(), ParamError> {
+    let steps = key_steps(key).expect("a key checked by parse_override");
+    set_steps(t, base, &steps, &mut String::new(), key, value)
+}
+
+fn set_steps(
+    cur: &mut Table,
+    base: Option<&Table>,
+    steps: &[KeyStep<'_>],
+    path: &mut String,
+    key: &str,
+    value: Value,
+) -> Result<(), ParamError> {
+    let (step, rest) = steps.split_first().expect("a key has a step");
+    let name = match *step {
+        KeyStep::Key(n) | KeyStep::Item(n, _) => n,
+    };
+    if !path.is_empty() {
+        path.push('.');
+    }
+    path.push_str(name);
+    let below = base.and_then(|b| b.get(name));
+    match *step {
+        KeyStep::Key(_) if rest.is_empty() => {
+            cur.insert(name.to_string(), value);
+            Ok(())
         }
-        path.push_str(p);
-        let entry = cur
-            .entry(p.to_string())
-            .or_insert_with(|| Value::Table(Table::new()));
-        match entry {
-            Value::Table(sub) => cur = sub,
+        KeyStep::Key(_) => {
+            let entry = cur
+                .entry(name.to_string())
+                .or_insert_with(|| Value::Table(Table::new()));
             // `surface = "wet"` then `--set surface.d=0.5`: start from the named surface
-            Value::String(name) if path == "surface" => {
+            if let (Value::String(n), "surface") = (&*entry, path.as_str()) {
                 let mut sub = Table::new();
-                sub.insert("name".into(), Value::String(name.clone()));
+                sub.insert("name".into(), Value::String(n.clone()));
                 *entry = Value::Table(sub);
-                match entry {
-                    Value::Table(sub) => cur = sub,
-                    _ => unreachable!(),
+            }
+            match entry {
+                Value::Table(sub) => {
+                    set_steps(sub, below.and_then(Value::as_table), rest, path, key, value)
+                }
+                other => Err(err(path, show(other), "a table (it has sub-keys)")),
+            }
+        }
+        KeyStep::Item(_, i) => {
+            if !cur.contains_key(name) {
+                match below {
+                    Some(list @ Value::Array(_)) => {
+                        cur.insert(name.to_string(), list.clone());
+                    }
+                    _ => {
+                        return Err(err(
+                            key,
+                            show(&value),
+                            format!(
+                                "an item of a list: {path} is no list of the scenario or of its preset (write the list in the file first)"
+                            ),
+                        ))
+                    }
                 }
             }
-            other => return Err(err(&path, show(other), "a table (it has sub-keys)")),
+            let list = match cur.get_mut(name) {
+                Some(Value::Array(list)) => list,
+                Some(other) => {
+                    return Err(err(
+                        path,
+                        show(other),
+                        format!("a list, to take its item [{i}]"),
+                    ))
+                }
+                None => unreachable!("inserted above"),
+            };
+            let n = list.len();
+            let Some(item) = list.get_mut(i) else {
+                return Err(err(
+                    key,
+                    show(&value),
+                    if n == 0 {
+                        format!("an index of an item: {path} is empty")
+                    } else {
+                        format!("an index from 0 to {} ({path} has {n} items)", n - 1)
+                    },
+                ));
+            };
+            path.push_str(&format!("[{i}]"));
+            if rest.is_empty() {
+                *item = value;
+                return Ok(());
+            }
+            match item {
+                // the preset's own items are not below a list the file wrote
+                Value::Table(sub) => set_steps(sub, None, rest, path, key, value),
+                other => Err(err(path, show(other), "a table (it has sub-keys)")),
+            }
         }
     }
-    cur.insert(last.to_string(), value);
-    Ok(())
 }
 
 /// Parse a scenario from TOML text, then apply the overrides (`key.path=value`). Every
@@ -760,13 +877,41 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         }
     };
     let mut overridden = Vec::new();
+    // the plain keys first, then the items of lists, which may take a list from the preset
+    // named (or the powertrain set) by then
+    let mut items = Vec::new();
     for o in overrides {
-        match parse_override(o).and_then(|(k, v)| {
-            overridden.push(k.clone());
-            set_path(&mut user, &k, v)
-        }) {
-            Ok(()) => {}
+        match parse_override(o) {
+            Ok((k, v)) if k.contains('[') => items.push((k, v)),
+            Ok((k, v)) => {
+                overridden.push(k.clone());
+                if let Err(e) = set_path(&mut user, &k, v, None) {
+                    errors.push(e);
+                }
+            }
             Err(e) => errors.push(e),
+        }
+    }
+    if !items.is_empty() {
+        let base = match user.get("preset") {
+            Some(Value::String(name)) => preset_params(name).ok(),
+            _ => match user.get("powertrain") {
+                Some(Value::String(s)) if s == "em" => Some(ModelParams::paper_em()),
+                _ => Some(ModelParams::paper_icem()),
+            },
+        };
+        let base = base.and_then(|p| match Value::try_from(&p) {
+            Ok(Value::Table(t)) => Some(t),
+            _ => None,
+        });
+        for (k, v) in items {
+            overridden.push(k.clone());
+            // on a copy: a refused item leaves no table behind that would raise other errors
+            let mut trial = user.clone();
+            match set_path(&mut trial, &k, v, base.as_ref()) {
+                Ok(()) => user = trial,
+                Err(e) => errors.push(e),
+            }
         }
     }
     let format = match user.remove("format") {
