@@ -261,3 +261,24 @@ def test_an_importer_rolls_the_fmu_back_and_carries_its_state_to_another_instanc
     for s in (a, b):
         s.terminate()
         s.freeInstance()
+
+
+def test_the_gear_command_holds_a_gear_and_zero_hands_it_back_to_the_schedule(tmp_path):
+    fmu = export(tmp_path, "--preset", "naked-650")
+    md = fmpy.read_model_description(str(fmu))
+    v = {x.name: x for x in md.modelVariables}
+    g = v["gear_command"]
+    assert (g.causality, g.variability, g.start) == ("input", "discrete", "0.0")
+    # second gear held for 8 s at full throttle, then the schedule again
+    r = fmpy.simulate_fmu(str(fmu), stop_time=12.0, output_interval=0.05,
+                          input=np.array([(0.0, 2.0), (8.0, 0.0)],
+                                         dtype=[("time", float), ("gear_command", float)]),
+                          output=["gear", "engine_speed_rpm", "speed_km_per_h"])
+    held = r[(r["time"] > 0.5) & (r["time"] < 8.0)]
+    assert set(held["gear"]) <= {0.0, 2.0} and 2.0 in set(held["gear"])
+    after = r[r["time"] > 11.0]
+    assert after["gear"].min() >= 3.0, "the schedule shifted up from second"
+    # a paper FMU without a gearbox has no such input
+    (tmp_path / "p").mkdir()
+    paper = fmpy.read_model_description(str(export(tmp_path / "p", "--preset", "paper-icem")))
+    assert "gear_command" not in {x.name for x in paper.modelVariables}

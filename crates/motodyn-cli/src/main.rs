@@ -57,7 +57,7 @@ enum Command {
     /// Calibrate scenario parameters to targets (summary values or a measured speed trace).
     Fit(study::FitArgs),
     /// Pack the vehicle as an FMI 2.0 co-simulation FMU (inputs throttle, brakes, grade,
-    /// friction scale; numeric keys as parameters): see docs/fmu.md.
+    /// friction scale, and the gear with a gearbox; numeric keys as parameters): see docs/fmu.md.
     ExportFmu(fmu::ExportFmuArgs),
 }
 

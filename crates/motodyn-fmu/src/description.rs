@@ -44,7 +44,11 @@ impl Variables {
     /// The variables of `sc`.
     pub fn of(sc: &Scenario) -> Result<Self, ParamErrors> {
         let interface = Interface::of(sc)?;
-        let mut reals: Vec<RealVar> = (0..INPUTS.len()).map(RealVar::Input).collect();
+        let mut reals: Vec<RealVar> = interface
+            .inputs
+            .iter()
+            .map(|&i| RealVar::Input(i))
+            .collect();
         reals.extend((0..interface.outputs.len()).map(RealVar::Output));
         let mut integers = Vec::new();
         for (i, (_, v)) in interface.parameters.iter().enumerate() {
@@ -228,9 +232,10 @@ pub fn model_description(
                 let s = &INPUTS[i];
                 let start = it.input_start.to_array()[i];
                 format!(
-                    "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"input\" variability=\"continuous\">\n      <Real{} min=\"{}\" max=\"{}\" start=\"{}\"/>\n    </ScalarVariable>\n",
+                    "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"input\" variability=\"{}\">\n      <Real{} min=\"{}\" max=\"{}\" start=\"{}\"/>\n    </ScalarVariable>\n",
                     attr(s.name),
                     attr(s.meaning),
+                    if s.discrete { "discrete" } else { "continuous" },
                     unit_attr(s.unit),
                     real(s.min),
                     real(s.max),

@@ -322,10 +322,14 @@ impl Instance {
     fn set_real(&mut self, vr: c_uint, v: f64) -> Result<(), String> {
         match self.vars.reals.get(vr as usize) {
             Some(RealVar::Input(i)) => {
-                self.inputs.set(*i, v)?;
+                // checked whole (the gear against the gearbox) before anything is held
+                let mut next = self.inputs;
+                next.set(*i, v)?;
+                let next = self.sim.checked(next)?;
                 if self.phase == Phase::Stepping {
-                    self.sim.set_inputs(self.inputs)?;
+                    self.sim.set_inputs(next)?;
                 }
+                self.inputs = next;
                 Ok(())
             }
             Some(RealVar::Output(i)) => Err(format!(

@@ -147,6 +147,7 @@ pub fn encode(s: &Saved) -> Vec<u8> {
         }
         None => put_u8(&mut out, 0),
     }
+    put_u8(&mut out, co.catching_up as u8);
     out
 }
 
@@ -219,6 +220,7 @@ impl Reader<'_> {
             brake_rear: self.f64(what)?,
             grade_percent: self.f64(what)?,
             friction_scale: self.f64(what)?,
+            gear: self.f64(what)?,
         })
     }
 }
@@ -308,12 +310,14 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
         r.f64("the commands")?,
         r.f64("the commands")?,
         r.f64("the commands")?,
+        r.f64("the commands")?,
     ];
     let road_inputs = if r.flag("the road's inputs")? {
         Some((r.f64("the road's grade")?, r.f64("the road's friction")?))
     } else {
         None
     };
+    let catching_up = r.flag("the schedule's catch-up")?;
     if r.at != bytes.len() {
         return Err(format!(
             "{} bytes after the end of the state (at byte {})",
@@ -340,6 +344,7 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
             inputs: co_inputs,
             commands,
             road_inputs,
+            catching_up,
         },
     })
 }
@@ -366,6 +371,7 @@ mod tests {
                 brake_rear: 0.0,
                 grade_percent: -4.0,
                 friction_scale: 0.7,
+                gear: 4.0,
             },
             co: CoState {
                 layout: 0x0123_4567_89ab_cdef,
@@ -396,9 +402,11 @@ mod tests {
                     brake_rear: 0.0,
                     grade_percent: -4.0,
                     friction_scale: 0.7,
+                    gear: 4.0,
                 },
-                commands: [1.0, 0.0, 0.0],
+                commands: [1.0, 0.0, 0.0, 4.0],
                 road_inputs: Some((-4.0, 0.7)),
+                catching_up: true,
             },
         }
     }
@@ -408,37 +416,13 @@ mod tests {
         let s = example();
         let bytes = encode(&s);
         // 16 magic + 4 version + 4 + 38 GUID + 2 + 9 tolerance + 8 start + 4 + 3 × 10 params
-        // + 40 inputs + 8 layout + 8 t + 4 + 4 × 8 y + 1 + 24 + 8 + 8 + 8 + 9 + 1 + 8 + 8 + 48 stats
-        // + 40 inputs + 24 commands + 17 road
-        assert_eq!(
-            bytes.len(),
-            16 + 4
-                + 4
-                + 38
-                + 2
-                + 9
-                + 8
-                + 4
-                + 30
-                + 40
-                + 8
-                + 8
-                + 4
-                + 32
-                + 1
-                + 24
-                + 8
-                + 8
-                + 8
-                + 9
-                + 1
-                + 8
-                + 8
-                + 48
-                + 40
-                + 24
-                + 17
-        );
+        // + 48 inputs + 8 layout + 8 t + 4 + 4 × 8 y + 1 + 24 + 8 + 8 + 8 + 9 + 1 + 8 + 8 + 48 stats
+        // + 48 inputs + 32 commands + 17 road + 1 catch-up
+        let fields = [
+            16, 4, 4, 38, 2, 9, 8, 4, 30, 48, 8, 8, 4, 32, 1, 24, 8, 8, 8, 9, 1, 8, 8, 48, 48, 32,
+            17, 1,
+        ];
+        assert_eq!(bytes.len(), fields.iter().sum::<usize>());
         let back = decode(&bytes).unwrap();
         assert_eq!(back, s);
         assert_eq!(back.co.y[1].to_bits(), (-0.0f64).to_bits());

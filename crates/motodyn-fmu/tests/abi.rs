@@ -409,3 +409,37 @@ fn a_failed_step_is_rolled_back_by_the_state_before_it() {
         fmi2FreeInstance(c);
     }
 }
+
+#[test]
+fn the_gear_command_is_an_input_of_a_gearbox_fmu_only() {
+    let (_dir, uri, text) = resources("naked-650", &[]);
+    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
+    let vars = Variables::of(&sc).unwrap();
+    let xml = model_description(&text, &sc, "test").unwrap();
+    let vr = vr_of(&vars, "gear_command");
+    assert!(xml.contains(&format!("name=\"gear_command\" valueReference=\"{vr}\"")));
+    assert!(xml.contains("causality=\"input\" variability=\"discrete\""));
+    let c = instantiate(&uri, &text);
+    initialise(c);
+    assert_eq!(set(c, vr, 3.0), FMI2_OK);
+    let mut t = 0.0;
+    for _ in 0..50 {
+        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
+        t += 0.02;
+    }
+    assert_eq!(get(c, vr_of(&vars, "gear")), 3.0, "third gear, held");
+    assert_eq!(set(c, vr, 7.0), FMI2_ERROR);
+    assert!(
+        last_error(c).contains("a gear from 1 to 6"),
+        "{}",
+        last_error(c)
+    );
+    assert_eq!(get(c, vr), 3.0, "the gear held stays");
+    // SAFETY: the instance, not used afterwards
+    unsafe { fmi2FreeInstance(c) };
+    // no gearbox, no gear input
+    let (_d, _u, paper) = resources("paper-icem", &[]);
+    let sc = motodyn::scenario::parse(&paper, &[]).unwrap();
+    let xml = model_description(&paper, &sc, "test").unwrap();
+    assert!(!xml.contains("gear_command"));
+}

@@ -32,6 +32,9 @@ pub struct CoInputs {
     pub grade_percent: f64,
     /// Friction scale λμ on the surface's μ(κ), in [0.001, 3].
     pub friction_scale: f64,
+    /// Gear selected: 0 = the gearbox's own shift schedule, k = gear k held (shifted to, with
+    /// the gearbox's shift time, when it changes). Only with a gearbox; a whole number.
+    pub gear: f64,
 }
 
 /// One input of the interface.
@@ -47,16 +50,22 @@ pub struct InputSpec {
     pub max: f64,
     /// What it is.
     pub meaning: &'static str,
+    /// Whether it changes only at communication points by whole steps (FMI `discrete`).
+    pub discrete: bool,
 }
 
+/// Index of `gear_command` in [`INPUTS`].
+pub const GEAR_INPUT: usize = 5;
+
 /// The inputs, in value-reference order.
-pub const INPUTS: [InputSpec; 5] = [
+pub const INPUTS: [InputSpec; 6] = [
     InputSpec {
         name: "throttle_command",
         unit: "1",
         min: 0.0,
         max: 1.0,
         meaning: "throttle command (ICEM throttle, EM PWM or torque reference)",
+        discrete: false,
     },
     InputSpec {
         name: "brake_command_front",
@@ -64,6 +73,7 @@ pub const INPUTS: [InputSpec; 5] = [
         min: 0.0,
         max: 1.0,
         meaning: "front brake command, a fraction of brakes.front_max_torque_n_m (through the actuator lag)",
+        discrete: false,
     },
     InputSpec {
         name: "brake_command_rear",
@@ -71,6 +81,7 @@ pub const INPUTS: [InputSpec; 5] = [
         min: 0.0,
         max: 1.0,
         meaning: "rear brake command, a fraction of brakes.rear_max_torque_n_m (through the actuator lag)",
+        discrete: false,
     },
     InputSpec {
         name: "grade_percent",
@@ -78,6 +89,7 @@ pub const INPUTS: [InputSpec; 5] = [
         min: -100.0,
         max: 100.0,
         meaning: "road grade under the whole vehicle, rise per 100 m run (uphill positive)",
+        discrete: false,
     },
     InputSpec {
         name: "friction_scale",
@@ -85,18 +97,28 @@ pub const INPUTS: [InputSpec; 5] = [
         min: 0.001,
         max: 3.0,
         meaning: "friction scale on the surface's mu(kappa) (1: the scenario's surface)",
+        discrete: false,
+    },
+    InputSpec {
+        name: "gear_command",
+        unit: "1",
+        min: 0.0,
+        max: crate::powertrain::gearbox::MAX_GEARS as f64,
+        meaning: "gear selected: 0 = the gearbox's shift schedule, k = gear k held (a change shifts with the shift time); only with a gearbox",
+        discrete: true,
     },
 ];
 
 impl CoInputs {
     /// As an array in [`INPUTS`] order.
-    pub fn to_array(self) -> [f64; 5] {
+    pub fn to_array(self) -> [f64; 6] {
         [
             self.throttle,
             self.brake_front,
             self.brake_rear,
             self.grade_percent,
             self.friction_scale,
+            self.gear,
         ]
     }
 
@@ -111,12 +133,19 @@ impl CoInputs {
                 spec.name, spec.min, spec.max
             ));
         }
+        if spec.discrete && v.fract() != 0.0 {
+            return Err(format!(
+                "{} = {v}: expected a whole number (0 = the shift schedule, or a gear)",
+                spec.name
+            ));
+        }
         match i {
             0 => self.throttle = v,
             1 => self.brake_front = v,
             2 => self.brake_rear = v,
             3 => self.grade_percent = v,
-            _ => self.friction_scale = v,
+            4 => self.friction_scale = v,
+            _ => self.gear = v,
         }
         Ok(())
     }
@@ -212,11 +241,14 @@ pub struct CoState {
     pub stats: SolverStats,
     /// The inputs held over the next step.
     pub inputs: CoInputs,
-    /// The rider's commands of the last step (throttle, front and rear brake): the outputs
-    /// at `t` were computed with them.
-    pub commands: [f64; 3],
+    /// The rider's commands of the last step (throttle, front and rear brake, gear selected
+    /// or 0): the outputs at `t` were computed with them, and the gear decides whether the
+    /// schedule shifts.
+    pub commands: [f64; 4],
     /// Grade (%) and friction scale of the road of the last step (`None`: no step yet).
     pub road_inputs: Option<(f64, f64)>,
+    /// The schedule is catching up with its shift lines after a gear was released.
+    pub catching_up: bool,
 }
 
 /// A fingerprint of `v`'s state layout: which state sits where (not their scales), FNV-1a
@@ -234,7 +266,11 @@ fn layout_of(v: &Vehicle) -> u64 {
 /// The variables an importer sees, for one scenario.
 #[derive(Debug, Clone)]
 pub struct Interface {
-    /// Start values of the inputs (the scenario's throttle and grade, no brake, λμ = 1).
+    /// The inputs this vehicle has, as indices of [`INPUTS`] (`gear_command` only with a
+    /// gearbox).
+    pub inputs: Vec<usize>,
+    /// Start values of the inputs (the scenario's throttle and grade, no brake, λμ = 1, the
+    /// shift schedule).
     pub input_start: CoInputs,
     /// The outputs.
     pub outputs: Vec<OutputSpec>,
@@ -282,7 +318,11 @@ impl Interface {
                 // the ABS tuning only matters with the ABS (abs.enabled is structure)
                 && (abs || !k.starts_with("abs."))
         });
+        let inputs = (0..INPUTS.len())
+            .filter(|&i| i != GEAR_INPUT || sim.vehicle.gearbox.is_some())
+            .collect();
         Ok(Self {
+            inputs,
             input_start: sim.inputs,
             outputs,
             parameters,
@@ -330,6 +370,8 @@ pub struct CoSimulation {
     start_route: Route,
     /// The grade and friction scale the route was last built from (`None`: not yet).
     road_inputs: Option<(f64, f64)>,
+    /// The schedule has taken the gears back and shifts towards its lines (`catch_up`).
+    catching_up: bool,
     inputs: CoInputs,
     t: f64,
     y: [f64; MAX_STATES],
@@ -371,6 +413,7 @@ impl CoSimulation {
             brake_rear: 0.0,
             grade_percent: 100.0 * p.body.grade_deg.to_radians().tan(),
             friction_scale: 1.0,
+            gear: 0.0,
         };
         let mut setup = sc.setup();
         setup.rider = Rider::commanded(inputs.throttle, 0.0, 0.0)
@@ -386,6 +429,7 @@ impl CoSimulation {
         Ok(Self {
             next_step_s: options.initial_step_s,
             start_route: vehicle.route.clone(),
+            catching_up: false,
             vehicle,
             road,
             road_inputs: None,
@@ -433,12 +477,32 @@ impl CoSimulation {
 
     /// Hold `inputs` from the next step on (each checked against its range in [`INPUTS`]).
     pub fn set_inputs(&mut self, inputs: CoInputs) -> Result<(), String> {
+        self.inputs = self.checked(inputs)?;
+        Ok(())
+    }
+
+    /// `inputs`, each checked against its range in [`INPUTS`], and the gear against this
+    /// vehicle's gearbox (nothing is set).
+    pub fn checked(&self, inputs: CoInputs) -> Result<CoInputs, String> {
         let mut checked = self.inputs;
         for (i, v) in inputs.to_array().into_iter().enumerate() {
             checked.set(i, v)?;
         }
-        self.inputs = checked;
-        Ok(())
+        let gears = self.vehicle.gearbox.as_ref().map_or(0, |g| g.gears);
+        if checked.gear > gears as f64 {
+            return Err(if gears == 0 {
+                format!(
+                    "gear_command = {}: expected 0 (this vehicle has no gearbox)",
+                    checked.gear
+                )
+            } else {
+                format!(
+                    "gear_command = {}: expected 0 (the shift schedule) or a gear from 1 to {gears}",
+                    checked.gear
+                )
+            });
+        }
+        Ok(checked)
     }
 
     /// Time reached, s.
@@ -476,6 +540,24 @@ impl CoSimulation {
             .set_commands(i.throttle, i.brake_front, i.brake_rear)
             .expect("a commanded rider, inputs checked by set_inputs");
         let n = self.vehicle.idx.dim;
+        // the gear selected: held (the schedule stops), shifted to now if it is another
+        let gear = (i.gear > 0.0).then_some(i.gear as u32);
+        let held_before = self.vehicle.rider.phases()[0].gear.is_some();
+        self.vehicle
+            .rider
+            .set_gear(gear)
+            .expect("a commanded rider, the gear checked by set_inputs");
+        match gear {
+            Some(g) => {
+                self.mode = self.vehicle.select_gear(self.mode, g as usize - 1, self.t);
+                self.catching_up = false;
+            }
+            None if held_before => self.catching_up = true,
+            None => {}
+        }
+        if self.catching_up && self.mode.shift_end_s.is_none() {
+            self.catch_up(n);
+        }
         let road = (i.grade_percent, i.friction_scale);
         if self.road_inputs != Some(road) {
             self.set_road(road);
@@ -518,6 +600,30 @@ impl CoSimulation {
         }
     }
 
+    /// The schedule takes the gears back from the importer: a shift line the engine is already
+    /// beyond is not crossed any more, so the gearbox shifts one gear towards it now (with its
+    /// shift time), at each communication point until neither line is passed.
+    fn catch_up(&mut self, n: usize) {
+        let mut g = [0.0; crate::vehicle::event::COUNT];
+        self.vehicle
+            .events(self.t, &self.y[..n], &self.mode, &mut g);
+        let mut y = self.y;
+        let index = if g[crate::vehicle::event::UPSHIFT] > 0.0 {
+            crate::vehicle::event::UPSHIFT
+        } else if g[crate::vehicle::event::DOWNSHIFT] > 0.0 {
+            crate::vehicle::event::DOWNSHIFT
+        } else {
+            self.catching_up = false;
+            return;
+        };
+        if let crate::vehicle::Transition::Continue(m) =
+            self.vehicle
+                .transition(self.mode, index, self.t, &mut y[..n])
+        {
+            self.mode = m;
+        }
+    }
+
     /// The uniform road of grade `road.0` % and friction scale `road.1` on the scenario's
     /// surface.
     fn set_road(&mut self, road: (f64, f64)) {
@@ -543,8 +649,14 @@ impl CoSimulation {
             rtol: self.options.rtol,
             stats: self.stats,
             inputs: self.inputs,
-            commands: [p.throttle, p.brake_front, p.brake_rear],
+            commands: [
+                p.throttle,
+                p.brake_front,
+                p.brake_rear,
+                p.gear.map_or(0.0, f64::from),
+            ],
             road_inputs: self.road_inputs,
+            catching_up: self.catching_up,
         }
     }
 
@@ -580,15 +692,17 @@ impl CoSimulation {
                 s.mode.phase
             ));
         }
-        let mut inputs = self.inputs;
-        for (i, v) in s.inputs.to_array().into_iter().enumerate() {
-            inputs.set(i, v)?;
-        }
-        let [throttle, front, rear] = s.commands;
+        let inputs = self.checked(s.inputs)?;
+        let [throttle, front, rear, gear] = s.commands;
         let mut rider = self.vehicle.rider.clone();
         rider
             .set_commands(throttle, front, rear)
             .map_err(|e| format!("the last step's commands: {}", e.0))?;
+        self.checked(CoInputs { gear, ..inputs })
+            .map_err(|e| format!("the last step's gear: {e}"))?;
+        rider
+            .set_gear((gear > 0.0).then_some(gear as u32))
+            .map_err(|e| format!("the last step's gear: {}", e.0))?;
         if let Some((grade, scale)) = s.road_inputs {
             let mut check = self.inputs;
             check.set(3, grade)?;
@@ -619,6 +733,7 @@ impl CoSimulation {
         self.options = options;
         self.stats = s.stats;
         self.inputs = inputs;
+        self.catching_up = s.catching_up;
         self.now = sample(&self.vehicle, self.t, &self.y[..n], &self.mode);
         Ok(())
     }

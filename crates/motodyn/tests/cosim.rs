@@ -305,3 +305,96 @@ fn a_state_from_another_vehicle_or_out_of_range_is_refused_with_the_reason() {
         assert_eq!(observed(&icem), before);
     }
 }
+
+#[test]
+fn a_gear_command_shifts_as_a_riders_phase_gear_and_zero_gives_the_schedule_back() {
+    // the six-speed bike: first to 3 s, second to 6 s, third to 9 s, then back to second at
+    // part throttle; the rider's schedule with those gears is the one-piece reference
+    let text = "format = 2\npreset = \"naked-650\"\n[run]\nrtol = 1e-10\nduration_s = 12.0\n\
+        [[rider.phase]]\nthrottle = 1.0\ngear = 1\n\
+        [[rider.phase]]\nstart_s = 3.0\nthrottle = 1.0\ngear = 2\n\
+        [[rider.phase]]\nstart_s = 6.0\nthrottle = 1.0\ngear = 3\n\
+        [[rider.phase]]\nstart_s = 9.0\nthrottle = 0.3\ngear = 2\n";
+    let schedule = scenario::parse(text, &[]).unwrap();
+    let whole = simulate(&schedule.vehicle().unwrap(), &schedule.run).unwrap();
+    let sc = scenario::from_preset("naked-650", &["run.rtol=1e-10".into()]).unwrap();
+    assert!(Interface::of(&sc)
+        .unwrap()
+        .inputs
+        .contains(&motodyn::cosim::GEAR_INPUT));
+    let mut co = CoSimulation::new(&sc).unwrap();
+    let start = co.inputs();
+    let steps = stepped(&mut co, 0.01, 12.0, |t| {
+        let (gear, throttle) = match t {
+            t if t < 3.0 - 1e-9 => (1.0, 1.0),
+            t if t < 6.0 - 1e-9 => (2.0, 1.0),
+            t if t < 9.0 - 1e-9 => (3.0, 1.0),
+            _ => (2.0, 0.3),
+        };
+        CoInputs {
+            gear,
+            throttle,
+            ..start
+        }
+    });
+    let worst = worst_speed(&steps, &whole.samples, 0.5, 1.0 / 3.6);
+    // measured 4.5e-11
+    assert!(worst < 1e-9, "worst relative speed difference {worst:e}");
+    // the gear engaged (0 during a shift) is the schedule's at every row but perhaps a few
+    // whose time falls on a shift's start, which the two place 1e-15 s apart (measured: none)
+    let differ = steps
+        .iter()
+        .zip(&whole.samples)
+        .filter(|(a, b)| a.obs.gear != b.obs.gear)
+        .count();
+    assert!(differ <= 4, "{differ} rows in another gear");
+    let gears: Vec<f64> = [2.9, 4.0, 7.0, 11.0]
+        .iter()
+        .map(|&t| steps[(t / 0.01) as usize].obs.gear)
+        .collect();
+    assert_eq!(gears, [1.0, 2.0, 3.0, 2.0]);
+    // back to 0: the schedule shifts again (up, at full throttle, from second gear)
+    let mut co = CoSimulation::new(&sc).unwrap();
+    let held = stepped(&mut co, 0.05, 6.0, |_| CoInputs { gear: 2.0, ..start });
+    assert!(held
+        .iter()
+        .all(|s| s.t < 0.2 || s.obs.gear == 2.0 || s.obs.gear == 0.0));
+    let free = stepped(&mut co, 0.05, 4.0, |_| start);
+    assert!(
+        free.last().unwrap().obs.gear > 2.0,
+        "the schedule took over"
+    );
+}
+
+#[test]
+fn a_gear_command_is_a_gear_of_the_gearbox_or_zero() {
+    assert!(!Interface::of(&paper(&[]))
+        .unwrap()
+        .inputs
+        .contains(&motodyn::cosim::GEAR_INPUT));
+    let six = scenario::from_preset("naked-650", &[]).unwrap();
+    for (sc, gear, why) in [
+        (
+            &six,
+            7.0,
+            "gear_command = 7: expected 0 (the shift schedule) or a gear from 1 to 6",
+        ),
+        (&six, 1.5, "gear_command = 1.5: expected a whole number"),
+        (&six, 9.0, "gear_command = 9: expected a number in [0, 8]"),
+        (
+            &paper(&[]),
+            1.0,
+            "gear_command = 1: expected 0 (this vehicle has no gearbox)",
+        ),
+    ] {
+        let mut co = CoSimulation::new(sc).unwrap();
+        let e = co
+            .set_inputs(CoInputs {
+                gear,
+                ..co.inputs()
+            })
+            .unwrap_err();
+        assert!(e.starts_with(why), "{e}");
+        assert_eq!(co.inputs().gear, 0.0, "the input held stays");
+    }
+}

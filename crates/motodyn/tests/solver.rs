@@ -271,3 +271,25 @@ fn a_jump_at_the_end_time_is_reached_in_a_bounded_number_of_steps() {
         }
     }
 }
+
+#[test]
+fn an_interval_of_rounding_size_is_reached_without_a_step() {
+    // 3.08 reached by two sums (a shift's end, a communication point): 1.8e-15 s apart, below
+    // the smallest step admitted at that time (1e-14·t); the state is kept, no failure
+    let (a, b): (f64, f64) = (3.0799999999999783, 3.07999999999998);
+    assert!(b > a && b - a < 1e-14 * a);
+    for method in METHODS {
+        let solver = Rosenbrock::new(SolverOptions {
+            method,
+            initial_step_s: 0.01,
+            ..Default::default()
+        });
+        let sys = ProtheroRobinson { lambda: -1e6 };
+        let y0 = [a.cos(), a.sin()];
+        let out = solver.integrate(&sys, a, &y0, b, |_| true).unwrap();
+        assert_eq!(out.t, b);
+        assert_eq!(out.y(), &y0);
+        assert_eq!(out.stats.steps + out.stats.rejected_steps, 0);
+        assert_eq!(out.last_step_s, 0.01, "the step proposed is handed on");
+    }
+}

@@ -307,6 +307,21 @@ impl Rider {
         Ok(())
     }
 
+    /// Select the gear of a [`Rider::commanded`] rider (`None`: the gearbox's own schedule
+    /// shifts); a gear is counted from 1.
+    pub fn set_gear(&mut self, gear: Option<u32>) -> Result<(), RiderError> {
+        if !self.commanded {
+            return Err(RiderError(
+                "only a commanded rider takes commands from outside".into(),
+            ));
+        }
+        if gear == Some(0) {
+            return Err(RiderError("gear = 0: expected a gear from 1".into()));
+        }
+        self.phases[0].gear = gear;
+        Ok(())
+    }
+
     /// A schedule. Triggers after the first must increase (times among times, distances
     /// among distances); every level lies in [0, 1].
     pub fn schedule(phases: Vec<Phase>) -> Result<Self, RiderError> {

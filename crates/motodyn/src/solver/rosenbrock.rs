@@ -478,6 +478,19 @@ impl Rosenbrock {
         if t_end <= t0 {
             return Ok(done(stats, End::Reached, t0, y0, h));
         }
+        // an interval shorter than the smallest step admitted at t0 is the rounding between
+        // two clocks (a shift's end and a communication point, each a sum of its own): there
+        // is nothing to integrate, the state at t0 is the state at t_end; the step proposed is
+        // handed on
+        if t_end - t0 < 1e-14 * t0.abs().max(1.0) {
+            return Ok(done(
+                stats,
+                End::Reached,
+                t_end,
+                y0,
+                self.options.initial_step_s,
+            ));
+        }
         if ne > 0 {
             sys.rhs_events(t, &y[..n], &mut f0[..n], &mut g0[..ne]);
             stats.rhs_evaluations += 1;

@@ -1556,6 +1556,21 @@ impl Vehicle {
         mode
     }
 
+    /// The rider selects gear index `target` (0 = first) at `t`: if it is not the gear
+    /// engaged, a shift to it starts now (the drive is interrupted for the shift time, then
+    /// the gear engages), as a phase's `gear` does (`docs/model.md` §7, §10).
+    pub fn select_gear(&self, mut mode: Mode, target: usize, t: f64) -> Mode {
+        if let Some(gb) = self.gearbox {
+            if target != mode.gear && target < gb.gears {
+                mode.gear = target;
+                if gb.shift_time_s > 0.0 {
+                    mode.shift_end_s = Some(t + gb.shift_time_s);
+                }
+            }
+        }
+        mode
+    }
+
     /// Enter the next rider phase at `(t, y)`.
     pub fn enter_next_phase(&self, mut mode: Mode, t: f64, y: &mut [f64]) -> Mode {
         let was = self
@@ -1566,14 +1581,8 @@ impl Vehicle {
         mode.phase_start_s = t;
         mode.ramp_end_s = self.next_ramp_end(mode.phase, t, t);
         // the rider's gear: a shift to it (interruption, then engagement) if it differs
-        if let (Some(gb), Some(g)) = (self.gearbox, self.rider.phases()[mode.phase].gear) {
-            let target = g as usize - 1;
-            if target != mode.gear {
-                mode.gear = target;
-                if gb.shift_time_s > 0.0 {
-                    mode.shift_end_s = Some(t + gb.shift_time_s);
-                }
-            }
+        if let Some(g) = self.rider.phases()[mode.phase].gear {
+            mode = self.select_gear(mode, g as usize - 1, t);
         }
         let now = self.rider.inputs(mode.phase, t, t).drive_connected;
         if was && !now && !self.series() {
