@@ -130,7 +130,7 @@ pub fn export_fmu(a: &ExportFmuArgs) -> Result<(), CliError> {
         "wrote {} (FMI {} co-simulation, {bin_name}): {} inputs, {} outputs, {} parameters; `docs/fmu.md` shows how to use it",
         out.display(),
         description::FMI_VERSION,
-        motodyn::cosim::INPUTS.len(),
+        it.inputs.len(),
         it.outputs.len(),
         it.parameters.len()
     );

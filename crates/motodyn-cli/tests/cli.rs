@@ -2160,6 +2160,21 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
     );
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("5 inputs"), "{}", text(&o));
+    // a gearbox adds its gear selector
+    let six = motodyn(
+        &[
+            "export-fmu",
+            "--preset",
+            "naked-650",
+            "--lib",
+            "libstand-in.so",
+            "--out",
+            "six.fmu",
+        ],
+        d,
+    );
+    assert!(six.status.success(), "{}", text(&six));
+    assert!(text(&six).contains("6 inputs"), "{}", text(&six));
     let mut zip = zip::ZipArchive::new(std::fs::File::open(d.join("bike.fmu")).unwrap()).unwrap();
     let mut names: Vec<String> = zip.file_names().map(String::from).collect();
     names.sort();
@@ -2269,5 +2284,8 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     left.sort();
-    assert_eq!(left, ["bike.fmu", "libstand-in.so", "rider.toml"]);
+    assert_eq!(
+        left,
+        ["bike.fmu", "libstand-in.so", "rider.toml", "six.fmu"]
+    );
 }
