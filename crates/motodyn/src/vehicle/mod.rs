@@ -1544,16 +1544,10 @@ impl Vehicle {
     /// Start a shift by `step` gears (+1 up, −1 down) at `t` (`docs/model.md` §7 gearbox):
     /// the gear index changes now and engages after the shift time; meanwhile the drive is
     /// interrupted.
-    fn shift(&self, mut mode: Mode, step: isize, t: f64) -> Mode {
+    fn shift(&self, mode: Mode, step: isize, t: f64) -> Mode {
         let Some(gb) = self.gearbox else { return mode };
         let g = (mode.gear as isize + step).clamp(0, gb.gears as isize - 1) as usize;
-        if g != mode.gear {
-            mode.gear = g;
-            if gb.shift_time_s > 0.0 {
-                mode.shift_end_s = Some(t + gb.shift_time_s);
-            }
-        }
-        mode
+        self.select_gear(mode, g, t)
     }
 
     /// The rider selects gear index `target` (0 = first) at `t`: if it is not the gear
