@@ -251,6 +251,18 @@ pub struct CoState {
     pub catching_up: bool,
 }
 
+/// `rtol` if it is a relative tolerance the solver takes ([`crate::simulate::RTOL_RANGE`]).
+fn checked_rtol(rtol: f64) -> Result<f64, String> {
+    let (lo, hi) = crate::simulate::RTOL_RANGE;
+    if rtol.is_finite() && (lo..=hi).contains(&rtol) {
+        Ok(rtol)
+    } else {
+        Err(format!(
+            "tolerance {rtol}: expected a relative tolerance in [{lo:e}, {hi:e}]"
+        ))
+    }
+}
+
 /// A fingerprint of `v`'s state layout: which state sits where (not their scales), FNV-1a
 /// over its description.
 fn layout_of(v: &Vehicle) -> u64 {
@@ -460,13 +472,7 @@ impl CoSimulation {
 
     /// The relative tolerance of the integrator (in [`crate::simulate::RTOL_RANGE`]).
     pub fn set_rtol(&mut self, rtol: f64) -> Result<(), String> {
-        let (lo, hi) = crate::simulate::RTOL_RANGE;
-        if !(rtol.is_finite() && (lo..=hi).contains(&rtol)) {
-            return Err(format!(
-                "tolerance {rtol}: expected a relative tolerance in [{lo:e}, {hi:e}]"
-            ));
-        }
-        self.options.rtol = rtol;
+        self.options.rtol = checked_rtol(rtol)?;
         Ok(())
     }
 
@@ -703,20 +709,15 @@ impl CoSimulation {
         rider
             .set_gear((gear > 0.0).then_some(gear as u32))
             .map_err(|e| format!("the last step's gear: {}", e.0))?;
-        if let Some((grade, scale)) = s.road_inputs {
-            let mut check = self.inputs;
-            check.set(3, grade)?;
-            check.set(4, scale)?;
+        if let Some((grade_percent, friction_scale)) = s.road_inputs {
+            self.checked(CoInputs {
+                grade_percent,
+                friction_scale,
+                ..inputs
+            })
+            .map_err(|e| format!("the last step's road: {e}"))?;
         }
-        let mut options = self.options;
-        let (lo, hi) = crate::simulate::RTOL_RANGE;
-        if !(s.rtol.is_finite() && (lo..=hi).contains(&s.rtol)) {
-            return Err(format!(
-                "tolerance {}: expected a number in [{lo:e}, {hi:e}]",
-                s.rtol
-            ));
-        }
-        options.rtol = s.rtol;
+        let rtol = checked_rtol(s.rtol)?;
         // checked: now take it
         self.vehicle.rider = rider;
         match s.road_inputs {
@@ -730,7 +731,7 @@ impl CoSimulation {
         self.y[..n].copy_from_slice(&s.y);
         self.mode = s.mode;
         self.next_step_s = s.next_step_s;
-        self.options = options;
+        self.options.rtol = rtol;
         self.stats = s.stats;
         self.inputs = inputs;
         self.catching_up = s.catching_up;
