@@ -34,14 +34,11 @@ fn load(
     toml_path: Option<&str>,
     set: &[String],
 ) -> PyResult<Scenario> {
-    let source = match (preset, toml_text, json_text) {
-        (_, Some(_), _) => toml_path.map_or("scenario".into(), motodyn::error::printable),
-        (_, None, Some(_)) => "scenario".into(),
-        (Some(name), None, None) => format!("preset {}", motodyn::error::printable(name)),
-        (None, None, None) => String::new(),
-    };
-    let parsed = match (preset, toml_text, json_text) {
-        (_, Some(text), _) => scenario::parse(text, set),
+    let (parsed, source) = match (preset, toml_text, json_text) {
+        (_, Some(text), _) => (
+            scenario::parse(text, set),
+            toml_path.map_or("scenario".into(), motodyn::error::printable),
+        ),
         (_, None, Some(json)) => {
             let value: serde_json::Value = serde_json::from_str(json)
                 .map_err(|e| ScenarioError::new_err(format!("scenario: {e}")))?;
@@ -52,9 +49,12 @@ fn load(
             })?;
             let text = toml::to_string(&table)
                 .map_err(|e| ScenarioError::new_err(format!("scenario: {e}")))?;
-            scenario::parse(&text, set)
+            (scenario::parse(&text, set), "scenario".into())
         }
-        (Some(name), None, None) => scenario::from_preset(name, set),
+        (Some(name), None, None) => (
+            scenario::from_preset(name, set),
+            format!("preset {}", motodyn::error::printable(name)),
+        ),
         (None, None, None) => {
             let names: Vec<&str> = scenario::PRESET_FILES.iter().map(|p| p.0).collect();
             return Err(ScenarioError::new_err(format!(
