@@ -22,6 +22,14 @@ fn resources(name: &str, overrides: &[&str]) -> (tempdir::Dir, CString, String) 
     (dir, uri, text)
 }
 
+/// The variable table and the model description of the FMU carrying `text`.
+fn described(text: &str) -> (Variables, String) {
+    let sc = motodyn::scenario::parse(text, &[]).unwrap();
+    let vars = Variables::of(&sc).unwrap();
+    let xml = model_description(text, &sc, "test").unwrap();
+    (vars, xml)
+}
+
 mod tempdir {
     /// A directory removed when dropped.
     pub struct Dir(pub std::path::PathBuf);
@@ -97,10 +105,8 @@ fn set(c: *mut c_void, vr: u32, v: f64) -> i32 {
 #[test]
 fn the_life_cycle_steps_the_vehicle_and_reads_its_outputs() {
     let (_dir, uri, text) = resources("paper-icem", &[]);
-    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
-    let vars = Variables::of(&sc).unwrap();
     // the model description's value references are the binary's
-    let xml = model_description(&text, &sc, "test").unwrap();
+    let (vars, xml) = described(&text);
     assert!(xml.contains(&format!(
         "name=\"speed_km_per_h\" valueReference=\"{}\"",
         vr_of(&vars, "speed_km_per_h")
@@ -206,8 +212,7 @@ fn misuse_is_an_fmi_error_with_a_message_never_a_panic() {
     // a null instance
     assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 0.1, 1), FMI2_ERROR);
     let c = instantiate(&uri, &text);
-    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
-    let vars = Variables::of(&sc).unwrap();
+    let (vars, _) = described(&text);
     // stepping before initialisation, an unknown value reference, a value the scenario refuses
     assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), FMI2_ERROR);
     assert!(last_error(c).contains("not allowed in the Instantiated state"));
@@ -274,9 +279,7 @@ fn brake_from(c: *mut c_void, vars: &Variables, mut t: f64) -> Vec<[u64; 2]> {
 fn a_state_got_set_and_serialised_rolls_the_fmu_back_bit_for_bit() {
     // the six-speed bike mid-launch: its gear and shift are part of the state
     let (_dir, uri, text) = resources("naked-650", &[]);
-    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
-    let vars = Variables::of(&sc).unwrap();
-    let xml = model_description(&text, &sc, "test").unwrap();
+    let (vars, xml) = described(&text);
     assert!(xml.contains("canGetAndSetFMUstate=\"true\""));
     assert!(xml.contains("canSerializeFMUstate=\"true\""));
     let c = instantiate(&uri, &text);
@@ -413,9 +416,7 @@ fn a_failed_step_is_rolled_back_by_the_state_before_it() {
 #[test]
 fn the_gear_command_is_an_input_of_a_gearbox_fmu_only() {
     let (_dir, uri, text) = resources("naked-650", &[]);
-    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
-    let vars = Variables::of(&sc).unwrap();
-    let xml = model_description(&text, &sc, "test").unwrap();
+    let (vars, xml) = described(&text);
     let vr = vr_of(&vars, "gear_command");
     assert!(xml.contains(&format!("name=\"gear_command\" valueReference=\"{vr}\"")));
     assert!(xml.contains("causality=\"input\" variability=\"discrete\""));
@@ -439,7 +440,6 @@ fn the_gear_command_is_an_input_of_a_gearbox_fmu_only() {
     unsafe { fmi2FreeInstance(c) };
     // no gearbox, no gear input
     let (_d, _u, paper) = resources("paper-icem", &[]);
-    let sc = motodyn::scenario::parse(&paper, &[]).unwrap();
-    let xml = model_description(&paper, &sc, "test").unwrap();
+    let (_, xml) = described(&paper);
     assert!(!xml.contains("gear_command"));
 }
