@@ -88,18 +88,27 @@ impl Phase {
     }
 }
 
-/// An FMU state (`fmi2FMUstate`): everything of an instance that `fmi2SetFMUstate` puts back
-/// (the co-simulation whole, so that getting and setting cost a copy, not a rebuild).
+/// What of an instance the importer's calls change — and so what an FMU state holds and
+/// `fmi2SetFMUstate` puts back (the co-simulation whole, so that getting and setting cost a
+/// copy, not a rebuild).
 #[derive(Debug, Clone)]
-struct Snapshot {
-    guid: String,
+struct Live {
+    /// Current parameter values, and whether the importer set each.
     params: Vec<(ParamValue, bool)>,
     inputs: CoInputs,
     tolerance: Option<f64>,
     start_time: f64,
     sim: CoSimulation,
+    /// Parameters changed since `sim` was built.
     dirty: bool,
     phase: Phase,
+}
+
+/// An FMU state (`fmi2FMUstate`): the instance's [`Live`] part and the FMU it belongs to.
+#[derive(Debug, Clone)]
+struct Snapshot {
+    guid: String,
+    live: Live,
 }
 
 /// One FMU instance.
@@ -110,15 +119,7 @@ pub struct Instance {
     logging_on: bool,
     scenario_text: String,
     vars: Variables,
-    /// Current parameter values, and whether the importer set each.
-    params: Vec<(ParamValue, bool)>,
-    inputs: CoInputs,
-    tolerance: Option<f64>,
-    start_time: f64,
-    sim: CoSimulation,
-    /// Parameters changed since `sim` was built.
-    dirty: bool,
-    phase: Phase,
+    live: Live,
     /// The last error message (for tests and for `fmi2GetStringStatus`).
     pub last_error: Option<String>,
 }
@@ -136,19 +137,21 @@ impl Instance {
             env: std::ptr::null_mut(),
             logging_on: false,
             scenario_text: scenario_text.to_string(),
-            params: vars
-                .interface
-                .parameters
-                .iter()
-                .map(|(_, v)| (v.clone(), false))
-                .collect(),
-            inputs: vars.interface.input_start,
+            live: Live {
+                params: vars
+                    .interface
+                    .parameters
+                    .iter()
+                    .map(|(_, v)| (v.clone(), false))
+                    .collect(),
+                inputs: vars.interface.input_start,
+                tolerance: None,
+                start_time: 0.0,
+                sim,
+                dirty: false,
+                phase: Phase::Instantiated,
+            },
             vars,
-            tolerance: None,
-            start_time: 0.0,
-            sim,
-            dirty: false,
-            phase: Phase::Instantiated,
             last_error: None,
         })
     }
@@ -182,8 +185,9 @@ impl Instance {
 
     /// The scenario with the parameters the importer set, and the vehicle built from it.
     fn rebuild(&mut self) -> Result<(), String> {
-        self.sim = self.build_sim(&self.params, self.tolerance, self.start_time, self.inputs)?;
-        self.dirty = false;
+        let l = &self.live;
+        self.live.sim = self.build_sim(&l.params, l.tolerance, l.start_time, l.inputs)?;
+        self.live.dirty = false;
         Ok(())
     }
 
@@ -222,13 +226,7 @@ impl Instance {
     fn snapshot(&self) -> Snapshot {
         Snapshot {
             guid: description::guid(&self.scenario_text),
-            params: self.params.clone(),
-            inputs: self.inputs,
-            tolerance: self.tolerance,
-            start_time: self.start_time,
-            sim: self.sim.clone(),
-            dirty: self.dirty,
-            phase: self.phase,
+            live: self.live.clone(),
         }
     }
 
@@ -241,13 +239,7 @@ impl Instance {
                 s.guid
             ));
         }
-        self.params.clone_from(&s.params);
-        self.inputs = s.inputs;
-        self.tolerance = s.tolerance;
-        self.start_time = s.start_time;
-        self.sim.clone_from(&s.sim);
-        self.dirty = s.dirty;
-        self.phase = s.phase;
+        self.live.clone_from(&s.live);
         Ok(())
     }
 
@@ -288,26 +280,30 @@ impl Instance {
         sim.restore(&saved.co)?;
         Ok(Snapshot {
             guid: saved.guid,
-            params: saved.params,
-            inputs: saved.inputs,
-            tolerance: saved.tolerance,
-            start_time: saved.start_time,
-            sim,
-            dirty: saved.dirty,
-            phase,
+            live: Live {
+                params: saved.params,
+                inputs: saved.inputs,
+                tolerance: saved.tolerance,
+                start_time: saved.start_time,
+                sim,
+                dirty: saved.dirty,
+                phase,
+            },
         })
     }
 
     fn get_real(&mut self, vr: c_uint) -> Result<f64, String> {
         match self.vars.reals.get(vr as usize).copied() {
-            Some(RealVar::Input(i)) => Ok(self.inputs.to_array()[i]),
+            Some(RealVar::Input(i)) => Ok(self.live.inputs.to_array()[i]),
             Some(RealVar::Output(i)) => {
-                if self.dirty && self.phase != Phase::Stepping {
+                if self.live.dirty && self.live.phase != Phase::Stepping {
                     self.rebuild()?;
                 }
-                Ok(self.vars.interface.outputs[i].source.value(self.sim.now()))
+                Ok(self.vars.interface.outputs[i]
+                    .source
+                    .value(self.live.sim.now()))
             }
-            Some(RealVar::Parameter(i)) => match self.params[i].0 {
+            Some(RealVar::Parameter(i)) => match self.live.params[i].0 {
                 ParamValue::Real(x) => Ok(x),
                 ParamValue::Integer(_) => unreachable!("a Real parameter"),
             },
@@ -323,13 +319,13 @@ impl Instance {
         match self.vars.reals.get(vr as usize) {
             Some(RealVar::Input(i)) => {
                 // checked whole (the gear against the gearbox) before anything is held
-                let mut next = self.inputs;
+                let mut next = self.live.inputs;
                 next.set(*i, v)?;
-                let next = self.sim.checked(next)?;
-                if self.phase == Phase::Stepping {
-                    self.sim.set_inputs(next)?;
+                let next = self.live.sim.checked(next)?;
+                if self.live.phase == Phase::Stepping {
+                    self.live.sim.set_inputs(next)?;
                 }
-                self.inputs = next;
+                self.live.inputs = next;
                 Ok(())
             }
             Some(RealVar::Output(i)) => Err(format!(
@@ -338,8 +334,8 @@ impl Instance {
             )),
             Some(RealVar::Parameter(i)) => {
                 self.settable(*i)?;
-                self.params[*i] = (ParamValue::Real(v), true);
-                self.dirty = true;
+                self.live.params[*i] = (ParamValue::Real(v), true);
+                self.live.dirty = true;
                 Ok(())
             }
             None => Err(format!(
@@ -350,7 +346,7 @@ impl Instance {
     }
 
     fn settable(&self, i: usize) -> Result<(), String> {
-        match self.phase {
+        match self.live.phase {
             Phase::Instantiated | Phase::Initialization => Ok(()),
             _ => Err(format!(
                 "{} is a fixed parameter: it is set before fmi2ExitInitializationMode",
@@ -394,7 +390,7 @@ fn with(c: *mut c_void, what: &str, f: impl FnOnce(&mut Instance) -> Fmi2Status)
                 .unwrap_or_else(|| "unknown".into());
             // SAFETY: the same instance; the closure that borrowed it has unwound
             let inst = unsafe { &mut *ptr };
-            inst.phase = Phase::Failed;
+            inst.live.phase = Phase::Failed;
             inst.error(format!("{what}: internal error (a bug in motodyn: {msg})"))
         }
     }
@@ -402,10 +398,10 @@ fn with(c: *mut c_void, what: &str, f: impl FnOnce(&mut Instance) -> Fmi2Status)
 
 /// The instance's phase must be one of `ok` for `what`.
 fn require(inst: &mut Instance, what: &str, ok: &[Phase]) -> Result<(), Fmi2Status> {
-    if ok.contains(&inst.phase) {
+    if ok.contains(&inst.live.phase) {
         Ok(())
     } else {
-        let msg = match inst.phase {
+        let msg = match inst.live.phase {
             Phase::Failed => {
                 format!("{what}: the instance failed earlier (call fmi2Reset or free it)")
             }
@@ -597,10 +593,10 @@ pub extern "C" fn fmi2SetupExperiment(
                     "tolerance {tolerance}: expected a relative tolerance in [{lo:e}, {hi:e}]"
                 ));
             }
-            inst.tolerance = Some(tolerance);
+            inst.live.tolerance = Some(tolerance);
         }
-        inst.start_time = start_time;
-        inst.dirty = true;
+        inst.live.start_time = start_time;
+        inst.live.dirty = true;
         FMI2_OK
     })
 }
@@ -612,7 +608,7 @@ pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
         if let Err(s) = require(inst, "fmi2EnterInitializationMode", &[Phase::Instantiated]) {
             return s;
         }
-        inst.phase = Phase::Initialization;
+        inst.live.phase = Phase::Initialization;
         FMI2_OK
     })
 }
@@ -628,7 +624,7 @@ pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Status {
         if let Err(e) = inst.rebuild() {
             return inst.error(e);
         }
-        inst.phase = Phase::Stepping;
+        inst.live.phase = Phase::Stepping;
         FMI2_OK
     })
 }
@@ -640,7 +636,7 @@ pub extern "C" fn fmi2Terminate(c: *mut c_void) -> Fmi2Status {
         if let Err(s) = require(inst, "fmi2Terminate", &[Phase::Stepping]) {
             return s;
         }
-        inst.phase = Phase::Terminated;
+        inst.live.phase = Phase::Terminated;
         FMI2_OK
     })
 }
@@ -763,7 +759,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
         };
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             match inst.integer_index(*r) {
-                Ok(i) => match inst.params[i].0 {
+                Ok(i) => match inst.live.params[i].0 {
                     ParamValue::Integer(x) => {
                         *o = x.clamp(c_int::MIN as i64, c_int::MAX as i64) as c_int
                     }
@@ -794,8 +790,8 @@ pub unsafe extern "C" fn fmi2SetInteger(
         for (r, v) in vr.iter().zip(vals) {
             let res = inst.integer_index(*r).and_then(|i| {
                 inst.settable(i)?;
-                inst.params[i] = (ParamValue::Integer(*v as i64), true);
-                inst.dirty = true;
+                inst.live.params[i] = (ParamValue::Integer(*v as i64), true);
+                inst.live.dirty = true;
                 Ok(())
             });
             if let Err(e) = res {
@@ -935,15 +931,16 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_voi
 /// `state` is null or a state this FMU returned and has not freed.
 unsafe fn bytes_of(state: *mut c_void) -> Option<Vec<u8>> {
     let snap = (state as *const Snapshot).as_ref()?;
+    let l = &snap.live;
     Some(state::encode(&state::Saved {
         guid: snap.guid.clone(),
-        phase: snap.phase.code(),
-        dirty: snap.dirty,
-        tolerance: snap.tolerance,
-        start_time: snap.start_time,
-        params: snap.params.clone(),
-        inputs: snap.inputs,
-        co: snap.sim.save(),
+        phase: l.phase.code(),
+        dirty: l.dirty,
+        tolerance: l.tolerance,
+        start_time: l.start_time,
+        params: l.params.clone(),
+        inputs: l.inputs,
+        co: l.sim.save(),
     }))
 }
 
@@ -1096,7 +1093,7 @@ pub extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_in
         if let Err(s) = require(inst, "fmi2DoStep", &[Phase::Stepping]) {
             return s;
         }
-        let now = inst.sim.time();
+        let now = inst.live.sim.time();
         if !(t.is_finite() && (t - now).abs() <= 1e-9 * now.abs().max(1.0)) {
             return inst.error(format!(
                 "fmi2DoStep at t = {t} s: the FMU is at t = {now} s (communication points follow each other)"
@@ -1107,10 +1104,10 @@ pub extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_in
                 "fmi2DoStep: communication step {h} s: expected a step > 0"
             ));
         }
-        match inst.sim.step(h) {
+        match inst.live.sim.step(h) {
             Ok(()) => FMI2_OK,
             Err(e) => {
-                inst.phase = Phase::Failed;
+                inst.live.phase = Phase::Failed;
                 inst.error(format!("fmi2DoStep from t = {t} s: {e}"))
             }
         }
@@ -1164,7 +1161,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
             ));
         }
         // SAFETY: checked non-null
-        unsafe { *value = inst.sim.time() };
+        unsafe { *value = inst.live.sim.time() };
         FMI2_OK
     })
 }
