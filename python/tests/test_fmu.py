@@ -282,3 +282,37 @@ def test_the_gear_command_holds_a_gear_and_zero_hands_it_back_to_the_schedule(tm
     (tmp_path / "p").mkdir()
     paper = fmpy.read_model_description(str(export(tmp_path / "p", "--preset", "paper-icem")))
     assert "gear_command" not in {x.name for x in paper.modelVariables}
+
+
+def test_the_clutch_lever_pulled_is_a_phase_with_the_drive_disconnected(tmp_path):
+    fmu = export(tmp_path, "--preset", "naked-650")
+    md = fmpy.read_model_description(str(fmu))
+    c = {x.name: x for x in md.modelVariables}["clutch_command"]
+    assert (c.causality, c.variability, c.start) == ("input", "continuous", "0.0")
+    # full throttle to 4 s; throttle closed, brakes on and the lever pulled to 8 s; the lever
+    # let out at part throttle to 12 s (a repeated time is a step)
+    names = ["throttle_command", "brake_command_front", "brake_command_rear", "clutch_command"]
+    u = np.array([(0, 1, 0, 0, 0), (4, 1, 0, 0, 0), (4, 0, 0.4, 0.2, 1), (8, 0, 0.4, 0.2, 1),
+                  (8, 0.3, 0, 0, 0), (12, 0.3, 0, 0, 0)],
+                 dtype=[("time", float)] + [(n, float) for n in names])
+    r = fmpy.simulate_fmu(str(fmu), stop_time=12.0, output_interval=0.01, input=u,
+                          start_values={"run.rtol": 1e-10},
+                          output=["speed_km_per_h", "engine_speed_rpm", "gear"])
+    scenario = tmp_path / "lever.toml"
+    scenario.write_text(
+        'format = 2\npreset = "naked-650"\n[run]\nrtol = 1e-10\nduration_s = 12.0\n'
+        "[[rider.phase]]\nthrottle = 1.0\n"
+        "[[rider.phase]]\nstart_s = 4.0\nthrottle = 0.0\nbrake_front = 0.4\nbrake_rear = 0.2\n"
+        'drive = "disconnected"\n'
+        "[[rider.phase]]\nstart_s = 8.0\nthrottle = 0.3\n")
+    csv = cli_run(tmp_path, str(scenario))
+    assert worst(r, csv, floor_km_h=1.0) < TOL
+    assert np.max(np.abs(r["engine_speed_rpm"] - csv["engine_speed_rpm"].to_numpy())) < 1e-3
+    # the engine ran on while the bike slowed to walking pace; let out, first gear
+    at = np.searchsorted(r["time"], 7.9)
+    assert r["engine_speed_rpm"][at] > 1300 and r["speed_km_per_h"][at] < 6
+    assert r["gear"][np.searchsorted(r["time"], 9.0)] == 1.0
+    # a torque converter has no lever
+    (tmp_path / "p").mkdir()
+    paper = fmpy.read_model_description(str(export(tmp_path / "p", "--preset", "paper-icem")))
+    assert "clutch_command" not in {x.name for x in paper.modelVariables}

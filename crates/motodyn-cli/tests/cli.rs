@@ -2174,7 +2174,8 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
         d,
     );
     assert!(six.status.success(), "{}", text(&six));
-    assert!(text(&six).contains("6 inputs"), "{}", text(&six));
+    // with a gearbox and a lever clutch: gear_command and clutch_command too
+    assert!(text(&six).contains("7 inputs"), "{}", text(&six));
     let mut zip = zip::ZipArchive::new(std::fs::File::open(d.join("bike.fmu")).unwrap()).unwrap();
     let mut names: Vec<String> = zip.file_names().map(String::from).collect();
     names.sort();

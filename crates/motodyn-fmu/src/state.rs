@@ -17,7 +17,7 @@ use motodyn::vehicle::Mode;
 
 const MAGIC: &[u8; 16] = b"motodyn FMUstate";
 /// Version of the layout.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// What a serialised state holds.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,6 +122,7 @@ pub fn encode(s: &Saved) -> Vec<u8> {
     put_u64(&mut out, m.gear as u64);
     put_opt_f64(&mut out, m.shift_end_s);
     put_opt_f64(&mut out, m.ramp_end_s);
+    put_u8(&mut out, m.downshift as u8);
     put_f64(&mut out, co.next_step_s);
     put_f64(&mut out, co.rtol);
     let st = &co.stats;
@@ -147,7 +148,6 @@ pub fn encode(s: &Saved) -> Vec<u8> {
         }
         None => put_u8(&mut out, 0),
     }
-    put_u8(&mut out, co.catching_up as u8);
     out
 }
 
@@ -221,6 +221,7 @@ impl Reader<'_> {
             grade_percent: self.f64(what)?,
             friction_scale: self.f64(what)?,
             gear: self.f64(what)?,
+            clutch: self.f64(what)?,
         })
     }
 }
@@ -294,6 +295,7 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
         gear: r.usize("the gear")?,
         shift_end_s: r.opt_f64("the shift's end")?,
         ramp_end_s: r.opt_f64("the ramp's end")?,
+        downshift: r.flag("the last shift's direction")?,
     };
     let next_step_s = r.f64("the next step")?;
     let rtol = r.f64("the tolerance in use")?;
@@ -311,13 +313,13 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
         r.f64("the commands")?,
         r.f64("the commands")?,
         r.f64("the commands")?,
+        r.f64("the commands")?,
     ];
     let road_inputs = if r.flag("the road's inputs")? {
         Some((r.f64("the road's grade")?, r.f64("the road's friction")?))
     } else {
         None
     };
-    let catching_up = r.flag("the schedule's catch-up")?;
     if r.at != bytes.len() {
         return Err(format!(
             "{} bytes after the end of the state (at byte {})",
@@ -344,7 +346,6 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
             inputs: co_inputs,
             commands,
             road_inputs,
-            catching_up,
         },
     })
 }
@@ -372,6 +373,7 @@ mod tests {
                 grade_percent: -4.0,
                 friction_scale: 0.7,
                 gear: 4.0,
+                clutch: 0.25,
             },
             co: CoState {
                 layout: 0x0123_4567_89ab_cdef,
@@ -385,6 +387,7 @@ mod tests {
                     gear: 3,
                     shift_end_s: Some(2.05),
                     ramp_end_s: None,
+                    downshift: true,
                 },
                 next_step_s: 1.5e-3,
                 rtol: 1e-8,
@@ -403,10 +406,10 @@ mod tests {
                     grade_percent: -4.0,
                     friction_scale: 0.7,
                     gear: 4.0,
+                    clutch: 0.25,
                 },
-                commands: [1.0, 0.0, 0.0, 4.0],
+                commands: [1.0, 0.0, 0.0, 4.0, 0.25],
                 road_inputs: Some((-4.0, 0.7)),
-                catching_up: true,
             },
         }
     }
@@ -416,11 +419,12 @@ mod tests {
         let s = example();
         let bytes = encode(&s);
         // 16 magic + 4 version + 4 + 38 GUID + 2 + 9 tolerance + 8 start + 4 + 3 × 10 params
-        // + 48 inputs + 8 layout + 8 t + 4 + 4 × 8 y + 1 + 24 + 8 + 8 + 8 + 9 + 1 + 8 + 8 + 48 stats
-        // + 48 inputs + 32 commands + 17 road + 1 catch-up
+        // + 56 inputs + 8 layout + 8 t + 4 + 4 × 8 y + 1 + 24 + 8 + 8 + 8 + 9 + 1 + 1 + 8 + 8
+        // + 48 stats
+        // + 56 inputs + 40 commands + 17 road
         let fields = [
-            16, 4, 4, 38, 2, 9, 8, 4, 30, 48, 8, 8, 4, 32, 1, 24, 8, 8, 8, 9, 1, 8, 8, 48, 48, 32,
-            17, 1,
+            16, 4, 4, 38, 2, 9, 8, 4, 30, 56, 8, 8, 4, 32, 1, 24, 8, 8, 8, 9, 1, 1, 8, 8, 48, 56,
+            40, 17,
         ];
         assert_eq!(bytes.len(), fields.iter().sum::<usize>());
         let back = decode(&bytes).unwrap();
@@ -449,10 +453,10 @@ mod tests {
             .unwrap_err()
             .contains("1 bytes after the end"));
         let mut other = bytes.clone();
-        other[16..20].copy_from_slice(&2u32.to_le_bytes());
+        other[16..20].copy_from_slice(&1u32.to_le_bytes());
         assert_eq!(
             decode(&other).unwrap_err(),
-            "a state of layout version 2: this FMU reads version 1"
+            "a state of layout version 1: this FMU reads version 2"
         );
         // a flag that is neither 0 nor 1 (the `dirty` byte after the GUID and the phase)
         let mut flag = bytes.clone();

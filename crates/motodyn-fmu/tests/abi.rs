@@ -443,3 +443,52 @@ fn the_gear_command_is_an_input_of_a_gearbox_fmu_only() {
     let (_, xml) = described(&paper);
     assert!(!xml.contains("gear_command"));
 }
+
+#[test]
+fn the_clutch_command_is_an_input_of_a_lever_clutch_fmu_only() {
+    let (_dir, uri, text) = resources("naked-650", &[]);
+    let (vars, xml) = described(&text);
+    let vr = vr_of(&vars, "clutch_command");
+    assert!(xml.contains(&format!("name=\"clutch_command\" valueReference=\"{vr}\"")));
+    let c = instantiate(&uri, &text);
+    initialise(c);
+    assert_eq!(get(c, vr), 0.0, "the lever starts released");
+    let (engine, speed) = (
+        vr_of(&vars, "engine_speed_rpm"),
+        vr_of(&vars, "speed_km_per_h"),
+    );
+    let (throttle, front) = (
+        vr_of(&vars, "throttle_command"),
+        vr_of(&vars, "brake_command_front"),
+    );
+    let mut t = 0.0;
+    let mut go = |c: *mut c_void, steps: usize| {
+        for _ in 0..steps {
+            assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
+            t += 0.02;
+        }
+    };
+    go(c, 150);
+    // lever pulled, throttle closed, front brake on: the bike stops, the engine runs on
+    assert_eq!(set(c, vr, 1.0), FMI2_OK);
+    assert_eq!(set(c, throttle, 0.0), FMI2_OK);
+    assert_eq!(set(c, front, 0.6), FMI2_OK);
+    go(c, 400);
+    assert!(get(c, speed) < 0.1, "{} km/h", get(c, speed));
+    assert!(get(c, engine) > 1000.0, "{} rpm", get(c, engine));
+    assert_eq!(set(c, vr, 1.5), FMI2_ERROR);
+    assert!(
+        last_error(c).contains("clutch_command = 1.5"),
+        "{}",
+        last_error(c)
+    );
+    assert_eq!(get(c, vr), 1.0, "the lever held stays");
+    // SAFETY: the instance, not used afterwards
+    unsafe { fmi2FreeInstance(c) };
+    // a torque converter or a centrifugal clutch: no lever
+    for preset in ["paper-icem", "scooter-125"] {
+        let (_d, _u, other) = resources(preset, &[]);
+        let (_, xml) = described(&other);
+        assert!(!xml.contains("clutch_command"), "{preset}");
+    }
+}

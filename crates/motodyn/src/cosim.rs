@@ -35,6 +35,10 @@ pub struct CoInputs {
     /// Gear selected: 0 = the gearbox's own shift schedule, k = gear k held (shifted to, with
     /// the gearbox's shift time, when it changes). Only with a gearbox; a whole number.
     pub gear: f64,
+    /// How far the clutch lever is pulled ∈ [0, 1]: 0 released (the clutch engaged), 1
+    /// pulled in (disengaged); a lever clutch's engagement is `1 − clutch`. Only with a
+    /// lever clutch.
+    pub clutch: f64,
 }
 
 /// One input of the interface.
@@ -57,8 +61,11 @@ pub struct InputSpec {
 /// Index of `gear_command` in [`INPUTS`].
 pub const GEAR_INPUT: usize = 5;
 
+/// Index of `clutch_command` in [`INPUTS`].
+pub const CLUTCH_INPUT: usize = 6;
+
 /// The inputs, in value-reference order.
-pub const INPUTS: [InputSpec; 6] = [
+pub const INPUTS: [InputSpec; 7] = [
     InputSpec {
         name: "throttle_command",
         unit: "1",
@@ -107,11 +114,19 @@ pub const INPUTS: [InputSpec; 6] = [
         meaning: "gear selected: 0 = the gearbox's shift schedule, k = gear k held (a change shifts with the shift time); only with a gearbox",
         discrete: true,
     },
+    InputSpec {
+        name: "clutch_command",
+        unit: "1",
+        min: 0.0,
+        max: 1.0,
+        meaning: "clutch lever: 0 = released (engaged), 1 = pulled in (disengaged), engagement 1 - clutch_command; the shift schedule waits while it is not 0; only with a lever clutch",
+        discrete: false,
+    },
 ];
 
 impl CoInputs {
     /// As an array in [`INPUTS`] order.
-    pub fn to_array(self) -> [f64; 6] {
+    pub fn to_array(self) -> [f64; 7] {
         [
             self.throttle,
             self.brake_front,
@@ -119,6 +134,7 @@ impl CoInputs {
             self.grade_percent,
             self.friction_scale,
             self.gear,
+            self.clutch,
         ]
     }
 
@@ -145,7 +161,8 @@ impl CoInputs {
             2 => self.brake_rear = v,
             3 => self.grade_percent = v,
             4 => self.friction_scale = v,
-            _ => self.gear = v,
+            GEAR_INPUT => self.gear = v,
+            _ => self.clutch = v,
         }
         Ok(())
     }
@@ -242,13 +259,11 @@ pub struct CoState {
     /// The inputs held over the next step.
     pub inputs: CoInputs,
     /// The rider's commands of the last step (throttle, front and rear brake, gear selected
-    /// or 0): the outputs at `t` were computed with them, and the gear decides whether the
-    /// schedule shifts.
-    pub commands: [f64; 4],
+    /// or 0, clutch lever pulled): the outputs at `t` were computed with them, and the gear
+    /// and the lever decide whether the schedule shifts.
+    pub commands: [f64; 5],
     /// Grade (%) and friction scale of the road of the last step (`None`: no step yet).
     pub road_inputs: Option<(f64, f64)>,
-    /// The schedule is catching up with its shift lines after a gear was released.
-    pub catching_up: bool,
 }
 
 /// `rtol` if it is a relative tolerance the solver takes ([`crate::simulate::RTOL_RANGE`]).
@@ -279,7 +294,7 @@ fn layout_of(v: &Vehicle) -> u64 {
 #[derive(Debug, Clone)]
 pub struct Interface {
     /// The inputs this vehicle has, as indices of [`INPUTS`] (`gear_command` only with a
-    /// gearbox).
+    /// gearbox, `clutch_command` only with a lever clutch).
     pub inputs: Vec<usize>,
     /// Start values of the inputs (the scenario's throttle and grade, no brake, λμ = 1, the
     /// shift schedule).
@@ -331,7 +346,11 @@ impl Interface {
                 && (abs || !k.starts_with("abs."))
         });
         let inputs = (0..INPUTS.len())
-            .filter(|&i| i != GEAR_INPUT || sim.vehicle.gearbox.is_some())
+            .filter(|&i| match i {
+                GEAR_INPUT => sim.vehicle.gearbox.is_some(),
+                CLUTCH_INPUT => sim.vehicle.has_lever_clutch(),
+                _ => true,
+            })
             .collect();
         Ok(Self {
             inputs,
@@ -382,8 +401,6 @@ pub struct CoSimulation {
     start_route: Route,
     /// The grade and friction scale the route was last built from (`None`: not yet).
     road_inputs: Option<(f64, f64)>,
-    /// The schedule has taken the gears back and shifts towards its lines (`catch_up`).
-    catching_up: bool,
     inputs: CoInputs,
     t: f64,
     y: [f64; MAX_STATES],
@@ -426,6 +443,7 @@ impl CoSimulation {
             grade_percent: 100.0 * p.body.grade_deg.to_radians().tan(),
             friction_scale: 1.0,
             gear: 0.0,
+            clutch: 0.0,
         };
         let mut setup = sc.setup();
         setup.rider = Rider::commanded(inputs.throttle, 0.0, 0.0)
@@ -441,7 +459,6 @@ impl CoSimulation {
         Ok(Self {
             next_step_s: options.initial_step_s,
             start_route: vehicle.route.clone(),
-            catching_up: false,
             vehicle,
             road,
             road_inputs: None,
@@ -487,8 +504,8 @@ impl CoSimulation {
         Ok(())
     }
 
-    /// `inputs`, each checked against its range in [`INPUTS`], and the gear against this
-    /// vehicle's gearbox (nothing is set).
+    /// `inputs`, each checked against its range in [`INPUTS`], the gear against this
+    /// vehicle's gearbox and the clutch lever against its clutch (nothing is set).
     pub fn checked(&self, inputs: CoInputs) -> Result<CoInputs, String> {
         let mut checked = self.inputs;
         for (i, v) in inputs.to_array().into_iter().enumerate() {
@@ -507,6 +524,17 @@ impl CoSimulation {
                     checked.gear
                 )
             });
+        }
+        if checked.clutch != 0.0 && !self.vehicle.has_lever_clutch() {
+            return Err(format!(
+                "clutch_command = {}: expected 0 (this vehicle has no lever clutch: {})",
+                checked.clutch,
+                if self.vehicle.gearbox.is_some() || self.vehicle.cvt.is_some() {
+                    "its clutch, if any, is centrifugal or a torque converter"
+                } else {
+                    "its coupling is not coupling = \"clutch\" with engagement = \"lever\""
+                }
+            ));
         }
         Ok(checked)
     }
@@ -546,28 +574,36 @@ impl CoSimulation {
             .set_commands(i.throttle, i.brake_front, i.brake_rear)
             .expect("a commanded rider, inputs checked by set_inputs");
         let n = self.vehicle.idx.dim;
-        // the gear selected: held (the schedule stops), shifted to now if it is another
+        // the gear selected: held (the schedule stops), shifted to now if it is another; the
+        // clutch lever: the schedule waits while it is pulled
         let gear = (i.gear > 0.0).then_some(i.gear as u32);
-        let held_before = self.vehicle.rider.phases()[0].gear.is_some();
+        let rider = &self.vehicle.rider;
+        let waited = rider.phases()[0].gear.is_some() || rider.clutch_pulled() > 0.0;
         self.vehicle
             .rider
             .set_gear(gear)
-            .expect("a commanded rider, the gear checked by set_inputs");
+            .and_then(|()| self.vehicle.rider.set_clutch(i.clutch))
+            .expect("a commanded rider, the gear and the lever checked by set_inputs");
+        let before = self.mode;
         match gear {
-            Some(g) => {
-                self.mode = self.vehicle.select_gear(self.mode, g as usize - 1, self.t);
-                self.catching_up = false;
+            Some(g) => self.mode = self.vehicle.select_gear(self.mode, g as usize - 1, self.t),
+            // the schedule takes the gears back: its lines are crossings, so one the engine
+            // is already beyond is read now (and again at the end of each shift it starts)
+            None if waited => {
+                self.mode = self
+                    .vehicle
+                    .shift_on(self.mode, self.t, &self.y[..n], false)
             }
-            None if held_before => self.catching_up = true,
             None => {}
         }
-        if self.catching_up && self.mode.shift_end_s.is_none() {
-            self.catch_up(n);
-        }
         let road = (i.grade_percent, i.friction_scale);
-        if self.road_inputs != Some(road) {
+        let new_road = self.road_inputs != Some(road);
+        if new_road {
             self.set_road(road);
-            // a new grade or grip may lift a wheel or set one down: the mode follows the state
+        }
+        if new_road || self.mode != before {
+            // a new grade or grip, or a shift begun (the drive interrupted), may lift a wheel
+            // or set one down: the mode follows the state
             self.mode = self.vehicle.settle(self.mode, self.t, &self.y[..n]);
         }
         let t_end = self.t + h;
@@ -606,30 +642,6 @@ impl CoSimulation {
         }
     }
 
-    /// The schedule takes the gears back from the importer: a shift line the engine is already
-    /// beyond is not crossed any more, so the gearbox shifts one gear towards it now (with its
-    /// shift time), at each communication point until neither line is passed.
-    fn catch_up(&mut self, n: usize) {
-        let mut g = [0.0; crate::vehicle::event::COUNT];
-        self.vehicle
-            .events(self.t, &self.y[..n], &self.mode, &mut g);
-        let mut y = self.y;
-        let index = if g[crate::vehicle::event::UPSHIFT] > 0.0 {
-            crate::vehicle::event::UPSHIFT
-        } else if g[crate::vehicle::event::DOWNSHIFT] > 0.0 {
-            crate::vehicle::event::DOWNSHIFT
-        } else {
-            self.catching_up = false;
-            return;
-        };
-        if let crate::vehicle::Transition::Continue(m) =
-            self.vehicle
-                .transition(self.mode, index, self.t, &mut y[..n])
-        {
-            self.mode = m;
-        }
-    }
-
     /// The uniform road of grade `road.0` % and friction scale `road.1` on the scenario's
     /// surface.
     fn set_road(&mut self, road: (f64, f64)) {
@@ -660,9 +672,9 @@ impl CoSimulation {
                 p.brake_front,
                 p.brake_rear,
                 p.gear.map_or(0.0, f64::from),
+                self.vehicle.rider.clutch_pulled(),
             ],
             road_inputs: self.road_inputs,
-            catching_up: self.catching_up,
         }
     }
 
@@ -699,7 +711,7 @@ impl CoSimulation {
             ));
         }
         let inputs = self.checked(s.inputs)?;
-        let [throttle, front, rear, gear] = s.commands;
+        let [throttle, front, rear, gear, clutch] = s.commands;
         let mut rider = self.vehicle.rider.clone();
         rider
             .set_commands(throttle, front, rear)
@@ -709,6 +721,11 @@ impl CoSimulation {
         rider
             .set_gear((gear > 0.0).then_some(gear as u32))
             .map_err(|e| format!("the last step's gear: {}", e.0))?;
+        self.checked(CoInputs { clutch, ..inputs })
+            .map_err(|e| format!("the last step's clutch lever: {e}"))?;
+        rider
+            .set_clutch(clutch)
+            .map_err(|e| format!("the last step's clutch lever: {}", e.0))?;
         if let Some((grade_percent, friction_scale)) = s.road_inputs {
             self.checked(CoInputs {
                 grade_percent,
@@ -734,7 +751,6 @@ impl CoSimulation {
         self.options.rtol = rtol;
         self.stats = s.stats;
         self.inputs = inputs;
-        self.catching_up = s.catching_up;
         self.now = sample(&self.vehicle, self.t, &self.y[..n], &self.mode);
         Ok(())
     }

@@ -398,3 +398,146 @@ fn a_gear_command_is_a_gear_of_the_gearbox_or_zero() {
         assert_eq!(co.inputs().gear, 0.0, "the input held stays");
     }
 }
+
+/// The clutch lever (`clutch_command`): pulled in fully it is a rider phase with the drive
+/// disconnected, let out again it is a phase with the drive connected. The six-speed bike at
+/// full throttle to 4 s; throttle closed, the lever pulled and the brakes on to 8 s; the lever
+/// let out at part throttle to 12 s. The one-piece reference is the rider schedule of those
+/// three phases.
+#[test]
+fn a_pulled_clutch_lever_is_a_phase_with_the_drive_disconnected() {
+    let text = "format = 2\npreset = \"naked-650\"\n[run]\nrtol = 1e-10\nduration_s = 12.0\n\
+        [[rider.phase]]\nthrottle = 1.0\n\
+        [[rider.phase]]\nstart_s = 4.0\nthrottle = 0.0\nbrake_front = 0.4\nbrake_rear = 0.2\n\
+        drive = \"disconnected\"\n\
+        [[rider.phase]]\nstart_s = 8.0\nthrottle = 0.3\n";
+    let schedule = scenario::parse(text, &[]).unwrap();
+    let whole = simulate(&schedule.vehicle().unwrap(), &schedule.run).unwrap();
+    let sc = scenario::from_preset("naked-650", &["run.rtol=1e-10".into()]).unwrap();
+    assert!(Interface::of(&sc)
+        .unwrap()
+        .inputs
+        .contains(&motodyn::cosim::CLUTCH_INPUT));
+    let mut co = CoSimulation::new(&sc).unwrap();
+    let start = co.inputs();
+    assert_eq!(start.clutch, 0.0, "the lever starts released");
+    let steps = stepped(&mut co, 0.01, 12.0, |t| match t {
+        t if t < 4.0 - 1e-9 => start,
+        t if t < 8.0 - 1e-9 => CoInputs {
+            throttle: 0.0,
+            brake_front: 0.4,
+            brake_rear: 0.2,
+            clutch: 1.0,
+            ..start
+        },
+        _ => CoInputs {
+            throttle: 0.3,
+            ..start
+        },
+    });
+    // measured 9.2e-10 (and 4.3e-10 for the engine speed), at rtol 1e-10 with 0.01 s steps
+    let worst = worst_speed(&steps, &whole.samples, 0.5, 1.0 / 3.6);
+    assert!(worst < 1e-8, "worst relative speed difference {worst:e}");
+    // the engine, free of the drive, runs down on its own friction while the bike slows, as
+    // in the schedule; the gear is the schedule's at every row (third while the lever is
+    // pulled, then first: let out at walking pace, the schedule shifts down to it)
+    let engine = |s: &[motodyn::simulate::Sample]| {
+        s.iter()
+            .map(|x| motodyn::units::rad_s_to_rpm(x.obs.prime_speed))
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (engine(&steps), engine(&whole.samples));
+    let worst_rpm = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(100.0))
+        .fold(0.0, f64::max);
+    assert!(worst_rpm < 1e-8, "engine speed {worst_rpm:e}");
+    let (engine_79, speed_79) = (a[790], steps[790].obs.vx_m_s * 3.6);
+    assert!(
+        engine_79 > 1300.0 && speed_79 < 6.0,
+        "{engine_79} rpm at {speed_79} km/h"
+    );
+    assert_eq!(steps[790].obs.gear, 3.0);
+    assert_eq!(steps[900].obs.gear, 1.0);
+    let differ = steps
+        .iter()
+        .zip(&whole.samples)
+        .filter(|(x, y)| x.obs.gear != y.obs.gear)
+        .count();
+    assert!(differ <= 4, "{differ} rows in another gear");
+    // the ledger closes over the lever's slip
+    let b = EnergyBalance::between(&steps[0], steps.last().unwrap());
+    assert!(b.relative_residual < 1e-8, "{b:?}");
+}
+
+/// A lever held pulled to 0.8 leaves a fifth of the clutch's capacity (engagement 1 − 0.8):
+/// at a launch from rest at full throttle the clutch slips, so it carries
+/// e·C·tanh(Δω/ωs) = C/5 (tanh(50) = 1 to 1e-43, the slip speed ωs being 1 rad/s), and the
+/// ledger closes over the slip.
+#[test]
+fn a_lever_pulled_to_four_fifths_carries_a_fifth_of_the_clutch_capacity() {
+    let sc = scenario::from_preset(
+        "naked-650",
+        &["initial_condition=\"rest\"".into(), "run.rtol=1e-9".into()],
+    )
+    .unwrap();
+    let capacity = sc.params.clutch.capacity_n_m;
+    let mut co = CoSimulation::new(&sc).unwrap();
+    let start = co.inputs();
+    let steps = stepped(&mut co, 0.01, 1.0, |_| CoInputs {
+        throttle: 1.0,
+        clutch: 0.8,
+        ..start
+    });
+    // slipping after the first 0.1 s: the engine well above the hub
+    for s in steps.iter().filter(|s| s.t > 0.1) {
+        let slip = s.obs.prime_speed - s.obs.turbine_speed;
+        assert!(slip > 50.0, "at {} s the clutch slips by {slip} rad/s", s.t);
+        // the torque on the hub (the power into the gear stage over the hub's speed) is the
+        // clutch's: a fifth of the capacity
+        let torque = s.obs.gear_input_power_w / s.obs.turbine_speed;
+        assert!(
+            (torque - 0.2 * capacity).abs() < 1e-9 * capacity,
+            "at {} s the clutch carries {torque} N·m of {capacity}",
+            s.t
+        );
+    }
+    let b = EnergyBalance::between(&steps[0], steps.last().unwrap());
+    assert!(b.relative_residual < 1e-8, "{b:?}");
+}
+
+#[test]
+fn a_clutch_command_needs_a_lever_clutch() {
+    let scooter = scenario::from_preset("scooter-125", &[]).unwrap();
+    for sc in [&paper(&[]), &scooter] {
+        assert!(!Interface::of(sc)
+            .unwrap()
+            .inputs
+            .contains(&motodyn::cosim::CLUTCH_INPUT));
+        let mut co = CoSimulation::new(sc).unwrap();
+        let before = co.inputs();
+        let e = co
+            .set_inputs(CoInputs {
+                clutch: 0.5,
+                ..before
+            })
+            .unwrap_err();
+        assert!(
+            e.starts_with("clutch_command = 0.5: expected 0 (this vehicle has no lever clutch"),
+            "{e}"
+        );
+        assert_eq!(co.inputs(), before, "a refused input changes nothing");
+    }
+    let six = scenario::from_preset("naked-650", &[]).unwrap();
+    let mut co = CoSimulation::new(&six).unwrap();
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let e = co
+            .set_inputs(CoInputs {
+                clutch: bad,
+                ..co.inputs()
+            })
+            .unwrap_err();
+        assert!(e.contains("clutch_command") && e.contains("[0, 1]"), "{e}");
+    }
+}

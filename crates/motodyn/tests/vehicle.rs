@@ -633,6 +633,109 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     );
 }
 
+/// Braking hard in gear with the clutch out (naked-650; front 0.6 and rear 0.3 of the brakes
+/// from 6 s): the unloaded rear wheel skids and drags the engine below the downshift line
+/// within a shift's interruption, so a downshift engages with its line already passed. The
+/// schedule's lines are crossings, so before `Vehicle::shift_on` the bike stayed in the gear
+/// that downshift engaged (fourth) down to walking pace, the engine dragged to a stall. Now
+/// each engagement reads the lines at the speed the gear gives the clutch hub from the rear
+/// wheel, and shifts on while one is passed.
+#[test]
+fn a_downshift_that_engages_below_its_line_shifts_on_down() {
+    use motodyn::units::rpm_to_rad_s;
+    let text = r#"format = 2
+preset = "naked-650"
+[[rider.phase]]
+throttle = 1.0
+[[rider.phase]]
+start_s = 6.0
+throttle = 0.0
+brake_front = 0.6
+brake_rear = 0.3
+[run]
+duration_s = 14.0
+"#;
+    let sc = motodyn::scenario::parse(text, &[]).unwrap();
+    let v = sc.vehicle().unwrap();
+    let gb = v.gearbox.unwrap();
+    let chain = &sc.params.chain;
+    let g_chain = f64::from(chain.rear_sprocket_teeth) / f64::from(chain.front_sprocket_teeth);
+    // the hub speed gear index g gives from the rear wheel (chain layout), by hand
+    let hub = |g: usize, omega_rear: f64| gb.total_ratio(g) * g_chain * omega_rear;
+    let omega_down = rpm_to_rad_s(sc.params.transmission.downshift_rpm);
+    let (ie, ir) = (v.idx.engine.unwrap(), v.idx.omega_rear);
+    let it = v.idx.throttle.unwrap();
+    // every step's start, with the mode it was taken in
+    let mut steps: Vec<(f64, motodyn::vehicle::Mode, Vec<f64>)> = Vec::new();
+    let y0 = v.initial_state();
+    drive(
+        &v,
+        0.0,
+        &y0,
+        14.0,
+        SolverOptions::default(),
+        |step, mode| {
+            steps.push((step.t0, *mode, step.start_state().to_vec()));
+            true
+        },
+    )
+    .unwrap();
+    // the shifts: (start, end, gear engaged after, state at the start)
+    let mut shifts: Vec<(f64, f64, usize, Vec<f64>)> = Vec::new();
+    for (t0, mode, y) in &steps {
+        if let Some(end) = mode.shift_end_s {
+            if shifts.last().is_none_or(|s| s.1 != end) {
+                shifts.push((*t0, end, mode.gear, y.clone()));
+            }
+        }
+    }
+    let braking: Vec<_> = shifts.iter().filter(|s| s.0 >= 6.0 + 1e-9).collect();
+    let mut chained = 0;
+    for w in braking.windows(2) {
+        let (prev, next) = (w[0], w[1]);
+        if (next.0 - prev.1).abs() <= 1e-12 {
+            // shifted on at the engagement, one gear, because the gear just engaged put the
+            // hub beyond that way's line (the closed throttle's upshift line, the downshift
+            // line)
+            let speed = hub(prev.2, next.3[ir]);
+            if next.2 == prev.2 + 1 {
+                assert!(speed > gb.upshift_speed(next.3[it]), "at {} s", next.0);
+            } else {
+                assert_eq!(next.2 + 1, prev.2, "a chained shift is one gear");
+                chained += 1;
+                assert!(
+                    speed < omega_down,
+                    "at {} s the hub would turn at {speed} rad/s in gear {}",
+                    next.0,
+                    prev.2 + 1
+                );
+            }
+        } else if next.2 < prev.2 {
+            // a downshift by crossing: the engine on the line
+            assert!(
+                (next.3[ie] - omega_down).abs() <= 1e-6 * omega_down,
+                "downshift at {} rad/s",
+                next.3[ie]
+            );
+        }
+    }
+    assert!(
+        chained >= 1,
+        "no downshift engaged below its line: {braking:?}"
+    );
+    // down to first before the end; the engagement that ended the last chain read the hub
+    // at or above the line (in first no downshift is left)
+    let last = steps.last().unwrap();
+    assert_eq!(
+        last.1.gear,
+        0,
+        "first gear at the end, not gear {}",
+        last.1.gear + 1
+    );
+    let r = simulate(&v, &RunOptions::default()).unwrap();
+    assert!(r.summary.energy.relative_residual <= 1e-6);
+}
+
 /// The shipped example `scenarios/six-speed-launch.toml`.
 fn six_speed_launch() -> String {
     std::fs::read_to_string(concat!(

@@ -143,6 +143,10 @@ pub struct Rider {
     /// the one phase's commands change with [`Rider::set_commands`], so the brake states
     /// exist from the start.
     pub commanded: bool,
+    /// How far a commanded rider's clutch lever is pulled ∈ [0, 1] (0 released: the
+    /// schedule's own engagement; 1 pulled: none), [`Rider::set_clutch`]. 0 for every other
+    /// rider.
+    clutch_pulled: f64,
 }
 
 /// An obstacle on the road that the look-ahead rider sees at his sight distance
@@ -179,6 +183,7 @@ impl Rider {
             follow_phases: usize::MAX,
             surprise: None,
             commanded: false,
+            clutch_pulled: 0.0,
         }
     }
 
@@ -196,6 +201,7 @@ impl Rider {
             follow_phases: usize::MAX,
             surprise: None,
             commanded: false,
+            clutch_pulled: 0.0,
         }
     }
 
@@ -215,6 +221,7 @@ impl Rider {
             follow_phases: usize::MAX,
             surprise: None,
             commanded: false,
+            clutch_pulled: 0.0,
         }
     }
 
@@ -261,6 +268,7 @@ impl Rider {
             follow_phases: usize::MAX,
             surprise: None,
             commanded: false,
+            clutch_pulled: 0.0,
         }
     }
 
@@ -305,6 +313,32 @@ impl Rider {
         p.brake_front = brake_front;
         p.brake_rear = brake_rear;
         Ok(())
+    }
+
+    /// Pull the clutch lever of a [`Rider::commanded`] rider to `pulled` ∈ [0, 1] (0
+    /// released, 1 pulled in fully): a lever clutch's engagement is `1 − pulled`
+    /// (`docs/model.md` §6, §19). While it is not released the gearbox's schedule does not
+    /// shift (as with a phase's drive disconnected).
+    pub fn set_clutch(&mut self, pulled: f64) -> Result<(), RiderError> {
+        if !self.commanded {
+            return Err(RiderError(
+                "only a commanded rider takes commands from outside".into(),
+            ));
+        }
+        if !(pulled.is_finite() && (0.0..=1.0).contains(&pulled)) {
+            return Err(RiderError(format!(
+                "clutch = {pulled}: expected a number in [0, 1]"
+            )));
+        }
+        self.clutch_pulled = pulled;
+        Ok(())
+    }
+
+    /// How far the clutch lever is pulled from outside ∈ [0, 1] ([`Rider::set_clutch`]; 0
+    /// for a schedule or a follower).
+    #[inline]
+    pub fn clutch_pulled(&self) -> f64 {
+        self.clutch_pulled
     }
 
     /// Select the gear of a [`Rider::commanded`] rider (`None`: the gearbox's own schedule
@@ -381,6 +415,7 @@ impl Rider {
             follow_phases: usize::MAX,
             surprise: None,
             commanded: false,
+            clutch_pulled: 0.0,
         })
     }
 
@@ -432,7 +467,7 @@ impl Rider {
             brake_rear: p.brake_rear * ramp,
             drive_connected: p.drive_connected,
             clutch_lever: if p.drive_connected {
-                lever_release(t - since_s, p.clutch_release_s)
+                lever_release(t - since_s, p.clutch_release_s) * (1.0 - self.clutch_pulled)
             } else {
                 0.0
             },

@@ -199,6 +199,9 @@ pub struct Mode {
     /// then the inputs depend on time, and there they have a kink, so it is a time trigger
     /// (`None`: no ramp runs).
     pub ramp_end_s: Option<f64>,
+    /// Whether the last shift (in progress or ended) went down a gear: as it engages, the
+    /// schedule reads its downshift line ([`Vehicle::shift_on`]).
+    pub downshift: bool,
 }
 
 /// How the vehicle is set up beyond its parameters.
@@ -677,6 +680,7 @@ impl Vehicle {
             },
             shift_end_s: None,
             ramp_end_s: self.next_ramp_end(0, t, t),
+            downshift: false,
         };
         self.settle(mode, t, y)
     }
@@ -1423,9 +1427,8 @@ impl Vehicle {
         };
         // the schedule shifts only with the drive connected (not with the clutch pulled), and
         // not at all when the rider selects the gears
-        let engaged = self.rider.phases()[mode.phase].drive_connected;
         let (up, down) = match (self.gearbox, mode.shift_end_s) {
-            (Some(gb), None) if engaged && !self.rider.selects_gears() => (
+            (Some(gb), None) if self.schedule_shifts(mode) => (
                 gb.upshift_event(omega_e, throttle, mode.gear),
                 gb.downshift_event(omega_e, mode.gear),
             ),
@@ -1519,6 +1522,7 @@ impl Vehicle {
         }
         if mode.shift_end_s.is_some_and(|end| end <= t) {
             mode.shift_end_s = None;
+            mode = self.shift_on(mode, t, y, true);
             ended = true;
         }
         if ended {
@@ -1550,12 +1554,105 @@ impl Vehicle {
         self.select_gear(mode, g, t)
     }
 
+    /// Whether the vehicle has a lever clutch (a friction clutch without centrifugal shoes):
+    /// the clutch a rider pulls.
+    pub fn has_lever_clutch(&self) -> bool {
+        matches!(
+            self.powertrain,
+            Powertrain::Icem {
+                clutch: Some(Clutch {
+                    centrifugal: None,
+                    ..
+                }),
+                ..
+            }
+        )
+    }
+
+    /// The shift schedule outside its crossings (`docs/model.md` §7). Its lines are
+    /// crossings, so a line the engine is already beyond never fires. That happens in two
+    /// places, and here the lines are read at `(t, y)` instead:
+    ///
+    /// * **as a downshift engages** (`engaging`), the downshift line: braking can slow the
+    ///   driven wheel by more than a ratio step within a shift's interruption (a rear wheel
+    ///   locking as hard front braking unloads it), so the gear just engaged may leave the
+    ///   engine below the line; the bike then stayed in that gear down to a standstill.
+    ///   While the line is passed the gearbox shifts down on, one gear per shift. After an
+    ///   upshift nothing is read: the hub can then be beyond the upshift line only with the
+    ///   wheel spinning (the road cannot gain a ratio step in a shift time), and beyond the
+    ///   downshift line only because the road is slower than the spinning wheel was; either
+    ///   shift would chase the wheelspin (measured: 1→2→1→2 on the wet launch).
+    /// * **as the schedule takes over** (a rider phase begins, a co-simulation's importer
+    ///   hands back the gears or lets the clutch lever out), both lines, once; each shift's
+    ///   engagement then reads the downshift line as above.
+    ///
+    /// The speed read: with a friction clutch, the speed the engaged gear gives the clutch
+    /// hub from the wheels (`Driveline::rigid_prime_speed`), which the clutch and the cush
+    /// drive pull the engine to (in neutral the engine ran free). A torque converter sets
+    /// the engine's speed only through its own slip, so there the lines are read at the
+    /// engine's speed, and not as a gear engages (the engine is still at the speed it ran up
+    /// to in neutral). Nothing happens while a shift runs, when the rider selects the gears,
+    /// with the drive disconnected by the rider, or with the clutch lever not released.
+    pub fn shift_on(&self, mut mode: Mode, t: f64, y: &[f64], engaging: bool) -> Mode {
+        let Some(gb) = self.gearbox else { return mode };
+        let clutch = matches!(
+            self.powertrain,
+            Powertrain::Icem {
+                clutch: Some(_),
+                ..
+            }
+        );
+        if engaging && !(clutch && mode.downshift) {
+            return mode;
+        }
+        let mut up = !engaging;
+        for _ in 0..gb.gears {
+            if mode.shift_end_s.is_some() || !self.schedule_shifts(&mode) {
+                break;
+            }
+            let omega = match self.idx.engine {
+                Some(i) if !clutch => y[i],
+                _ => self
+                    .driveline_in(&mode)
+                    .rigid_prime_speed(y[self.idx.omega_front], y[self.idx.omega_rear]),
+            };
+            let step = if up
+                && gb.upshift_event(omega, self.evaluate(t, y, &mode, None).throttle, mode.gear)
+                    > 0.0
+            {
+                1
+            } else if gb.downshift_event(omega, mode.gear) > 0.0 {
+                -1
+            } else {
+                break;
+            };
+            mode = self.shift(mode, step, t);
+            // an instant shift engages now: its downshift line is read next
+            up = false;
+            if !clutch {
+                // the converter's engine speed follows the new gear only over time
+                break;
+            }
+        }
+        mode
+    }
+
+    /// Whether the gearbox's own schedule shifts in `mode`: the rider does not select the
+    /// gears, and the drive is connected with the clutch lever released.
+    #[inline]
+    fn schedule_shifts(&self, mode: &Mode) -> bool {
+        self.rider.phases()[mode.phase].drive_connected
+            && self.rider.clutch_pulled() == 0.0
+            && !self.rider.selects_gears()
+    }
+
     /// The rider selects gear index `target` (0 = first) at `t`: if it is not the gear
     /// engaged, a shift to it starts now (the drive is interrupted for the shift time, then
     /// the gear engages), as a phase's `gear` does (`docs/model.md` §7, §10).
     pub fn select_gear(&self, mut mode: Mode, target: usize, t: f64) -> Mode {
         if let Some(gb) = self.gearbox {
             if target != mode.gear && target < gb.gears {
+                mode.downshift = target < mode.gear;
                 mode.gear = target;
                 if gb.shift_time_s > 0.0 {
                     mode.shift_end_s = Some(t + gb.shift_time_s);
@@ -1587,6 +1684,9 @@ impl Vehicle {
                     .rigid_prime_speed(y[self.idx.omega_front], y[self.idx.omega_rear]);
             }
         }
+        // the schedule reads its lines as the phase begins (a lever let out, a throttle
+        // closed below a part-throttle line: the engine may be beyond one already)
+        let mode = self.shift_on(mode, t, y, false);
         self.settle(mode, t, y)
     }
 
@@ -1644,8 +1744,9 @@ impl Vehicle {
                 };
             }
             event::DISTANCE => return Transition::Continue(self.enter_next_phase(mode, t, y)),
-            event::UPSHIFT => m = self.shift(mode, 1, t),
-            event::DOWNSHIFT => m = self.shift(mode, -1, t),
+            // an instant shift (no shift time) engages at once: the schedule reads its lines
+            event::UPSHIFT => m = self.shift_on(self.shift(mode, 1, t), t, y, true),
+            event::DOWNSHIFT => m = self.shift_on(self.shift(mode, -1, t), t, y, true),
             _ => return Transition::Terminate,
         }
         Transition::Continue(self.settle(m, t, y))
