@@ -180,6 +180,25 @@ def test_the_fmu_example_script_writes_its_figure(paper_fmu, tmp_path):
     assert 11.0 < stop < 16.0, p.stdout
 
 
+def test_the_clutch_example_stops_with_the_engine_running_and_launches_again(tmp_path):
+    fmu = export(tmp_path, "--preset", "naked-650")
+    out = tmp_path / "fmu-clutch.png"
+    p = subprocess.run([sys.executable, str(ROOT / "examples" / "fmu_clutch.py"), str(fmu),
+                        str(out)], check=True, capture_output=True, text=True)
+    assert out.stat().st_size > 20_000
+    words = p.stdout.split()
+    stop = float(p.stdout.split("stopped at ")[1].split(" s")[0])
+    held = int(words[words.index("gear") + 1].rstrip(";"))
+    idle = float(p.stdout.split("engine ")[1].split(" rpm")[0])
+    end_speed = float(p.stdout.split(" km/h at ")[0].split()[-1])
+    # braked to a stop with the lever in: shifted down to first by the road's speed (the
+    # schedule reads the clutch hub), the engine at its idle governor (1300 rpm less its
+    # droop), not stalled; then off again
+    assert 12.0 < stop < 16.0 and held == 1, p.stdout
+    assert 1100 < idle < 1300, p.stdout
+    assert end_speed > 30.0, p.stdout
+
+
 def without_rider(text: str) -> str:
     """A scenario's text without its [[rider.phase]] tables (the FMU's rider is its inputs)."""
     out, skipping = [], False

@@ -119,7 +119,7 @@ pub const INPUTS: [InputSpec; 7] = [
         unit: "1",
         min: 0.0,
         max: 1.0,
-        meaning: "clutch lever: 0 = released (engaged), 1 = pulled in (disengaged), engagement 1 - clutch_command; the shift schedule waits while it is not 0; only with a lever clutch",
+        meaning: "clutch lever: 0 = released (engaged), 1 = pulled in (disengaged), engagement 1 - clutch_command; while it is not 0 the shift schedule reads the clutch hub's speed; only with a lever clutch",
         discrete: false,
     },
 ];
@@ -527,13 +527,9 @@ impl CoSimulation {
         }
         if checked.clutch != 0.0 && !self.vehicle.has_lever_clutch() {
             return Err(format!(
-                "clutch_command = {}: expected 0 (this vehicle has no lever clutch: {})",
-                checked.clutch,
-                if self.vehicle.gearbox.is_some() || self.vehicle.cvt.is_some() {
-                    "its clutch, if any, is centrifugal or a torque converter"
-                } else {
-                    "its coupling is not coupling = \"clutch\" with engagement = \"lever\""
-                }
+                "clutch_command = {}: expected 0 (this vehicle has no lever clutch; only \
+                 coupling = \"clutch\" with clutch.engagement = \"lever\" has one)",
+                checked.clutch
             ));
         }
         Ok(checked)
@@ -575,10 +571,11 @@ impl CoSimulation {
             .expect("a commanded rider, inputs checked by set_inputs");
         let n = self.vehicle.idx.dim;
         // the gear selected: held (the schedule stops), shifted to now if it is another; the
-        // clutch lever: the schedule waits while it is pulled
+        // clutch lever: while it is pulled the schedule shifts down on the hub's speed
         let gear = (i.gear > 0.0).then_some(i.gear as u32);
         let rider = &self.vehicle.rider;
-        let waited = rider.phases()[0].gear.is_some() || rider.clutch_pulled() > 0.0;
+        let handed_back =
+            rider.phases()[0].gear.is_some() || (rider.clutch_pulled() > 0.0 && i.clutch == 0.0);
         self.vehicle
             .rider
             .set_gear(gear)
@@ -589,7 +586,7 @@ impl CoSimulation {
             Some(g) => self.mode = self.vehicle.select_gear(self.mode, g as usize - 1, self.t),
             // the schedule takes the gears back: its lines are crossings, so one the engine
             // is already beyond is read now (and again at the end of each shift it starts)
-            None if waited => {
+            None if handed_back => {
                 self.mode = self
                     .vehicle
                     .shift_on(self.mode, self.t, &self.y[..n], false)

@@ -435,12 +435,12 @@ fn a_pulled_clutch_lever_is_a_phase_with_the_drive_disconnected() {
             ..start
         },
     });
-    // measured 9.2e-10 (and 4.3e-10 for the engine speed), at rtol 1e-10 with 0.01 s steps
+    // measured 6.3e-10 (and 3.4e-10 for the engine speed), at rtol 1e-10 with 0.01 s steps
     let worst = worst_speed(&steps, &whole.samples, 0.5, 1.0 / 3.6);
     assert!(worst < 1e-8, "worst relative speed difference {worst:e}");
     // the engine, free of the drive, runs down on its own friction while the bike slows, as
-    // in the schedule; the gear is the schedule's at every row (third while the lever is
-    // pulled, then first: let out at walking pace, the schedule shifts down to it)
+    // in the schedule; the gear is the schedule's at every row (down from third on the hub's
+    // speed while the lever is pulled: first at walking pace)
     let engine = |s: &[motodyn::simulate::Sample]| {
         s.iter()
             .map(|x| motodyn::units::rad_s_to_rpm(x.obs.prime_speed))
@@ -458,8 +458,8 @@ fn a_pulled_clutch_lever_is_a_phase_with_the_drive_disconnected() {
         engine_79 > 1300.0 && speed_79 < 6.0,
         "{engine_79} rpm at {speed_79} km/h"
     );
-    assert_eq!(steps[790].obs.gear, 3.0);
-    assert_eq!(steps[900].obs.gear, 1.0);
+    assert_eq!(steps[390].obs.gear, 3.0);
+    assert_eq!(steps[790].obs.gear, 1.0);
     let differ = steps
         .iter()
         .zip(&whole.samples)

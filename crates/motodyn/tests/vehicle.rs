@@ -736,6 +736,74 @@ duration_s = 14.0
     assert!(r.summary.energy.relative_residual <= 1e-6);
 }
 
+/// With the clutch lever pulled the engine runs free, so the schedule reads the clutch hub,
+/// which turns with the gear and the wheels: braked from 6 s in fourth with the lever in (a
+/// phase with the drive disconnected), the naked-650 shifts down each time the hub's speed
+/// falls through the downshift line, and stands in first. Before, the schedule did not shift
+/// with the lever pulled, and the bike stopped in fourth.
+#[test]
+fn with_the_lever_pulled_the_schedule_shifts_down_on_the_hubs_speed() {
+    use motodyn::units::rpm_to_rad_s;
+    let text = r#"format = 2
+preset = "naked-650"
+[[rider.phase]]
+throttle = 1.0
+[[rider.phase]]
+start_s = 6.0
+throttle = 0.0
+brake_front = 0.4
+drive = "disconnected"
+[run]
+duration_s = 14.0
+"#;
+    let sc = motodyn::scenario::parse(text, &[]).unwrap();
+    let v = sc.vehicle().unwrap();
+    let omega_down = rpm_to_rad_s(sc.params.transmission.downshift_rpm);
+    let (ie, ih) = (v.idx.engine.unwrap(), v.idx.prime.unwrap());
+    let y0 = v.initial_state();
+    // each shift's start: time, gear index before and after, hub and engine speeds
+    let mut starts: Vec<(f64, usize, usize, f64, f64)> = Vec::new();
+    let (mut last_end, mut gear_before) = (None, 0);
+    let end = drive(
+        &v,
+        0.0,
+        &y0,
+        12.0,
+        SolverOptions::default(),
+        |step, mode| {
+            if mode.shift_end_s.is_some() && mode.shift_end_s != last_end {
+                let y = step.start_state();
+                starts.push((step.t0, gear_before, mode.gear, y[ih], y[ie]));
+            }
+            last_end = mode.shift_end_s;
+            gear_before = mode.gear;
+            true
+        },
+    )
+    .unwrap();
+    // (with the lever pulled the schedule never shifts up: closing the throttle lowers the
+    // part-throttle upshift line below the hub)
+    assert!(starts.iter().all(|s| s.0 < 6.0 || s.2 < s.1), "{starts:?}");
+    let braking: Vec<_> = starts
+        .iter()
+        .filter(|s| s.0 > 6.0 + 1e-9 && s.2 < s.1)
+        .map(|s| (s.0, s.2, s.3, s.4))
+        .collect();
+    assert!(braking.len() >= 3, "{braking:?}");
+    for (t, gear, hub, engine) in &braking {
+        // a downshift, with the hub on the line (the engine runs free)
+        let _ = engine;
+        assert!(
+            (hub - omega_down).abs() <= 1e-6 * omega_down,
+            "at {t} s to gear {}: hub at {hub} rad/s",
+            gear + 1
+        );
+    }
+    assert!(braking.windows(2).all(|w| w[1].1 + 1 == w[0].1));
+    assert_eq!(end.mode.gear, 0, "first gear at the stop");
+    assert!(end.y[v.idx.vx] < 0.1, "stopped: {} m/s", end.y[v.idx.vx]);
+}
+
 /// The shipped example `scenarios/six-speed-launch.toml`.
 fn six_speed_launch() -> String {
     std::fs::read_to_string(concat!(

@@ -1261,9 +1261,13 @@ impl Vehicle {
             (None, _) => 1.0,
         };
         if let Some(g) = g {
-            let we = ix.engine.map_or(0.0, |i| y[i].re());
+            let line = self.line_speed(
+                mode,
+                ix.engine.map_or(0.0, |i| y[i].re()),
+                ix.prime.map_or(0.0, |i| y[i].re()),
+            );
             let uses = (c.lateral_use_front.re(), c.lateral_use_rear.re());
-            let engine = (we, obs.throttle);
+            let engine = (line, obs.throttle);
             self.fill_events((y[ix.x].re(), vx.re()), engine, mode, &lt.values(), uses, g);
         }
         obs
@@ -1394,12 +1398,13 @@ impl Vehicle {
         }
     }
 
-    /// The event functions from what they depend on: position and speed, the engine's speed and
-    /// throttle position, the load transfer and the tires' lateral use.
+    /// The event functions from what they depend on: position and speed, the speed the shift
+    /// schedule reads (`None`: it does not shift; [`Vehicle::line_speed`]) and the throttle
+    /// position, the load transfer and the tires' lateral use.
     fn fill_events(
         &self,
         (x, vx): (f64, f64),
-        (omega_e, throttle): (f64, f64),
+        (line, throttle): (Option<(f64, bool)>, f64),
         mode: &Mode,
         lt: &crate::chassis::body::LoadTransfer,
         lateral_use: (f64, f64),
@@ -1425,12 +1430,16 @@ impl Vehicle {
             Some(v) => v - vx,
             None => -1.0,
         };
-        // the schedule shifts only with the drive connected (not with the clutch pulled), and
-        // not at all when the rider selects the gears
-        let (up, down) = match (self.gearbox, mode.shift_end_s) {
-            (Some(gb), None) if self.schedule_shifts(mode) => (
-                gb.upshift_event(omega_e, throttle, mode.gear),
-                gb.downshift_event(omega_e, mode.gear),
+        // the schedule shifts on the engine's speed, or down on the hub's with the lever
+        // pulled, and not at all when the rider selects the gears
+        let (up, down) = match (self.gearbox, mode.shift_end_s, line) {
+            (Some(gb), None, Some((omega, up))) => (
+                if up {
+                    gb.upshift_event(omega, throttle, mode.gear)
+                } else {
+                    -1.0
+                },
+                gb.downshift_event(omega, mode.gear),
             ),
             _ => (-1.0, -1.0),
         };
@@ -1461,9 +1470,13 @@ impl Vehicle {
             None => 0.0,
         };
         let (c, _) = self.contact_at(t, y, mode);
-        let we = self.idx.engine.map_or(0.0, |i| y[i]);
+        let line = self.line_speed(
+            mode,
+            self.idx.engine.map_or(0.0, |i| y[i]),
+            self.idx.prime.map_or(0.0, |i| y[i]),
+        );
         let uses = (c.lateral_use_front, c.lateral_use_rear);
-        let engine = (we, throttle);
+        let engine = (line, throttle);
         self.fill_events(
             (y[self.idx.x], y[self.idx.vx]),
             engine,
@@ -1592,7 +1605,8 @@ impl Vehicle {
     /// the engine's speed only through its own slip, so there the lines are read at the
     /// engine's speed, and not as a gear engages (the engine is still at the speed it ran up
     /// to in neutral). Nothing happens while a shift runs, when the rider selects the gears,
-    /// with the drive disconnected by the rider, or with the clutch lever not released.
+    /// or when the schedule does not shift ([`Vehicle::schedule_shifts`]: a converter's or a
+    /// centrifugal clutch's drive disconnected).
     pub fn shift_on(&self, mut mode: Mode, t: f64, y: &[f64], engaging: bool) -> Mode {
         let Some(gb) = self.gearbox else { return mode };
         let clutch = matches!(
@@ -1605,7 +1619,8 @@ impl Vehicle {
         if engaging && !(clutch && mode.downshift) {
             return mode;
         }
-        let mut up = !engaging;
+        // (up only with the lever released, as the events, `line_speed`)
+        let mut up = !engaging && self.lever_released(&mode);
         for _ in 0..gb.gears {
             if mode.shift_end_s.is_some() || !self.schedule_shifts(&mode) {
                 break;
@@ -1638,12 +1653,39 @@ impl Vehicle {
     }
 
     /// Whether the gearbox's own schedule shifts in `mode`: the rider does not select the
-    /// gears, and the drive is connected with the clutch lever released.
+    /// gears, and either the drive is connected with the clutch lever released, or a lever
+    /// clutch is pulled (it then reads the hub, [`Vehicle::line_speed`]).
     #[inline]
     fn schedule_shifts(&self, mode: &Mode) -> bool {
-        self.rider.phases()[mode.phase].drive_connected
-            && self.rider.clutch_pulled() == 0.0
-            && !self.rider.selects_gears()
+        !self.rider.selects_gears() && (self.lever_released(mode) || self.has_lever_clutch())
+    }
+
+    /// Whether the drive is connected in `mode` with the clutch lever released.
+    #[inline]
+    fn lever_released(&self, mode: &Mode) -> bool {
+        self.rider.phases()[mode.phase].drive_connected && self.rider.clutch_pulled() == 0.0
+    }
+
+    /// The speed the shift schedule's lines are read at in `mode`, from the engine's speed
+    /// `omega_e` and the prime-mover shaft's `omega_hub`, and whether it shifts up too
+    /// (`None`: the schedule does not shift — the rider selects the gears, or a converter's
+    /// or centrifugal clutch's drive is disconnected). With the drive connected and the lever
+    /// released, the engine's, both ways; with a lever clutch pulled (a phase's drive
+    /// disconnected, or the co-simulation's lever), the clutch hub's, down only: the engine
+    /// then runs free, the hub turns with the gear and the wheels, and a rider with the clutch
+    /// in shifts down by the road's speed as the bike slows, never up (closing the throttle
+    /// would otherwise lower the part-throttle upshift line below the hub; `docs/model.md` §7).
+    #[inline]
+    fn line_speed(&self, mode: &Mode, omega_e: f64, omega_hub: f64) -> Option<(f64, bool)> {
+        if self.rider.selects_gears() {
+            None
+        } else if self.lever_released(mode) {
+            Some((omega_e, true))
+        } else if self.has_lever_clutch() {
+            Some((omega_hub, false))
+        } else {
+            None
+        }
     }
 
     /// The rider selects gear index `target` (0 = first) at `t`: if it is not the gear
