@@ -204,6 +204,15 @@ pub struct Mode {
     pub downshift: bool,
 }
 
+/// What the shift schedule reads ([`Vehicle::schedule_reads`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reads {
+    /// The engine's speed (the drive connected, the lever released).
+    Engine,
+    /// The clutch hub's speed (a lever clutch pulled).
+    Hub,
+}
+
 /// How the vehicle is set up beyond its parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setup {
@@ -1604,9 +1613,8 @@ impl Vehicle {
     /// drive pull the engine to (in neutral the engine ran free). A torque converter sets
     /// the engine's speed only through its own slip, so there the lines are read at the
     /// engine's speed, and not as a gear engages (the engine is still at the speed it ran up
-    /// to in neutral). Nothing happens while a shift runs, when the rider selects the gears,
-    /// or when the schedule does not shift ([`Vehicle::schedule_shifts`]: a converter's or a
-    /// centrifugal clutch's drive disconnected).
+    /// to in neutral). Nothing happens while a shift runs, or when the schedule does not
+    /// shift ([`Vehicle::schedule_reads`]).
     pub fn shift_on(&self, mut mode: Mode, t: f64, y: &[f64], engaging: bool) -> Mode {
         let Some(gb) = self.gearbox else { return mode };
         let clutch = matches!(
@@ -1616,13 +1624,17 @@ impl Vehicle {
                 ..
             }
         );
+        let Some(reads) = self.schedule_reads(&mode) else {
+            return mode;
+        };
         if engaging && !(clutch && mode.downshift) {
             return mode;
         }
-        // (up only with the lever released, as the events, `line_speed`)
-        let mut up = !engaging && self.lever_released(&mode);
+        // up only on the engine's speed (with the lever pulled the schedule reads the hub and
+        // shifts down only, as its events do)
+        let mut up = !engaging && reads == Reads::Engine;
         for _ in 0..gb.gears {
-            if mode.shift_end_s.is_some() || !self.schedule_shifts(&mode) {
+            if mode.shift_end_s.is_some() {
                 break;
             }
             let omega = match self.idx.engine {
@@ -1652,40 +1664,38 @@ impl Vehicle {
         mode
     }
 
-    /// Whether the gearbox's own schedule shifts in `mode`: the rider does not select the
-    /// gears, and either the drive is connected with the clutch lever released, or a lever
-    /// clutch is pulled (it then reads the hub, [`Vehicle::line_speed`]).
+    /// What the gearbox's own schedule reads in `mode` (`docs/model.md` §7; `None`: it does
+    /// not shift — no gearbox, the rider selects the gears, or a converter's or a centrifugal
+    /// clutch's drive is disconnected). With the drive connected and the lever released, the
+    /// engine's speed, both lines; with a lever clutch pulled (a phase's drive disconnected, or
+    /// the co-simulation's lever), the clutch hub's, the downshift line only: the engine then
+    /// runs free, the hub turns with the gear and the wheels, and a rider with the clutch in
+    /// shifts down by the road's speed as the bike slows, never up (closing the throttle would
+    /// otherwise lower the part-throttle upshift line below the hub).
     #[inline]
-    fn schedule_shifts(&self, mode: &Mode) -> bool {
-        !self.rider.selects_gears() && (self.lever_released(mode) || self.has_lever_clutch())
-    }
-
-    /// Whether the drive is connected in `mode` with the clutch lever released.
-    #[inline]
-    fn lever_released(&self, mode: &Mode) -> bool {
-        self.rider.phases()[mode.phase].drive_connected && self.rider.clutch_pulled() == 0.0
-    }
-
-    /// The speed the shift schedule's lines are read at in `mode`, from the engine's speed
-    /// `omega_e` and the prime-mover shaft's `omega_hub`, and whether it shifts up too
-    /// (`None`: the schedule does not shift — the rider selects the gears, or a converter's
-    /// or centrifugal clutch's drive is disconnected). With the drive connected and the lever
-    /// released, the engine's, both ways; with a lever clutch pulled (a phase's drive
-    /// disconnected, or the co-simulation's lever), the clutch hub's, down only: the engine
-    /// then runs free, the hub turns with the gear and the wheels, and a rider with the clutch
-    /// in shifts down by the road's speed as the bike slows, never up (closing the throttle
-    /// would otherwise lower the part-throttle upshift line below the hub; `docs/model.md` §7).
-    #[inline]
-    fn line_speed(&self, mode: &Mode, omega_e: f64, omega_hub: f64) -> Option<(f64, bool)> {
-        if self.rider.selects_gears() {
+    fn schedule_reads(&self, mode: &Mode) -> Option<Reads> {
+        if self.gearbox.is_none() || self.rider.selects_gears() {
             None
-        } else if self.lever_released(mode) {
-            Some((omega_e, true))
+        } else if self.rider.phases()[mode.phase].drive_connected
+            && self.rider.clutch_pulled() == 0.0
+        {
+            Some(Reads::Engine)
         } else if self.has_lever_clutch() {
-            Some((omega_hub, false))
+            Some(Reads::Hub)
         } else {
             None
         }
+    }
+
+    /// The speed the shift lines are read at in `mode`, from the engine's speed `omega_e` and
+    /// the prime-mover shaft's `omega_hub`, and whether the upshift line is read too
+    /// ([`Vehicle::schedule_reads`]; `None`: the schedule does not shift).
+    #[inline]
+    fn line_speed(&self, mode: &Mode, omega_e: f64, omega_hub: f64) -> Option<(f64, bool)> {
+        self.schedule_reads(mode).map(|r| match r {
+            Reads::Engine => (omega_e, true),
+            Reads::Hub => (omega_hub, false),
+        })
     }
 
     /// The rider selects gear index `target` (0 = first) at `t`: if it is not the gear
