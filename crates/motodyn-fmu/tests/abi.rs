@@ -253,6 +253,29 @@ fn initialise(c: *mut c_void) {
     assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
 }
 
+/// `n` steps of 0.02 s from `t`; the time reached.
+fn step_on(c: *mut c_void, mut t: f64, n: usize) -> f64 {
+    for _ in 0..n {
+        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
+        t += 0.02;
+    }
+    t
+}
+
+/// Input `vr` set to `bad` is refused with a message that contains `says`, and the value it
+/// held, `held`, stays.
+fn refused(c: *mut c_void, vr: u32, bad: f64, says: &str, held: f64) {
+    assert_eq!(set(c, vr, bad), FMI2_ERROR);
+    assert!(last_error(c).contains(says), "{}", last_error(c));
+    assert_eq!(get(c, vr), held, "the value held stays");
+}
+
+/// The FMU of `preset` has no variable `name`.
+fn absent(preset: &str, name: &str) {
+    let (_d, _u, text) = resources(preset, &[]);
+    assert!(!described(&text).1.contains(name), "{preset} has {name}");
+}
+
 /// Steps of 0.02 s from `t` to `t + 1` with the front brake at 0.5 after 0.3 s: the bits of
 /// the speed and the rear slip after each.
 fn brake_from(c: *mut c_void, vars: &Variables, mut t: f64) -> Vec<[u64; 2]> {
@@ -284,11 +307,7 @@ fn a_state_got_set_and_serialised_rolls_the_fmu_back_bit_for_bit() {
     assert!(xml.contains("canSerializeFMUstate=\"true\""));
     let c = instantiate(&uri, &text);
     initialise(c);
-    let mut t = 0.0;
-    for _ in 0..100 {
-        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK);
-        t += 0.02;
-    }
+    let t = step_on(c, 0.0, 100);
     let mut state: *mut c_void = std::ptr::null_mut();
     // SAFETY: a place for a state; the state is this FMU's
     assert_eq!(unsafe { fmi2GetFMUstate(c, &mut state) }, FMI2_OK);
@@ -423,25 +442,13 @@ fn the_gear_command_is_an_input_of_a_gearbox_fmu_only() {
     let c = instantiate(&uri, &text);
     initialise(c);
     assert_eq!(set(c, vr, 3.0), FMI2_OK);
-    let mut t = 0.0;
-    for _ in 0..50 {
-        assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
-        t += 0.02;
-    }
+    step_on(c, 0.0, 50);
     assert_eq!(get(c, vr_of(&vars, "gear")), 3.0, "third gear, held");
-    assert_eq!(set(c, vr, 7.0), FMI2_ERROR);
-    assert!(
-        last_error(c).contains("a gear from 1 to 6"),
-        "{}",
-        last_error(c)
-    );
-    assert_eq!(get(c, vr), 3.0, "the gear held stays");
+    refused(c, vr, 7.0, "a gear from 1 to 6", 3.0);
     // SAFETY: the instance, not used afterwards
     unsafe { fmi2FreeInstance(c) };
     // no gearbox, no gear input
-    let (_d, _u, paper) = resources("paper-icem", &[]);
-    let (_, xml) = described(&paper);
-    assert!(!xml.contains("gear_command"));
+    absent("paper-icem", "gear_command");
 }
 
 #[test]
@@ -461,34 +468,19 @@ fn the_clutch_command_is_an_input_of_a_lever_clutch_fmu_only() {
         vr_of(&vars, "throttle_command"),
         vr_of(&vars, "brake_command_front"),
     );
-    let mut t = 0.0;
-    let mut go = |c: *mut c_void, steps: usize| {
-        for _ in 0..steps {
-            assert_eq!(fmi2DoStep(c, t, 0.02, 1), FMI2_OK, "{}", last_error(c));
-            t += 0.02;
-        }
-    };
-    go(c, 150);
-    // lever pulled, throttle closed, front brake on: the bike stops, the engine runs on
+    let t = step_on(c, 0.0, 150);
+    // lever pulled, throttle closed, front brake on: the bike stops, the engine runs on (its
+    // idle governor holds 1300 rpm less its droop; stalled it would be near 0)
     assert_eq!(set(c, vr, 1.0), FMI2_OK);
     assert_eq!(set(c, throttle, 0.0), FMI2_OK);
     assert_eq!(set(c, front, 0.6), FMI2_OK);
-    go(c, 400);
+    step_on(c, t, 400);
     assert!(get(c, speed) < 0.1, "{} km/h", get(c, speed));
     assert!(get(c, engine) > 1000.0, "{} rpm", get(c, engine));
-    assert_eq!(set(c, vr, 1.5), FMI2_ERROR);
-    assert!(
-        last_error(c).contains("clutch_command = 1.5"),
-        "{}",
-        last_error(c)
-    );
-    assert_eq!(get(c, vr), 1.0, "the lever held stays");
+    refused(c, vr, 1.5, "clutch_command = 1.5", 1.0);
     // SAFETY: the instance, not used afterwards
     unsafe { fmi2FreeInstance(c) };
     // a torque converter or a centrifugal clutch: no lever
-    for preset in ["paper-icem", "scooter-125"] {
-        let (_d, _u, other) = resources(preset, &[]);
-        let (_, xml) = described(&other);
-        assert!(!xml.contains("clutch_command"), "{preset}");
-    }
+    absent("paper-icem", "clutch_command");
+    absent("scooter-125", "clutch_command");
 }

@@ -665,57 +665,35 @@ duration_s = 14.0
     let omega_down = rpm_to_rad_s(sc.params.transmission.downshift_rpm);
     let (ie, ir) = (v.idx.engine.unwrap(), v.idx.omega_rear);
     let it = v.idx.throttle.unwrap();
-    // every step's start, with the mode it was taken in
-    let mut steps: Vec<(f64, motodyn::vehicle::Mode, Vec<f64>)> = Vec::new();
-    let y0 = v.initial_state();
-    drive(
-        &v,
-        0.0,
-        &y0,
-        14.0,
-        SolverOptions::default(),
-        |step, mode| {
-            steps.push((step.t0, *mode, step.start_state().to_vec()));
-            true
-        },
-    )
-    .unwrap();
-    // the shifts: (start, end, gear engaged after, state at the start)
-    let mut shifts: Vec<(f64, f64, usize, Vec<f64>)> = Vec::new();
-    for (t0, mode, y) in &steps {
-        if let Some(end) = mode.shift_end_s {
-            if shifts.last().is_none_or(|s| s.1 != end) {
-                shifts.push((*t0, end, mode.gear, y.clone()));
-            }
-        }
-    }
-    let braking: Vec<_> = shifts.iter().filter(|s| s.0 >= 6.0 + 1e-9).collect();
+    let (steps, shifts) = drive_with_shifts(&v, 14.0, SolverOptions::default());
+    let braking: Vec<_> = shifts.iter().filter(|s| s.t0 >= 6.0 + 1e-9).collect();
     let mut chained = 0;
     for w in braking.windows(2) {
         let (prev, next) = (w[0], w[1]);
-        if (next.0 - prev.1).abs() <= 1e-12 {
+        if (next.t0 - prev.end).abs() <= 1e-12 {
             // shifted on at the engagement, one gear, because the gear just engaged put the
             // hub beyond that way's line (the closed throttle's upshift line, the downshift
             // line)
-            let speed = hub(prev.2, next.3[ir]);
-            if next.2 == prev.2 + 1 {
-                assert!(speed > gb.upshift_speed(next.3[it]), "at {} s", next.0);
+            let speed = hub(prev.to, next.y[ir]);
+            assert_eq!(next.from, prev.to);
+            if next.to == next.from + 1 {
+                assert!(speed > gb.upshift_speed(next.y[it]), "at {} s", next.t0);
             } else {
-                assert_eq!(next.2 + 1, prev.2, "a chained shift is one gear");
+                assert_eq!(next.to + 1, next.from, "a chained shift is one gear");
                 chained += 1;
                 assert!(
                     speed < omega_down,
                     "at {} s the hub would turn at {speed} rad/s in gear {}",
-                    next.0,
-                    prev.2 + 1
+                    next.t0,
+                    prev.to + 1
                 );
             }
-        } else if next.2 < prev.2 {
+        } else if next.to < next.from {
             // a downshift by crossing: the engine on the line
             assert!(
-                (next.3[ie] - omega_down).abs() <= 1e-6 * omega_down,
+                (next.y[ie] - omega_down).abs() <= 1e-6 * omega_down,
                 "downshift at {} rad/s",
-                next.3[ie]
+                next.y[ie]
             );
         }
     }
@@ -759,49 +737,30 @@ duration_s = 14.0
     let sc = motodyn::scenario::parse(text, &[]).unwrap();
     let v = sc.vehicle().unwrap();
     let omega_down = rpm_to_rad_s(sc.params.transmission.downshift_rpm);
-    let (ie, ih) = (v.idx.engine.unwrap(), v.idx.prime.unwrap());
-    let y0 = v.initial_state();
-    // each shift's start: time, gear index before and after, hub and engine speeds
-    let mut starts: Vec<(f64, usize, usize, f64, f64)> = Vec::new();
-    let (mut last_end, mut gear_before) = (None, 0);
-    let end = drive(
-        &v,
-        0.0,
-        &y0,
-        12.0,
-        SolverOptions::default(),
-        |step, mode| {
-            if mode.shift_end_s.is_some() && mode.shift_end_s != last_end {
-                let y = step.start_state();
-                starts.push((step.t0, gear_before, mode.gear, y[ih], y[ie]));
-            }
-            last_end = mode.shift_end_s;
-            gear_before = mode.gear;
-            true
-        },
-    )
-    .unwrap();
+    let ih = v.idx.prime.unwrap();
+    let (steps, shifts) = drive_with_shifts(&v, 14.0, SolverOptions::default());
     // (with the lever pulled the schedule never shifts up: closing the throttle lowers the
     // part-throttle upshift line below the hub)
-    assert!(starts.iter().all(|s| s.0 < 6.0 || s.2 < s.1), "{starts:?}");
-    let braking: Vec<_> = starts
-        .iter()
-        .filter(|s| s.0 > 6.0 + 1e-9 && s.2 < s.1)
-        .map(|s| (s.0, s.2, s.3, s.4))
-        .collect();
+    assert!(
+        shifts.iter().all(|s| s.t0 < 6.0 || s.to < s.from),
+        "{shifts:?}"
+    );
+    let braking: Vec<_> = shifts.iter().filter(|s| s.t0 > 6.0 + 1e-9).collect();
     assert!(braking.len() >= 3, "{braking:?}");
-    for (t, gear, hub, engine) in &braking {
+    assert!(braking.windows(2).all(|w| w[1].from == w[0].to));
+    for s in &braking {
         // a downshift, with the hub on the line (the engine runs free)
-        let _ = engine;
+        let hub = s.y[ih];
         assert!(
             (hub - omega_down).abs() <= 1e-6 * omega_down,
-            "at {t} s to gear {}: hub at {hub} rad/s",
-            gear + 1
+            "at {} s to gear {}: hub at {hub} rad/s",
+            s.t0,
+            s.to + 1
         );
     }
-    assert!(braking.windows(2).all(|w| w[1].1 + 1 == w[0].1));
-    assert_eq!(end.mode.gear, 0, "first gear at the stop");
-    assert!(end.y[v.idx.vx] < 0.1, "stopped: {} m/s", end.y[v.idx.vx]);
+    let (_, end_mode, end_y) = steps.last().unwrap();
+    assert_eq!(end_mode.gear, 0, "first gear at the stop");
+    assert!(end_y[v.idx.vx] < 0.1, "stopped: {} m/s", end_y[v.idx.vx]);
 }
 
 /// The shipped example `scenarios/six-speed-launch.toml`.
@@ -831,32 +790,67 @@ fn steps_per_shift_with(
     t_end: f64,
     options: motodyn::solver::SolverOptions,
 ) -> (Vec<Shift>, Vec<usize>) {
-    let y0 = v.initial_state();
     let ie = v.idx.engine.unwrap();
-    let mut shifts: Vec<Shift> = Vec::new();
-    let mut steps_in: Vec<usize> = Vec::new();
-    let mut was_shifting = false;
-    drive(v, 0.0, &y0, t_end, options, |step, mode| {
-        let shifting = mode.shift_end_s.is_some();
-        if shifting && !was_shifting {
-            shifts.push((
-                step.t0,
-                mode.shift_end_s.unwrap(),
-                step.start_state()[ie],
-                mode.gear,
-            ));
-            steps_in.push(0);
+    let (steps, seen) = drive_with_shifts(v, t_end, options);
+    let shifts = seen.iter().map(|s| (s.t0, s.end, s.y[ie], s.to)).collect();
+    // the steps from each shift's start to 0.2 s after its end, before the next shift starts
+    let steps_in = seen
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let next = seen.get(k + 1).map_or(f64::INFINITY, |n| n.t0);
+            steps
+                .iter()
+                .filter(|(t0, _, _)| *t0 >= s.t0 && *t0 < s.end + 0.2 && *t0 < next)
+                .count()
+        })
+        .collect();
+    (shifts, steps_in)
+}
+
+/// A step of a run: its start (s), its mode, the state at its start.
+type StepSeen = (f64, motodyn::vehicle::Mode, Vec<f64>);
+
+/// A shift among the steps of a run: start and end (s), gear index before and after, the
+/// state at its start.
+#[derive(Debug)]
+struct ShiftSeen {
+    t0: f64,
+    end: f64,
+    from: usize,
+    to: usize,
+    y: Vec<f64>,
+}
+
+/// Every step of `drive` from the initial state to `t_end` (its start, its mode, the state at
+/// its start), and the shifts among them: a shift begins with each new shift end, so a shift
+/// that begins as the previous one engages is a shift of its own.
+fn drive_with_shifts(
+    v: &Vehicle,
+    t_end: f64,
+    options: SolverOptions,
+) -> (Vec<StepSeen>, Vec<ShiftSeen>) {
+    let mut steps: Vec<StepSeen> = Vec::new();
+    let mut seen: Vec<ShiftSeen> = Vec::new();
+    let (mut last_end, mut gear_before) = (None, v.initial_mode(0.0, &v.initial_state()).gear);
+    drive(v, 0.0, &v.initial_state(), t_end, options, |step, mode| {
+        let y = step.start_state().to_vec();
+        if let Some(end) = mode.shift_end_s.filter(|&e| Some(e) != last_end) {
+            seen.push(ShiftSeen {
+                t0: step.t0,
+                end,
+                from: gear_before,
+                to: mode.gear,
+                y: y.clone(),
+            });
         }
-        if let Some(&(t0, end, _, _)) = shifts.last() {
-            if step.t0 >= t0 && step.t0 < end + 0.2 {
-                *steps_in.last_mut().unwrap() += 1;
-            }
-        }
-        was_shifting = shifting;
+        last_end = mode.shift_end_s;
+        gear_before = mode.gear;
+        steps.push((step.t0, *mode, y));
         true
     })
     .unwrap();
-    (shifts, steps_in)
+    (steps, seen)
 }
 
 #[test]
