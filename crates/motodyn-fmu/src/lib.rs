@@ -587,13 +587,10 @@ pub extern "C" fn fmi2SetupExperiment(
             return inst.error(format!("start time {start_time} s: expected a finite time"));
         }
         if tolerance_defined != 0 {
-            let (lo, hi) = motodyn::simulate::RTOL_RANGE;
-            if !(tolerance.is_finite() && (lo..=hi).contains(&tolerance)) {
-                return inst.error(format!(
-                    "tolerance {tolerance}: expected a relative tolerance in [{lo:e}, {hi:e}]"
-                ));
+            match motodyn::cosim::checked_rtol(tolerance) {
+                Ok(rtol) => inst.live.tolerance = Some(rtol),
+                Err(e) => return inst.error(e),
             }
-            inst.live.tolerance = Some(tolerance);
         }
         inst.live.start_time = start_time;
         inst.live.dirty = true;

@@ -266,8 +266,9 @@ pub struct CoState {
     pub road_inputs: Option<(f64, f64)>,
 }
 
-/// `rtol` if it is a relative tolerance the solver takes ([`crate::simulate::RTOL_RANGE`]).
-fn checked_rtol(rtol: f64) -> Result<f64, String> {
+/// `rtol` if it is a relative tolerance the solver takes ([`crate::simulate::RTOL_RANGE`]);
+/// else the message that says what is accepted.
+pub fn checked_rtol(rtol: f64) -> Result<f64, String> {
     let (lo, hi) = crate::simulate::RTOL_RANGE;
     if rtol.is_finite() && (lo..=hi).contains(&rtol) {
         Ok(rtol)
