@@ -67,7 +67,9 @@ def main(fmu: str, out: str) -> None:
     stopped = (t > 10.0) & (r["speed_km_per_h"] < 0.1)
     at = np.argmax(stopped)
     idle = r["engine_speed_rpm"][np.searchsorted(t, 15.9)]
-    print(f"wrote {out}: stopped at {t[at]:.2f} s in gear {r['gear'][at]:.0f}; "
+    onset = r["speed_km_per_h"][np.searchsorted(t, 10.0)]
+    print(f"wrote {out}: braked from {onset:.1f} km/h at 10 s, "
+          f"stopped at {t[at]:.2f} s in gear {r['gear'][at]:.0f}; "
           f"engine {idle:.0f} rpm at 15.9 s; gear {r['gear'][-1]:.0f} and "
           f"{r['speed_km_per_h'][-1]:.1f} km/h at {t[-1]:.0f} s; "
           f"clutch slip {r['energy.clutch_j'][-1] / 1e3:.1f} kJ, "

@@ -187,6 +187,7 @@ def test_the_clutch_example_stops_with_the_engine_running_and_launches_again(tmp
                         str(out)], check=True, capture_output=True, text=True)
     assert out.stat().st_size > 20_000
     words = p.stdout.split()
+    onset = float(p.stdout.split("braked from ")[1].split(" km/h")[0]) / 3.6
     stop = float(p.stdout.split("stopped at ")[1].split(" s")[0])
     held = int(words[words.index("gear") + 1].rstrip(";"))
     idle = float(p.stdout.split("engine ")[1].split(" rpm")[0])
@@ -194,7 +195,18 @@ def test_the_clutch_example_stops_with_the_engine_running_and_launches_again(tmp
     # braked to a stop with the lever in: shifted down to first by the road's speed (the
     # schedule reads the clutch hub), the engine at its idle governor (1300 rpm less its
     # droop), not stalled; then off again
-    assert 12.0 < stop < 16.0 and held == 1, p.stdout
+    # the stop by hand (scenarios/naked-650.toml): brakes 0.5 · 1200 + 0.2 · 400 N·m on
+    # 0.31 m wheels, 2194 N, on 257 kg, two 0.6 kg·m² wheels and at most the clutch hub's
+    # 0.01 kg·m² through first gear (1.925 · 2.846 · 43/16 = 14.7): at least 7.5 m/s², and
+    # the 30 ms actuator lag; drag (Cd·A 0.45 m²) and rolling resistance (< 0.02 g) only
+    # shorten it, at most by what they take at the onset speed
+    wheels = 2 * 0.6 / 0.31**2
+    hub = 0.01 * (1.925 * 2.846 * 43 / 16) ** 2 / 0.31**2
+    brakes = (0.5 * 1200 + 0.2 * 400) / 0.31
+    a_least = brakes / (257 + wheels + hub)
+    a_most = (brakes + 0.5 * 1.2 * 0.45 * onset**2) / (257 + wheels) + 0.02 * 9.81
+    assert 10.0 + onset / a_most < stop < 10.03 + onset / a_least + 0.01, p.stdout
+    assert held == 1, p.stdout
     assert 1100 < idle < 1300, p.stdout
     assert end_speed > 30.0, p.stdout
 
