@@ -13,12 +13,15 @@ the CLI's ``timeseries.csv`` and ``summary.json``.
 from __future__ import annotations
 
 import json
+import math
+import numbers
 import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+import numpy as np
 import pandas as pd
 
 from . import _motodyn
@@ -74,29 +77,42 @@ def _overrides(set: Mapping[str, Any] | Iterable[str] | None, duration: float | 
         return out
     if isinstance(set, Mapping):
         for key, value in set.items():
-            out.append(f"{key}={_toml_value(value)}")
+            out.append(f"{key}={_toml_value(value, str(key))}")
     else:
         out.extend(str(s) for s in set)
     return out
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
+def _toml_value(v: Any, key: str) -> str:
+    """``v`` as a TOML value: booleans, integers and numbers (NumPy's too; NaN and the
+    infinities are written as TOML's ``nan`` and ``inf``, for motodyn's checks to name),
+    strings and lists of them."""
+    if isinstance(v, (bool, np.bool_)):
         return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        x = float(v)
+        if math.isnan(x):
+            return "nan"
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)
     if isinstance(v, str):
         return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise ScenarioError(f"set: {v!r}: expected a number, a string, a boolean or a list of them")
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(x, key) for x in v) + "]"
+    raise ScenarioError(f"set: {key} = {v!r}: expected a number, a string, a boolean or a list of them")
 
 
 def _scenario_args(scenario: str | os.PathLike | Mapping[str, Any] | None) -> dict[str, str]:
     if scenario is None:
         return {}
     if isinstance(scenario, Mapping):
-        return {"json_text": json.dumps(scenario)}
+        return {"table": scenario}
+    if not isinstance(scenario, (str, os.PathLike)):
+        raise ScenarioError(f"scenario = {scenario!r:.80}: expected a scenario file (a path) or a dict "
+                            "of its keys")
     path = Path(scenario)
     try:
         return {"toml_text": path.read_text(encoding="utf-8"), "toml_path": str(path)}

@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (see motodyn/__init__.py for the documented API)."""
 
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 __version__: str
 
@@ -12,7 +12,7 @@ _RunOutput = tuple[list[str], list[list[float] | list[str]], str, str, str | Non
 def run(
     preset: str | None = None,
     toml_text: str | None = None,
-    json_text: str | None = None,
+    table: Mapping[str, Any] | None = None,
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     route_text: str | None = None,
@@ -25,7 +25,7 @@ def cycle(
     cycle_csv: str | None = None,
     preset: str | None = None,
     toml_text: str | None = None,
-    json_text: str | None = None,
+    table: Mapping[str, Any] | None = None,
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     interval_s: float = 0.1,
@@ -33,7 +33,7 @@ def cycle(
 def advise(
     preset: str | None = None,
     toml_text: str | None = None,
-    json_text: str | None = None,
+    table: Mapping[str, Any] | None = None,
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     sight_distances_m: Sequence[float] = ...,

@@ -25,31 +25,29 @@ create_exception!(
 );
 
 /// The scenario of a preset or of TOML text (read from the file `toml_path`, for the
-/// messages) or JSON text of a dict, with overrides. Its problems are reported as the
-/// command line reports them: `FILE:LINE:COLUMN: …`, `preset NAME: …`, `scenario: …`.
+/// messages) or of a Python dict (`table`), with overrides. Its problems are reported as the
+/// command line reports them: `FILE:LINE:COLUMN: …`, `preset NAME: …`, and `scenario dict: …`
+/// for a dict (which has no lines: the TOML it becomes is never seen by the user).
 fn load(
     preset: Option<&str>,
     toml_text: Option<&str>,
-    json_text: Option<&str>,
+    table: Option<&Bound<'_, PyAny>>,
     toml_path: Option<&str>,
     set: &[String],
 ) -> PyResult<Scenario> {
-    let (parsed, source) = match (preset, toml_text, json_text) {
+    let (parsed, source) = match (preset, toml_text, table) {
         (_, Some(text), _) => (
             scenario::parse(text, set),
             toml_path.map_or("scenario".into(), motodyn::error::printable),
         ),
-        (_, None, Some(json)) => {
-            let value: serde_json::Value = serde_json::from_str(json)
-                .map_err(|e| ScenarioError::new_err(format!("scenario: {e}")))?;
-            let table: toml::Value = toml::Value::try_from(value).map_err(|e| {
-                ScenarioError::new_err(format!(
-                    "scenario: a dict of TOML values (tables, numbers, strings, booleans, lists): {e}"
-                ))
-            })?;
+        (_, None, Some(dict)) => {
+            let table = dict_table(dict).map_err(ScenarioError::new_err)?;
             let text = toml::to_string(&table)
-                .map_err(|e| ScenarioError::new_err(format!("scenario: {e}")))?;
-            (scenario::parse(&text, set), "scenario".into())
+                .map_err(|e| ScenarioError::new_err(format!("{DICT}: {e}")))?;
+            let parsed = scenario::parse(&text, set);
+            return parsed.map_err(|e| {
+                ScenarioError::new_err(e.lines(|p| format!("{DICT}: {}", p.message())).join("\n"))
+            });
         }
         (Some(name), None, None) => (
             scenario::from_preset(name, set),
@@ -64,6 +62,121 @@ fn load(
         }
     };
     parsed.map_err(|e| ScenarioError::new_err(e.located(&source, |_| String::new())))
+}
+
+/// How the messages name a scenario given as a dict.
+const DICT: &str = "scenario dict";
+
+/// What a value of a scenario dict may be.
+const DICT_VALUES: &str =
+    "a dict, a list, a number, a string or a boolean (the values of a scenario file)";
+
+/// A scenario dict as a TOML table: its keys strings, its values dicts (any mapping), lists
+/// (any iterable but a string or a set, NumPy arrays too), booleans, integers (and other
+/// scalars with `__index__`, as NumPy's), numbers (and other scalars with `__float__`; NaN and
+/// the infinities pass, for the scenario's checks to name) and strings. Anything else is refused with its dotted key, as the scenario's own messages name
+/// keys (`rider.phase[1].brake_front`).
+fn dict_table(dict: &Bound<'_, PyAny>) -> Result<toml::Value, String> {
+    if dict.cast::<pyo3::types::PyMapping>().is_err() {
+        return Err(format!(
+            "{DICT}: {}: expected a dict of the keys of a scenario file",
+            type_name(dict)
+        ));
+    }
+    dict_value(dict, "")
+}
+
+fn type_name(value: &Bound<'_, PyAny>) -> String {
+    value
+        .get_type()
+        .name()
+        .map_or_else(|_| "an object".into(), |n| format!("a {n}"))
+}
+
+fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String> {
+    use pyo3::types::{PyBool, PyBytes, PyFloat, PyFrozenSet, PyInt, PyMapping, PySet, PyString};
+    let refuse = |what: String| {
+        let shown = value
+            .repr()
+            .map_or_else(|_| type_name(value), |r| r.to_string());
+        format!("{DICT}: {key} = {}: {what}", motodyn::error::clip(shown))
+    };
+    if let Ok(b) = value.cast::<PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(s) = value.cast::<PyString>() {
+        return s
+            .to_str()
+            .map(|s| toml::Value::String(s.to_string()))
+            .map_err(|_| refuse("expected UTF-8 text".into()));
+    }
+    if value.cast::<PyBytes>().is_ok() || value.is_none() {
+        return Err(refuse(format!("expected {DICT_VALUES}")));
+    }
+    if let Ok(map) = value.cast::<PyMapping>() {
+        let mut table = toml::map::Map::new();
+        let items = map
+            .items()
+            .map_err(|e| refuse(format!("cannot read its items: {e}")))?;
+        for item in items.iter() {
+            let (k, v): (Bound<'_, PyAny>, Bound<'_, PyAny>) = item
+                .extract()
+                .map_err(|e| refuse(format!("cannot read its items: {e}")))?;
+            let name = k.cast::<PyString>().ok().and_then(|s| s.to_str().ok());
+            let Some(name) = name.map(str::to_string) else {
+                let shown = k.repr().map_or_else(|_| type_name(&k), |r| r.to_string());
+                let at = if key.is_empty() {
+                    String::new()
+                } else {
+                    format!(" under {key}")
+                };
+                return Err(format!(
+                    "{DICT}: key {}{at}: expected a string (the key names of a scenario file)",
+                    motodyn::error::clip(shown)
+                ));
+            };
+            let path = if key.is_empty() {
+                name.clone()
+            } else {
+                format!("{key}.{name}")
+            };
+            table.insert(name, dict_value(&v, &path)?);
+        }
+        return Ok(toml::Value::Table(table));
+    }
+    let int = |v: &Bound<'_, PyAny>| {
+        v.extract::<i64>()
+            .map(toml::Value::Integer)
+            .map_err(|_| refuse("expected an integer of at most 64 bits".into()))
+    };
+    if value.cast::<PyInt>().is_ok() {
+        return int(value);
+    }
+    if let Ok(x) = value.cast::<PyFloat>() {
+        return Ok(toml::Value::Float(x.value()));
+    }
+    if value.cast::<PySet>().is_ok() || value.cast::<PyFrozenSet>().is_ok() {
+        return Err(refuse("expected a list (a set has no order)".into()));
+    }
+    if let Ok(items) = value.try_iter() {
+        let mut array = Vec::new();
+        for (i, item) in items.enumerate() {
+            let item = item.map_err(|e| refuse(format!("cannot iterate over it: {e}")))?;
+            array.push(dict_value(&item, &format!("{key}[{i}]"))?);
+        }
+        return Ok(toml::Value::Array(array));
+    }
+    // scalars of other types (NumPy's): an integer by `__index__`, a number by `__float__`
+    if let Ok(i) = value.extract::<i64>() {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(x) = value.extract::<f64>() {
+        return Ok(toml::Value::Float(x));
+    }
+    if value.hasattr("__index__").unwrap_or(false) {
+        return int(value);
+    }
+    Err(refuse(format!("expected {DICT_VALUES}")))
 }
 
 /// One column of the time series: numbers, or words (`lift_off`).
@@ -121,13 +234,13 @@ fn simulate(
 /// Run a scenario, optionally on a route (`route_text`, CSV when `route_csv`) ridden by the
 /// look-ahead rider (`look_ahead`, to `to_m`).
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), route_text=None, route_csv=false, look_ahead=false, to_m=None))]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), route_text=None, route_csv=false, look_ahead=false, to_m=None))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
     preset: Option<&str>,
     toml_text: Option<&str>,
-    json_text: Option<&str>,
+    table: Option<Bound<'_, PyAny>>,
     toml_path: Option<&str>,
     set: Vec<String>,
     route_text: Option<&str>,
@@ -135,7 +248,7 @@ fn run(
     look_ahead: bool,
     to_m: Option<f64>,
 ) -> PyResult<RunOutput> {
-    let mut sc = load(preset, toml_text, json_text, toml_path, &set)?;
+    let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     if let Some(text) = route_text {
         if let Some(o) = set
             .iter()
@@ -181,7 +294,7 @@ fn run(
 /// Ride a drive cycle (a built-in name, or the CSV text of the file at path `cycle`) as
 /// `motodyn cycle` does: the run and the cycle report (JSON).
 #[pyfunction]
-#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), interval_s=0.1))]
+#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), interval_s=0.1))]
 #[allow(clippy::too_many_arguments)]
 fn cycle(
     py: Python<'_>,
@@ -189,7 +302,7 @@ fn cycle(
     cycle_csv: Option<&str>,
     preset: Option<&str>,
     toml_text: Option<&str>,
-    json_text: Option<&str>,
+    table: Option<Bound<'_, PyAny>>,
     toml_path: Option<&str>,
     set: Vec<String>,
     interval_s: f64,
@@ -215,7 +328,7 @@ fn cycle(
             "interval_s = {interval_s}: expected an interval in (0, 10] s"
         )));
     }
-    let sc = load(preset, toml_text, json_text, toml_path, &set)?;
+    let sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     let mut setup = sc.setup();
     if trace.has_grade() {
         if setup.route.is_some() || sc.params.body.grade_deg != 0.0 {
@@ -243,17 +356,17 @@ fn cycle(
 
 /// The suitable-speed advice of `motodyn advise` as JSON.
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, json_text=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0]))]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0]))]
 fn advise(
     py: Python<'_>,
     preset: Option<&str>,
     toml_text: Option<&str>,
-    json_text: Option<&str>,
+    table: Option<Bound<'_, PyAny>>,
     toml_path: Option<&str>,
     set: Vec<String>,
     sight_distances_m: Vec<f64>,
 ) -> PyResult<String> {
-    let sc = load(preset, toml_text, json_text, toml_path, &set)?;
+    let sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     if let Some(d) = sight_distances_m
         .iter()
         .find(|d| !(d.is_finite() && **d > 0.0 && **d <= 10_000.0))

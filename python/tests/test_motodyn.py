@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -88,6 +89,61 @@ def test_a_scenario_files_problems_are_located_as_the_cli_locates_them(tmp_path)
     with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.cycle("wmtc-part1", preset="paper-icem", set={"body.mass_kg": -5})
     assert str(e.value) == "preset paper-icem: body.mass_kg = -5: expected a finite number > 0"
+
+
+DICT_BASE = {"format": 2, "preset": "paper-em"}
+
+
+@pytest.mark.parametrize("scenario, message", [
+    # a dict has no lines: its problems are not located in the TOML it is turned into
+    ({**DICT_BASE, "body": {"mass_kg": -3}},
+     "scenario dict: body.mass_kg = -3: expected a finite number > 0"),
+    # NaN reaches the scenario's own check (JSON, the former transport, has no NaN)
+    ({**DICT_BASE, "body": {"mass_kg": float("nan")}},
+     "scenario dict: body.mass_kg = NaN: expected a finite number > 0"),
+    ({**DICT_BASE, "body": {"mass_kg": float("-inf")}},
+     "scenario dict: body.mass_kg = -inf: expected a finite number > 0"),
+    ({**DICT_BASE, "body": {"mass_kg": None}},
+     "scenario dict: body.mass_kg = None: expected a dict, a list, a number, a string or a "
+     "boolean (the values of a scenario file)"),
+    ({**DICT_BASE, "body": {3: 1.0}},
+     "scenario dict: key 3 under body: expected a string (the key names of a scenario file)"),
+    ({**DICT_BASE, "transmission": {"ratios": {2.0, 1.0}}},
+     "scenario dict: transmission.ratios = {1.0, 2.0}: expected a list (a set has no order)"),
+    ({**DICT_BASE, "rider": {"phase": [{"throttle": 1.0}, {"start_s": 1.0, "throttle": "x"}]}},
+     'scenario dict: rider.phase[1].throttle = "x": expected a number'),
+    ({**DICT_BASE, "body": {"mass_kg": 10**30}},
+     "scenario dict: body.mass_kg = 1000000000000000000000000000000: expected an integer of at "
+     "most 64 bits"),
+    ([DICT_BASE], "scenario = [{'format': 2, 'preset': 'paper-em'}]: expected a scenario file "
+     "(a path) or a dict of its keys"),
+])
+def test_a_dict_scenarios_problems_name_its_keys(scenario, message):
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(scenario=scenario)
+    assert str(e.value) == message
+
+
+def test_numpy_values_are_numbers_in_a_dict_and_in_overrides():
+    ratios = [2.846, 2.125, 1.632, 1.300, 1.091, 0.964]
+    plain = motodyn.run(scenario={"format": 2, "preset": "naked-650", "body": {"mass_kg": 250},
+                                  "transmission": {"ratios": ratios}}, duration=3)
+    numpy = motodyn.run(scenario={"format": 2, "preset": "naked-650",
+                                  "body": {"mass_kg": np.int64(250)},
+                                  "transmission": {"ratios": np.array(ratios)}}, duration=3)
+    assert numpy.summary == plain.summary
+    assert numpy.parameters["transmission"]["ratios"] == ratios
+    over = motodyn.run(preset="naked-650", set={"body.mass_kg": np.int64(250),
+                                                "transmission.ratios": np.array(ratios)},
+                       duration=3)
+    assert over.summary == plain.summary
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(preset="paper-em", set={"body.mass_kg": float("nan")})
+    assert str(e.value) == "preset paper-em: body.mass_kg = NaN: expected a finite number > 0"
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(preset="paper-em", set={"body.mass_kg": None})
+    assert str(e.value) == ("set: body.mass_kg = None: expected a number, a string, a boolean "
+                            "or a list of them")
 
 
 def test_presets_schema_and_advice():
