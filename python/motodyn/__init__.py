@@ -169,6 +169,7 @@ def run(preset: str | None = None,
     if route is not None:
         kw["route_text"] = _read(route, "route files are UTF-8 CSV or TOML")
         kw["route_csv"] = str(route).lower().endswith(".csv")
+        kw["route_path"] = str(route)
     return _result(_motodyn.run(preset=preset, set=_overrides(set, duration, surface),
                                 look_ahead=look_ahead, to_m=to_m, **kw,
                                 **_scenario_args(scenario)))

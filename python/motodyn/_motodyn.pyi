@@ -16,6 +16,7 @@ def run(
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     route_text: str | None = None,
+    route_path: str | None = None,
     route_csv: bool = False,
     look_ahead: bool = False,
     to_m: float | None = None,

@@ -234,7 +234,7 @@ fn simulate(
 /// Run a scenario, optionally on a route (`route_text`, CSV when `route_csv`) ridden by the
 /// look-ahead rider (`look_ahead`, to `to_m`).
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), route_text=None, route_csv=false, look_ahead=false, to_m=None))]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), route_text=None, route_path=None, route_csv=false, look_ahead=false, to_m=None))]
 #[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
@@ -244,6 +244,7 @@ fn run(
     toml_path: Option<&str>,
     set: Vec<String>,
     route_text: Option<&str>,
+    route_path: Option<&str>,
     route_csv: bool,
     look_ahead: bool,
     to_m: Option<f64>,
@@ -259,8 +260,9 @@ fn run(
                 o.split('=').next().unwrap_or_default()
             )));
         }
-        let spec = scenario::sections::read_route("route", text, route_csv, &sc.params.surface)
-            .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        let source = motodyn::error::printable(route_path.unwrap_or("route"));
+        let spec = scenario::sections::read_route(text, route_csv, &sc.params.surface)
+            .map_err(|e| ScenarioError::new_err(e.located(&source, |_| String::new())))?;
         sc.sections.route = Some(spec);
     } else if look_ahead {
         return Err(ScenarioError::new_err(

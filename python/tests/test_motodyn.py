@@ -257,6 +257,12 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     assert r.timeseries["position_m"].iloc[-1] <= r.summary["distance_m"]
     with pytest.raises(motodyn.ScenarioError, match="route"):
         motodyn.run(preset="paper-icem", look_ahead=True)
+    # a route file's problem is placed as the CLI places it: the file, its line and column
+    bad_route = tmp_path / "bad-route.csv"
+    bad_route.write_text("distance_m,surface\n0,dry\n50,lava\n")
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(preset="paper-icem", route=bad_route)
+    assert str(e.value) == f'{bad_route}:3:4: surface = "lava": expected one of dry, wet, snow, ice'
     # a bad trace file: the message names the file as given, and its line
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,speed_km_per_h\n0,0\n1,10\n1,20\n")

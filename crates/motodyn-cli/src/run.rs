@@ -56,7 +56,7 @@ pub fn apply_route(sc: &mut Scenario, path: &Path, overrides: &[String]) -> Resu
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let name = path.display().to_string();
-    let spec = scenario::sections::read_route(&name, &text, csv, &sc.params.surface)
+    let spec = scenario::sections::read_route(&text, csv, &sc.params.surface)
         .map_err(|e| CliError::Input(describe(&e, &[], &name)))?;
     sc.sections.route = Some(spec);
     Ok(())

@@ -2134,6 +2134,36 @@ fn a_look_ahead_ride_and_the_route_advice_write_what_the_readme_shows() {
     assert_eq!(both.status.code(), Some(2), "{}", text(&both));
     assert!(text(&both).contains("--route") && text(&both).contains("surface"));
     assert!(!dir.path().join("x").exists());
+    // a route file's problem is placed as a scenario file's: FILE:LINE:COLUMN, then the
+    // column (CSV) or the key (TOML)
+    std::fs::write(
+        dir.path().join("bad.csv"),
+        "distance_m,surface\n0,dry\n50,lava\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\ngrade_percent = 300.0\n",
+    )
+    .unwrap();
+    for (file, message) in [
+        (
+            "bad.csv",
+            "error: bad.csv:3:4: surface = \"lava\": expected one of dry, wet, snow, ice\n",
+        ),
+        (
+            "bad.toml",
+            "error: bad.toml:4:1: route.segment[0].grade_percent = 300: expected a number in [-100, 100]\n",
+        ),
+    ] {
+        let o = motodyn(
+            &["run", "--preset", "paper-icem", "--route", file, "--out", "x"],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert_eq!(String::from_utf8_lossy(&o.stderr), message);
+        assert!(!dir.path().join("x").exists());
+    }
 }
 
 #[test]

@@ -263,7 +263,7 @@ fn a_hill_from_50_m_slows_the_full_throttle_run_by_its_potential_energy() {
 }
 
 #[test]
-fn a_csv_route_is_the_toml_route_and_its_problems_name_the_row() {
+fn a_csv_route_is_the_toml_route_and_its_problems_name_the_cell() {
     use motodyn::scenario::sections::read_route;
     let dry = Surface::named("dry").unwrap();
     let csv = "distance_m,surface,elevation_m,curve_radius_m,speed_limit_km_per_h\n\
@@ -271,30 +271,84 @@ fn a_csv_route_is_the_toml_route_and_its_problems_name_the_row() {
     let toml = "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\ngrade_percent = 2.0\n\
                 [[route.segment]]\nstart_m = 200.0\nsurface = \"wet\"\ncurve_radius_m = 60.0\n\
                 [[route.segment]]\nstart_m = 300.0\nsurface = \"dry\"\nspeed_limit_km_per_h = 50.0\n";
-    let a = read_route("a.csv", csv, true, &dry).unwrap();
-    let b = read_route("b.toml", toml, false, &dry).unwrap();
+    let a = read_route(csv, true, &dry).unwrap();
+    let b = read_route(toml, false, &dry).unwrap();
     assert_eq!(a, b);
     // the elevation 100 → 104 m over 200 m is a 2 % grade, then level
     assert_eq!(a.segment[0].grade_percent, 2.0);
     assert_eq!(a.segment[1].grade_percent, 0.0);
-    let bad = |text: &str| {
-        read_route("r.csv", text, true, &dry)
+    // each problem as the command line prints it: FILE:LINE:COLUMN, the column's name, the
+    // cell, what is accepted (the column counted by hand in each text)
+    let bad = |text: &str, csv: bool| {
+        read_route(text, csv, &dry)
             .unwrap_err()
-            .to_string()
+            .located("r", |_| String::new())
     };
-    let e = bad("distance_m,surface,radius\n0,dry,5\n");
-    assert!(e.contains("radius") && e.contains("curve_radius_m"), "{e}");
-    let e = bad("distance_m,surface,curve_radius_m\n0,dry,0.5\n");
-    assert!(
-        e.contains("route.segment[0].curve_radius_m") && e.contains("[1, 1e6]"),
-        "{e}"
-    );
-    let e = bad("distance_m,surface\n0,dry\n10,gravel\n");
-    assert!(e.contains("route.segment[1].surface"), "{e}");
-    let e = bad("distance_m,surface,grade_percent\n0,dry,x\n");
-    assert!(e.contains("line 2") && e.contains("grade_percent"), "{e}");
-    let e = bad("distance_m,surface\n0,dry\n0,wet\n");
-    assert!(e.contains("route.segment[1].start_m"), "{e}");
+    for (text, message) in [
+        (
+            "distance_m,surface,radius\n0,dry,5\n",
+            "r:1:20: radius = an unknown column: expected columns among distance_m, surface, \
+             grade_percent, elevation_m, friction_scale, curve_radius_m, speed_limit_km_per_h",
+        ),
+        (
+            "distance_m,surface,curve_radius_m\n0,dry,5\n10, dry, 0.5\n",
+            "r:3:9: curve_radius_m = 0.5: expected a number in [1, 1e6]",
+        ),
+        (
+            "distance_m,surface\n0,dry\n10,gravel\n",
+            "r:3:4: surface = \"gravel\": expected one of dry, wet, snow, ice",
+        ),
+        (
+            "distance_m,surface\n0,dry\n\n10,wte\n",
+            "r:4:4: surface = \"wte\": expected one of dry, wet, snow, ice",
+        ),
+        (
+            "distance_m,surface,grade_percent\n0,dry,x\n",
+            "r:2:7: grade_percent = x: expected a number",
+        ),
+        (
+            "distance_m,surface\n0,dry\n0,wet\n",
+            "r:3:1: distance_m = 0: expected a finite distance > 0 m (the previous row's)",
+        ),
+        (
+            "distance_m,surface\n0,dry\n50,wet,3\n",
+            "r:3:1: row = 3 cells: expected 2 cells, one per column of the header",
+        ),
+        (
+            "distance_m,surface,elevation_m\n0,dry,0\n100,dry,\n",
+            "r:3:9: elevation_m = empty: expected a value in every row",
+        ),
+        (
+            "distance_m,surface,elevation_m\n0,dry,0\n100,dry,150\n",
+            "r:2:7: grade_percent (to the next row, from elevation_m) = 150: expected a number \
+             in [-100, 100]",
+        ),
+        (
+            "distance_m,surfac\n0,dry\n",
+            "r:1:12: surfac = an unknown column: expected columns among distance_m, surface, \
+             grade_percent, elevation_m, friction_scale, curve_radius_m, speed_limit_km_per_h",
+        ),
+        (
+            "\"distance_m\",friction_scale\n0,1\n",
+            "r:1:1: columns = distance_m, friction_scale: expected the columns distance_m and \
+             surface (and optionally grade_percent or elevation_m, friction_scale, \
+             curve_radius_m, speed_limit_km_per_h)",
+        ),
+        // a TOML route's problems at their keys' lines
+        (
+            "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n\
+             [[route.segment]]\nstart_m = 10.0\nsurface = \"lava\"\n",
+            "r:6:1: route.segment[1].surface = \"lava\": expected one of dry, wet, snow, ice, or \
+             a table with name, b, c, d, e",
+        ),
+        (
+            "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n[body]\nmass_kg = 3.0\n",
+            "r:4:2: body = present: expected a route file to hold only [[route.segment]] tables",
+        ),
+    ] {
+        let csv = !text.starts_with('[');
+        assert_eq!(bad(text, csv), message, "{text}");
+    }
 }
 
 #[test]

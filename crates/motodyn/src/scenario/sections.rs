@@ -622,124 +622,250 @@ fn tire_law(v: Value, reference: &Value, errors: &mut Vec<ParamError>) -> Option
 /// `distance_m` (where the segment starts), `surface` (a name), and optionally
 /// `grade_percent` or `elevation_m` (the grade from each row to the next; the last row's
 /// segment is level), `friction_scale`, `curve_radius_m` and `speed_limit_km_per_h` (empty
-/// cells: a straight, no limit). Either is checked as `[[route.segment]]` is: problems name
-/// `route.segment[i].key` (CSV row i + 2) and what is accepted.
+/// cells: a straight, no limit). Either is checked as `[[route.segment]]` is. The problems
+/// carry their place in the file (`ParamError::at`; the caller names the file): a TOML
+/// problem is at its key (`route.segment[1].surface`), a CSV problem names its column and is
+/// at the row's line and the cell's column (`surface = "lava"` at 3:5).
 pub fn read_route(
-    name: &str,
     text: &str,
     csv: bool,
     base_surface: &Surface,
 ) -> Result<RouteSpec, crate::error::ParamErrors> {
-    let mut errors = Vec::new();
-    let reference = &super::reference_table()["route"];
-    let value = if csv {
-        match route_csv(name, text) {
-            Ok(v) => v,
-            Err(e) => return Err(crate::error::ParamErrors(vec![e])),
-        }
+    let one = |e| crate::error::ParamErrors(vec![e]);
+    let (value, places) = if csv {
+        let (value, places) = route_csv(text).map_err(one)?;
+        (value, Some(places))
     } else {
-        match text.parse::<Table>() {
-            Ok(mut t) => match t.remove("route") {
-                Some(v) if t.is_empty() => v,
-                Some(_) => {
-                    let other = t.keys().next().cloned().unwrap_or_default();
-                    return Err(crate::error::ParamErrors(vec![err(
-                        &crate::error::printable(&other),
-                        "present",
-                        format!("{name}: a route file holds only [[route.segment]] tables"),
-                    )]));
-                }
-                None => {
-                    return Err(crate::error::ParamErrors(vec![err(
-                        "route.segment",
-                        "missing",
-                        format!("{name}: at least one [[route.segment]] table"),
-                    )]))
-                }
-            },
-            Err(e) => {
-                return Err(crate::error::ParamErrors(vec![err(
-                    "route",
-                    "not TOML",
-                    format!("{name}: a TOML file ({})", e.message()),
-                )]))
-            }
-        }
+        (route_toml(text).map_err(one)?, None)
     };
-    match route(
+    let reference = &super::reference_table()["route"];
+    let mut errors = Vec::new();
+    if let Some(spec) = route(
         value,
         reference,
         super::all_keys(),
         base_surface,
         &mut errors,
     ) {
-        Some(spec) if errors.is_empty() => Ok(spec),
-        _ => Err(crate::error::ParamErrors(errors)),
+        if errors.is_empty() {
+            return Ok(spec);
+        }
+    }
+    match places {
+        Some(places) => errors.iter_mut().for_each(|e| places.place(e, text)),
+        None => {
+            let loc = super::spans::Locations::of(text);
+            for e in &mut errors {
+                e.at = loc.find(&e.key);
+            }
+        }
+    }
+    errors.sort_by_key(|e| e.at.unwrap_or((usize::MAX, 0)));
+    Err(crate::error::ParamErrors(errors))
+}
+
+/// The `[route]` table of a TOML route file, which holds nothing else.
+fn route_toml(text: &str) -> Result<Value, ParamError> {
+    let mut t = text.parse::<Table>().map_err(|e| {
+        let mut problem = err(
+            "route",
+            "not TOML",
+            format!("a TOML file ({})", e.message()),
+        );
+        problem.at = e.span().map(|s| super::spans::line_col(text, s.start));
+        problem
+    })?;
+    match t.remove("route") {
+        Some(v) if t.is_empty() => Ok(v),
+        Some(_) => {
+            let other = t.keys().next().cloned().unwrap_or_default();
+            let mut problem = err(
+                &crate::error::printable(&other),
+                "present",
+                "a route file to hold only [[route.segment]] tables",
+            );
+            problem.at = super::spans::Locations::of(text).find(&other);
+            Err(problem)
+        }
+        None => Err(err(
+            "route.segment",
+            "missing",
+            "at least one [[route.segment]] table",
+        )),
     }
 }
 
-/// The CSV form of a route as the `[route]` table it stands for.
-fn route_csv(name: &str, text: &str) -> Result<Value, ParamError> {
-    const COLUMNS: [&str; 7] = [
-        "distance_m",
-        "surface",
-        "grade_percent",
-        "elevation_m",
-        "friction_scale",
-        "curve_radius_m",
-        "speed_limit_km_per_h",
-    ];
-    let fail = |key: String, value: &str, expected: String| err(&key, value, expected);
+/// The columns a CSV route may have.
+const ROUTE_COLUMNS: [&str; 7] = [
+    "distance_m",
+    "surface",
+    "grade_percent",
+    "elevation_m",
+    "friction_scale",
+    "curve_radius_m",
+    "speed_limit_km_per_h",
+];
+
+/// Where the rows of a CSV route are, to place the problems the segments' checks find.
+struct CsvPlaces {
+    header: Vec<String>,
+    /// Per row (segment): its line (from 1) and the byte offset where it starts.
+    rows: Vec<(usize, usize)>,
+    elevation: bool,
+}
+
+impl CsvPlaces {
+    /// `e`, a problem of `route.segment[K]` or of one of its keys, named by its column and
+    /// placed at row K's cell; a problem of no row is left as it is.
+    fn place(&self, e: &mut ParamError, text: &str) {
+        let Some((k, field)) = e
+            .key
+            .strip_prefix("route.segment[")
+            .and_then(|rest| rest.split_once(']'))
+        else {
+            return;
+        };
+        let Some(&(line, byte)) = k.parse::<usize>().ok().and_then(|k| self.rows.get(k)) else {
+            return;
+        };
+        let field = field
+            .trim_start_matches('.')
+            .split(['.', '['])
+            .next()
+            .unwrap_or_default()
+            .to_string();
+        let column = match field.as_str() {
+            "start_m" => "distance_m",
+            "grade_percent" if self.elevation => "elevation_m",
+            f => f,
+        };
+        let col = self
+            .header
+            .iter()
+            .position(|h| h == column)
+            .and_then(|i| field_columns(&text[byte..]).get(i).copied())
+            .unwrap_or(1);
+        e.at = Some((line, col));
+        e.key = match (field.as_str(), column) {
+            ("", _) => "row".into(),
+            ("grade_percent", "elevation_m") => {
+                "grade_percent (to the next row, from elevation_m)".into()
+            }
+            (_, c) => c.into(),
+        };
+        e.expected = e
+            .expected
+            .replace("the previous segment's start", "the previous row's")
+            .replace(", or a table with name, b, c, d, e", "");
+    }
+}
+
+/// The column (from 1, in characters) where each cell of the CSV row at the start of `row`
+/// begins (a comma inside quotes separates nothing).
+fn field_columns(row: &str) -> Vec<usize> {
+    let mut cols = vec![1];
+    let mut quoted = false;
+    for (n, c) in row.chars().enumerate() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => cols.push(n + 2),
+            '\n' | '\r' if !quoted => break,
+            _ => {}
+        }
+    }
+    cols
+}
+
+/// The CSV form of a route as the `[route]` table it stands for, and where its rows are.
+fn route_csv(text: &str) -> Result<(Value, CsvPlaces), ParamError> {
+    let at = |mut e: ParamError, line: usize, col: usize| {
+        e.at = Some((line, col));
+        e
+    };
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let headers = rdr
         .headers()
-        .map_err(|e| fail(name.into(), "unreadable", format!("a CSV header row ({e})")))?
+        .map_err(|e| {
+            let problem = err("header", "unreadable", format!("a CSV header row ({e})"));
+            at(problem, 1, 1)
+        })?
         .clone();
-    if let Some(h) = headers.iter().find(|h| !COLUMNS.contains(h)) {
-        return Err(fail(
-            format!("{name}: column {}", crate::error::printable(h)),
-            "unknown",
-            format!("columns among {}", COLUMNS.join(", ")),
-        ));
+    let header_cols = field_columns(text);
+    let header_col = |i: usize| header_cols.get(i).copied().unwrap_or(1);
+    if let Some((i, h)) = headers
+        .iter()
+        .enumerate()
+        .find(|(_, h)| !ROUTE_COLUMNS.contains(h))
+    {
+        let problem = err(
+            &crate::error::printable(h),
+            "an unknown column",
+            format!("columns among {}", ROUTE_COLUMNS.join(", ")),
+        );
+        return Err(at(problem, 1, header_col(i)));
     }
     let col = |c: &str| headers.iter().position(|h| h == c);
     let (Some(id), Some(is)) = (col("distance_m"), col("surface")) else {
-        return Err(fail(
-            name.into(),
-            "missing columns",
-            "the columns distance_m and surface (and optionally grade_percent or elevation_m, friction_scale, curve_radius_m, speed_limit_km_per_h)".into(),
-        ));
+        let problem = err(
+            "columns",
+            headers.iter().collect::<Vec<_>>().join(", "),
+            "the columns distance_m and surface (and optionally grade_percent or elevation_m, friction_scale, curve_radius_m, speed_limit_km_per_h)",
+        );
+        return Err(at(problem, 1, 1));
     };
-    if col("grade_percent").is_some() && col("elevation_m").is_some() {
-        return Err(fail(
-            format!("{name}: elevation_m"),
-            "with grade_percent",
-            "one of grade_percent and elevation_m".into(),
-        ));
+    let elevation_col = col("elevation_m");
+    if let (Some(_), Some(ie)) = (col("grade_percent"), elevation_col) {
+        let problem = err(
+            "elevation_m",
+            "a column beside grade_percent",
+            "one of grade_percent and elevation_m",
+        );
+        return Err(at(problem, 1, header_col(ie)));
     }
     let mut rows: Vec<(Table, Option<f64>)> = Vec::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k + 2;
+    let mut places = CsvPlaces {
+        header: headers.iter().map(str::to_string).collect(),
+        rows: Vec::new(),
+        elevation: elevation_col.is_some(),
+    };
+    for rec in rdr.records() {
         let rec = rec.map_err(|e| {
-            fail(
-                format!("{name} line {line}"),
-                "unreadable",
-                format!("a CSV row ({e})"),
-            )
+            let line = e.position().map_or(1, |p| p.line() as usize);
+            let problem = match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => err(
+                    "row",
+                    format!("{len} cells"),
+                    format!("{expected_len} cells, one per column of the header"),
+                ),
+                _ => err("row", "unreadable", format!("a CSV row ({e})")),
+            };
+            at(problem, line, 1)
         })?;
+        let (mut line, mut byte) = rec
+            .position()
+            .map_or((1, 0), |p| (p.line() as usize, p.byte() as usize));
+        // the reader's position is where it began to read: before any blank lines
+        while let Some(c) = text[byte..]
+            .chars()
+            .next()
+            .filter(|c| matches!(c, '\n' | '\r'))
+        {
+            line += usize::from(c == '\n');
+            byte += 1;
+        }
+        let cell_col = |i: usize| field_columns(&text[byte..]).get(i).copied().unwrap_or(1);
         let mut t = Table::new();
         let mut elevation = None;
         for (i, h) in headers.iter().enumerate() {
             let cell = rec.get(i).unwrap_or("");
             if cell.is_empty() {
-                if i == id || i == is {
-                    return Err(fail(
-                        format!("{name} line {line}: {h}"),
-                        "empty",
-                        "a value in every row".into(),
-                    ));
+                if i == id || i == is || Some(i) == elevation_col {
+                    let problem = err(h, "empty", "a value in every row");
+                    return Err(at(problem, line, cell_col(i)));
                 }
                 continue;
             }
@@ -748,11 +874,8 @@ fn route_csv(name: &str, text: &str) -> Result<Value, ParamError> {
                 continue;
             }
             let x: f64 = cell.parse().map_err(|_| {
-                fail(
-                    format!("{name} line {line}: {h}"),
-                    &crate::error::printable(cell),
-                    "a number".into(),
-                )
+                let problem = err(h, crate::error::printable(cell), "a number");
+                at(problem, line, cell_col(i))
             })?;
             match h {
                 "distance_m" => {
@@ -765,16 +888,14 @@ fn route_csv(name: &str, text: &str) -> Result<Value, ParamError> {
             }
         }
         rows.push((t, elevation));
+        places.rows.push((line, byte));
         if rows.len() > 1_000_000 {
-            return Err(fail(
-                name.into(),
-                "too long",
-                "at most 1 000 000 rows".into(),
-            ));
+            return Err(err("rows", "more than 1 000 000", "at most 1 000 000 rows"));
         }
     }
-    if col("elevation_m").is_some() {
-        // the grade from each row to the next, rise per 100 m run (the last is level)
+    if elevation_col.is_some() {
+        // the grade from each row to the next, rise per 100 m run (the last is level; every
+        // row has its elevation, checked above)
         for k in 0..rows.len() {
             let next = rows
                 .get(k + 1)
@@ -787,13 +908,6 @@ fn route_csv(name: &str, text: &str) -> Result<Value, ParamError> {
                 ((Some(x0), Some(e0)), Some((Some(x1), Some(e1)))) if x1 > x0 => {
                     100.0 * (e1 - e0) / (x1 - x0)
                 }
-                ((_, None), _) => {
-                    return Err(fail(
-                        format!("{name} line {}: elevation_m", k + 2),
-                        "empty",
-                        "an elevation in every row".into(),
-                    ))
-                }
                 _ => 0.0,
             };
             rows[k].0.insert("grade_percent".into(), Value::Float(g));
@@ -804,5 +918,5 @@ fn route_csv(name: &str, text: &str) -> Result<Value, ParamError> {
         "segment".into(),
         Value::Array(rows.into_iter().map(|(t, _)| Value::Table(t)).collect()),
     );
-    Ok(Value::Table(route))
+    Ok((Value::Table(route), places))
 }
