@@ -268,7 +268,7 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     bad.write_text("time_s,speed_km_per_h\n0,0\n1,10\n1,20\n")
     with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.cycle(bad, scenario=scen)
-    assert f"{bad} line 4: time_s = 1: expected a time after the previous row's 1" in str(e.value)
+    assert f"{bad}:4:1: time_s = 1: expected a time after the previous row's 1" in str(e.value)
     # a good one is named by its stem, as the CLI names it
     good = tmp_path / "short.csv"
     good.write_text("time_s,speed_km_per_h\n0,0\n10,20\n20,0\n")

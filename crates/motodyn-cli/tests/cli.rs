@@ -1843,7 +1843,7 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
     let t = text(&o);
     // the message names the file as given (the trace itself is named by its stem)
     assert!(
-        t.contains("bad.csv line 3: speed_km_per_h = `abc`: expected a number"),
+        t.contains("bad.csv:3:3: speed_km_per_h = `abc`: expected a number"),
         "{t}"
     );
     assert!(!dir.path().join("x").exists(), "nothing is written");
@@ -1913,7 +1913,7 @@ fn cycle_refuses_an_unknown_cycle_and_a_bad_trace_with_the_reason() {
     let o = motodyn(&["cycle", "steep.csv", electric, "--out", "x"], dir.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o).contains("steep.csv line 3: grade_percent = 130: expected a grade in [-100, 100]"),
+        text(&o).contains("steep.csv:3:7: grade_percent = 130: expected a grade in [-100, 100]"),
         "{}",
         text(&o)
     );

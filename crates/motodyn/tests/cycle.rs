@@ -641,3 +641,38 @@ fn upshifts_on_the_line(v: &Vehicle, duration_s: f64) -> Vec<(f64, f64, f64, usi
     }
     upshifts
 }
+
+#[test]
+fn a_trace_files_problems_are_placed_at_their_line_and_cell() {
+    let problem = |text: &str| SpeedTrace::from_csv("t.csv", text).unwrap_err().0;
+    // the columns counted by hand in each text; a blank line counts (it was skipped in the
+    // count before, so the lines after it were named one too early)
+    for (text, message) in [
+        (
+            "time_s,speed_km_per_h\n0,0\n1,abc\n",
+            "t.csv:3:3: speed_km_per_h = `abc`: expected a number",
+        ),
+        (
+            "time_s,speed_km_per_h\n0,0\n\n1,10\n1,20\n",
+            "t.csv:5:1: time_s = 1: expected a time after the previous row's 1",
+        ),
+        (
+            "time_s,speed_km_per_h,grade_percent\n0,0,0\n10, 20,  130\n",
+            "t.csv:3:8: grade_percent = 130: expected a grade in [-100, 100] % (45°)",
+        ),
+        (
+            "time_s,speed_km_per_h\n1,0\n2,5\n",
+            "t.csv:2:1: time_s = 1: the trace must start at 0 s",
+        ),
+        (
+            "time_s,speed_km_per_h,slope\n0,0,1\n",
+            "t.csv:1:23: unknown column `slope`: expected time_s, speed_km_per_h and optionally grade_percent",
+        ),
+        (
+            "\"time_s\",speed_km_per_h\n0,0\n1,\"600\"\n",
+            "t.csv:3:3: speed_km_per_h = 600: expected a speed in [0, 500]",
+        ),
+    ] {
+        assert_eq!(problem(text), message, "{text}");
+    }
+}

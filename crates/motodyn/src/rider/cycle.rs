@@ -17,6 +17,7 @@
 
 use crate::real::Real;
 use crate::road::{RoadCondition, Route};
+use crate::scenario::spans::{csv_cell_columns, csv_row_start};
 use serde::{Deserialize, Serialize};
 
 /// The built-in drive cycles: name, description, CSV text (`data/cycles/`, attribution in its
@@ -96,34 +97,45 @@ impl SpeedTrace {
             .from_reader(text.as_bytes());
         let headers = rdr
             .headers()
-            .map_err(|e| TraceError(format!("{name}: the header row cannot be read: {e}")))?
+            .map_err(|e| TraceError(format!("{name}:1:1: the header row cannot be read: {e}")))?
             .clone();
         let col = |want: &str| headers.iter().position(|h| h == want);
         let (Some(it), Some(iv)) = (col("time_s"), col("speed_km_per_h")) else {
             return Err(TraceError(format!(
-                "{name}: the header must name the columns time_s and speed_km_per_h (found: {})",
+                "{name}:1:1: the header must name the columns time_s and speed_km_per_h (found: {})",
                 headers.iter().collect::<Vec<_>>().join(", ")
             )));
         };
-        if let Some(other) = headers
+        if let Some((i, other)) = headers
             .iter()
-            .find(|h| !["time_s", "speed_km_per_h", "grade_percent"].contains(h))
+            .enumerate()
+            .find(|(_, h)| !["time_s", "speed_km_per_h", "grade_percent"].contains(h))
         {
+            let column = csv_cell_columns(text).get(i).copied().unwrap_or(1);
             return Err(TraceError(format!(
-                "{name}: unknown column `{}`: expected time_s, speed_km_per_h and optionally grade_percent",
+                "{name}:1:{column}: unknown column `{}`: expected time_s, speed_km_per_h and optionally grade_percent",
                 crate::error::printable(other)
             )));
         }
         let ig = col("grade_percent");
         let (mut t, mut v, mut g) = (Vec::new(), Vec::new(), Vec::new());
-        for (k, rec) in rdr.records().enumerate() {
-            let line = k + 2;
-            let rec = rec.map_err(|e| TraceError(format!("{name} line {line}: {e}")))?;
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map_or(1, |p| p.line());
+                TraceError(format!("{name}:{line}:1: {e}"))
+            })?;
+            let (line, byte) = csv_row_start(text, rec.position());
+            // `FILE:LINE:COLUMN` of cell i of this row, as a scenario file's problems are placed
+            let at = |i: usize| {
+                let column = csv_cell_columns(&text[byte..]).get(i).copied().unwrap_or(1);
+                format!("{name}:{line}:{column}")
+            };
             let num = |i: usize, what: &str| -> Result<f64, TraceError> {
                 let s = rec.get(i).unwrap_or("");
                 s.parse::<f64>().map_err(|_| {
                     TraceError(format!(
-                        "{name} line {line}: {what} = `{}`: expected a number",
+                        "{}: {what} = `{}`: expected a number",
+                        at(i),
                         crate::error::printable(s)
                     ))
                 })
@@ -131,23 +143,27 @@ impl SpeedTrace {
             let (ti, vi) = (num(it, "time_s")?, num(iv, "speed_km_per_h")?);
             if !(ti.is_finite() && ti >= 0.0) {
                 return Err(TraceError(format!(
-                    "{name} line {line}: time_s = {ti}: expected a finite time >= 0"
+                    "{}: time_s = {ti}: expected a finite time >= 0",
+                    at(it)
                 )));
             }
             if let Some(&last) = t.last() {
                 if ti <= last {
                     return Err(TraceError(format!(
-                        "{name} line {line}: time_s = {ti}: expected a time after the previous row's {last}"
+                        "{}: time_s = {ti}: expected a time after the previous row's {last}",
+                        at(it)
                     )));
                 }
             } else if ti != 0.0 {
                 return Err(TraceError(format!(
-                    "{name} line {line}: time_s = {ti}: the trace must start at 0 s"
+                    "{}: time_s = {ti}: the trace must start at 0 s",
+                    at(it)
                 )));
             }
             if !(vi.is_finite() && (0.0..=500.0).contains(&vi)) {
                 return Err(TraceError(format!(
-                    "{name} line {line}: speed_km_per_h = {vi}: expected a speed in [0, 500]"
+                    "{}: speed_km_per_h = {vi}: expected a speed in [0, 500]",
+                    at(iv)
                 )));
             }
             if t.len() >= MAX_TRACE_POINTS {
@@ -159,7 +175,8 @@ impl SpeedTrace {
                 let gi = num(ig, "grade_percent")?;
                 if !(gi.is_finite() && gi.abs() <= 100.0) {
                     return Err(TraceError(format!(
-                        "{name} line {line}: grade_percent = {gi}: expected a grade in [-100, 100] % (45°)"
+                        "{}: grade_percent = {gi}: expected a grade in [-100, 100] % (45°)",
+                        at(ig)
                     )));
                 }
                 g.push(gi);

@@ -743,7 +743,11 @@ impl CsvPlaces {
             .header
             .iter()
             .position(|h| h == column)
-            .and_then(|i| field_columns(&text[byte..]).get(i).copied())
+            .and_then(|i| {
+                super::spans::csv_cell_columns(&text[byte..])
+                    .get(i)
+                    .copied()
+            })
             .unwrap_or(1);
         e.at = Some((line, col));
         e.key = match (field.as_str(), column) {
@@ -758,22 +762,6 @@ impl CsvPlaces {
             .replace("the previous segment's start", "the previous row's")
             .replace(", or a table with name, b, c, d, e", "");
     }
-}
-
-/// The column (from 1, in characters) where each cell of the CSV row at the start of `row`
-/// begins (a comma inside quotes separates nothing).
-fn field_columns(row: &str) -> Vec<usize> {
-    let mut cols = vec![1];
-    let mut quoted = false;
-    for (n, c) in row.chars().enumerate() {
-        match c {
-            '"' => quoted = !quoted,
-            ',' if !quoted => cols.push(n + 2),
-            '\n' | '\r' if !quoted => break,
-            _ => {}
-        }
-    }
-    cols
 }
 
 /// The CSV form of a route as the `[route]` table it stands for, and where its rows are.
@@ -792,7 +780,7 @@ fn route_csv(text: &str) -> Result<(Value, CsvPlaces), ParamError> {
             at(problem, 1, 1)
         })?
         .clone();
-    let header_cols = field_columns(text);
+    let header_cols = super::spans::csv_cell_columns(text);
     let header_col = |i: usize| header_cols.get(i).copied().unwrap_or(1);
     if let Some((i, h)) = headers
         .iter()
@@ -845,19 +833,13 @@ fn route_csv(text: &str) -> Result<(Value, CsvPlaces), ParamError> {
             };
             at(problem, line, 1)
         })?;
-        let (mut line, mut byte) = rec
-            .position()
-            .map_or((1, 0), |p| (p.line() as usize, p.byte() as usize));
-        // the reader's position is where it began to read: before any blank lines
-        while let Some(c) = text[byte..]
-            .chars()
-            .next()
-            .filter(|c| matches!(c, '\n' | '\r'))
-        {
-            line += usize::from(c == '\n');
-            byte += 1;
-        }
-        let cell_col = |i: usize| field_columns(&text[byte..]).get(i).copied().unwrap_or(1);
+        let (line, byte) = super::spans::csv_row_start(text, rec.position());
+        let cell_col = |i: usize| {
+            super::spans::csv_cell_columns(&text[byte..])
+                .get(i)
+                .copied()
+                .unwrap_or(1)
+        };
         let mut t = Table::new();
         let mut elevation = None;
         for (i, h) in headers.iter().enumerate() {

@@ -43,6 +43,37 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     LineStarts::new(text).position(offset.min(text.len()))
 }
 
+/// The line (from 1) and byte offset where the CSV record read at `position` starts in `text`
+/// (the reader's position is where it began to read, before any blank lines it skipped).
+pub fn csv_row_start(text: &str, position: Option<&csv::Position>) -> (usize, usize) {
+    let (mut line, mut byte) = position.map_or((1, 0), |p| (p.line() as usize, p.byte() as usize));
+    while let Some(c) = text
+        .get(byte..)
+        .and_then(|rest| rest.chars().next())
+        .filter(|c| matches!(c, '\n' | '\r'))
+    {
+        line += usize::from(c == '\n');
+        byte += 1;
+    }
+    (line, byte)
+}
+
+/// The column (from 1, in characters) where each cell of the CSV row at the start of `row`
+/// begins (a comma inside quotes separates nothing).
+pub fn csv_cell_columns(row: &str) -> Vec<usize> {
+    let mut cols = vec![1];
+    let mut quoted = false;
+    for (n, c) in row.chars().enumerate() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => cols.push(n + 2),
+            '\n' | '\r' if !quoted => break,
+            _ => {}
+        }
+    }
+    cols
+}
+
 /// Line starts of a text, to turn byte offsets into (line, character column).
 struct LineStarts<'t> {
     text: &'t str,
