@@ -1,8 +1,9 @@
 //! A time-bounded mutation fuzzer for the scenario parser and validator (cargo-fuzz needs a
 //! nightly toolchain, which this project's machines do not have). It mutates the shipped
-//! scenarios and sweep snippets byte- and token-wise and checks that parsing never panics, that
-//! whatever the parser accepts builds a vehicle and runs a short simulation without panicking
-//! or producing NaN. Budget: `MOTODYN_FUZZ_SECONDS` (default 3; CI runs 60). Inputs that crash
+//! scenarios, sweep snippets, route and drive-cycle CSV files byte- and token-wise and checks
+//! that parsing never panics, that whatever the parser accepts builds a vehicle and runs a
+//! short simulation without panicking or producing NaN, and that a route or trace the CSV
+//! readers accept holds finite numbers. Budget: `MOTODYN_FUZZ_SECONDS` (default 3; CI runs 60). Inputs that crash
 //! are written to `target/fuzz-crashes/`; keep them in `tests/fuzz-regressions/` as regression
 //! tests (every file there is replayed first).
 
@@ -28,7 +29,7 @@ impl Rng {
     }
 }
 
-const TOKENS: [&str; 24] = [
+const TOKENS: [&str; 27] = [
     "nan",
     "inf",
     "-inf",
@@ -53,6 +54,9 @@ const TOKENS: [&str; 24] = [
     "#",
     "'''",
     "9999999999",
+    ",",
+    "\"",
+    "\r\n",
 ];
 
 fn mutate(rng: &mut Rng, input: &[u8]) -> Vec<u8> {
@@ -118,6 +122,19 @@ fn check(input: &[u8]) -> Result<(), String> {
             }
         }
         let _ = Sweep::parse(text, |_| Err("no files in the fuzzer".into()));
+        // the CSV readers, which place their problems at a row's line and a cell's column
+        let dry = motodyn::road::Surface::named("dry").expect("dry is a surface");
+        for csv in [true, false] {
+            match scenario::sections::read_route(text, csv, &dry) {
+                Ok(route) => assert!(route.segment.iter().all(|s| s.start_m.is_finite()
+                    && s.grade_percent.is_finite()
+                    && s.friction_scale.is_finite())),
+                Err(e) => assert!(!e.0.is_empty(), "a refused route says why"),
+            }
+        }
+        if let Ok(trace) = motodyn::rider::SpeedTrace::from_csv("fuzz", text) {
+            assert!(trace.duration_s().is_finite() && trace.duration_s() > 0.0);
+        }
         let _ = scenario::from_preset("paper-em", &[text.lines().next().unwrap_or("").to_string()]);
     }));
     outcome.map_err(|e| {
@@ -161,6 +178,22 @@ fn corpus() -> Vec<Vec<u8>> {
         .collect();
     c.push(b"format = 1\n[base]\npreset = \"paper-em\"\n[axes]\nsurface = [\"dry\"]\n\"body.mass_kg\" = { from = 60.0, to = 90.0, step = 10.0 }\n".to_vec());
     c.push(b"format = 1\n[surface]\nname = \"x\"\nb = 5\nc = 2\nd = 0.5\ne = 0.9\n".to_vec());
+    // a route and a drive cycle as CSV (the cycle's first 40 rows), and a route with elevations
+    c.push(
+        std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/route-bends.csv"),
+        )
+        .unwrap(),
+    );
+    let wmtc = motodyn::rider::cycle::BUILTIN_CYCLES[0].2;
+    c.push(
+        wmtc.lines()
+            .take(41)
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into_bytes(),
+    );
+    c.push(b"distance_m,surface,elevation_m,friction_scale\n0,dry,100,1\n200,\"wet\",104,0.8\n\n300,ice,104,\n".to_vec());
     c
 }
 

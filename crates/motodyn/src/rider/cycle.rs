@@ -127,7 +127,10 @@ impl SpeedTrace {
             let (line, byte) = csv_row_start(text, rec.position());
             // `FILE:LINE:COLUMN` of cell i of this row, as a scenario file's problems are placed
             let at = |i: usize| {
-                let column = csv_cell_columns(&text[byte..]).get(i).copied().unwrap_or(1);
+                let column = csv_cell_columns(text.get(byte..).unwrap_or_default())
+                    .get(i)
+                    .copied()
+                    .unwrap_or(1);
                 format!("{name}:{line}:{column}")
             };
             let num = |i: usize, what: &str| -> Result<f64, TraceError> {

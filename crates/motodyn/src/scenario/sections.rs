@@ -744,7 +744,7 @@ impl CsvPlaces {
             .iter()
             .position(|h| h == column)
             .and_then(|i| {
-                super::spans::csv_cell_columns(&text[byte..])
+                super::spans::csv_cell_columns(text.get(byte..).unwrap_or_default())
                     .get(i)
                     .copied()
             })
@@ -835,7 +835,7 @@ fn route_csv(text: &str) -> Result<(Value, CsvPlaces), ParamError> {
         })?;
         let (line, byte) = super::spans::csv_row_start(text, rec.position());
         let cell_col = |i: usize| {
-            super::spans::csv_cell_columns(&text[byte..])
+            super::spans::csv_cell_columns(text.get(byte..).unwrap_or_default())
                 .get(i)
                 .copied()
                 .unwrap_or(1)
