@@ -240,8 +240,8 @@ def _frame(header: list[str], rows: list[list[str]]) -> pd.DataFrame:
     return frame
 
 
-def _shard(spec_text: str, base_dir: str, shard: int, shards: int):
-    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards)
+def _shard(spec_text: str, base_dir: str, shard: int, shards: int, spec_path: str | None = None):
+    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards, spec_path)
 
 
 def sweep(spec: str | os.PathLike, client: Any = None, chunks: int | None = None,
@@ -270,15 +270,16 @@ def sweep(spec: str | os.PathLike, client: Any = None, chunks: int | None = None
     else:
         text = str(spec)
         base = str(base_dir if base_dir is not None else Path.cwd())
+    name = None if path is None else str(path)
     if client is None:
-        header, rows = _shard(text, base, 0, 1)
+        header, rows = _shard(text, base, 0, 1, name)
         return _frame(header, rows)
     if chunks is None:
         threads = sum(client.nthreads().values()) or 1
         chunks = 2 * threads
     chunks = max(1, int(chunks))
     futures = client.map(_shard, [text] * chunks, [base] * chunks, list(range(chunks)),
-                         [chunks] * chunks, pure=False)
+                         [chunks] * chunks, [name] * chunks, pure=False)
     parts = client.gather(futures)
     header = parts[0][0]
     rows = [r for _, part in parts for r in part]

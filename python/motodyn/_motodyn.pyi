@@ -42,5 +42,9 @@ def advise(
 def presets() -> list[tuple[str, str, list[str]]]: ...
 def schema() -> str: ...
 def sweep_rows(
-    spec_text: str, base_dir: str = ".", shard: int = 0, shards: int = 1
+    spec_text: str,
+    base_dir: str = ".",
+    shard: int = 0,
+    shards: int = 1,
+    spec_path: str | None = None,
 ) -> tuple[list[str], list[list[str]]]: ...

@@ -401,15 +401,17 @@ fn schema() -> String {
 
 /// Shard `shard` of `shards` of a sweep file's cases (`motodyn sweep --shard I/N`): the CSV
 /// header and the rows (strings, exactly as `sweep.csv` writes them). Base scenarios named
-/// by path are read relative to `base_dir`.
+/// by path are read relative to `base_dir`. Problems are placed `SPEC_PATH:LINE:COLUMN:` (the
+/// file's path, or `sweep` for text), as `motodyn sweep` places them.
 #[pyfunction]
-#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1))]
+#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1, spec_path=None))]
 fn sweep_rows(
     py: Python<'_>,
     spec_text: &str,
     base_dir: String,
     shard: usize,
     shards: usize,
+    spec_path: Option<&str>,
 ) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
     if shards == 0 || shard >= shards {
         return Err(ScenarioError::new_err(format!(
@@ -420,7 +422,10 @@ fn sweep_rows(
     let sweep = motodyn_studies::sweep::Sweep::parse(spec_text, |name| {
         std::fs::read_to_string(base.join(name)).map_err(|e| format!("{name}: cannot read: {e}"))
     })
-    .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    .map_err(|e| {
+        let source = motodyn::error::printable(spec_path.unwrap_or("sweep"));
+        ScenarioError::new_err(e.located(&source, |_| String::new()))
+    })?;
     let indices = sweep.shard(shard, shards);
     let results = py.detach(|| sweep.run(&indices, |_| {}));
     let rows = results.iter().map(motodyn_studies::sweep::row).collect();

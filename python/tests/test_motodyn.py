@@ -227,6 +227,26 @@ def test_a_sweep_is_the_same_locally_on_dask_and_as_cli_shards(tmp_path):
     pd.testing.assert_frame_equal(local, merged, check_exact=True)
 
 
+def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
+    bad = tmp_path / "bad-sweep.toml"
+    bad.write_text('format = 1\n[axes]\nsurface = ["dry", "lava"]\n"body.mass_kg" = [100, -1]\n')
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.sweep(bad)
+    assert str(e.value).splitlines() == [
+        f'{bad}:3:19: axes."surface"[1] = "lava": expected one of dry, wet, snow, ice, or a '
+        "table with name, b, c, d, e",
+        f'{bad}:4:24: axes."body.mass_kg"[1] = -1: expected a finite number > 0',
+    ]
+    cli_out = subprocess.run([cli(), "sweep", str(bad), "--out", str(tmp_path / "o")],
+                             capture_output=True, text=True)
+    assert cli_out.returncode == 2
+    assert cli_out.stderr == "error: " + str(e.value) + "\n"
+    # TOML text has no file: its problems are the sweep's
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.sweep(bad.read_text())
+    assert str(e.value).startswith('sweep:3:19: axes."surface"[1]')
+
+
 def test_the_example_script_writes_its_figure(tmp_path):
     out = tmp_path / "fig.png"
     subprocess.run([sys.executable, str(ROOT / "examples" / "plot_run.py"), str(out)], check=True,

@@ -64,7 +64,7 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
         let path = dir.join(p);
         std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))
     })
-    .map_err(|e| CliError::Input(e.lines(|e| format!("{}: {e}", a.file.display())).join("\n")))?;
+    .map_err(|e| CliError::Input(e.located(&a.file.display().to_string(), |_| String::new())))?;
     let (shard_i, shard_n) = match &a.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),

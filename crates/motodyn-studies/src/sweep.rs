@@ -60,6 +60,21 @@ fn err(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) ->
     ParamError::new(key, value, expected)
 }
 
+/// The problems placed at their keys in the sweep file (`axes."body.mass_kg"[1]` at that
+/// value's line and column), in the file's order.
+fn located(mut errors: Vec<ParamError>, text: &str) -> ParamErrors {
+    let loc = scenario::spans::Locations::of(text);
+    for e in errors
+        .iter_mut()
+        .filter(|e| e.at.is_none() && e.key != "(file)")
+    {
+        // the file's tree names a quoted key without its quotes
+        e.at = loc.find(&e.key.replace('"', ""));
+    }
+    errors.sort_by_key(|e| e.at.unwrap_or((usize::MAX, 0)));
+    ParamErrors(errors)
+}
+
 fn value_text(v: &Value) -> String {
     match v {
         Value::String(s) => s.clone(),
@@ -75,10 +90,11 @@ fn num(v: &Value) -> Option<f64> {
     }
 }
 
-/// Expand an axis given as a list or a range table.
 /// Whether the base scenario (from `file`, or a preset) with the base overrides is valid;
-/// if not, its problems are pushed under `base.*` — for a file, described without its values.
+/// if not, its problems are pushed: a file's as one problem of `base.scenario`, described
+/// without its values; an override's as the scenario's own, placed at `base.set` in `sweep_text`.
 fn base_is_valid(
+    sweep_text: &str,
     base: &str,
     file: Option<&str>,
     overrides: &[String],
@@ -122,8 +138,12 @@ fn base_is_valid(
             } else {
                 "base.set"
             };
+            // the scenario's own key and value, placed at the base's line in the sweep file
+            let at = scenario::spans::Locations::of(sweep_text).find(key);
             for p in e.0 {
-                errors.push(err(key, p.key.clone() + " = " + &p.value, p.expected));
+                let mut problem = err(&p.key, &p.value, format!("{} (set by {key})", p.expected));
+                problem.at = at;
+                errors.push(problem);
             }
             false
         }
@@ -156,6 +176,7 @@ fn axis_len(v: &Value) -> f64 {
     }
 }
 
+/// Expand an axis given as a list or a range table.
 fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String> {
     let k = format!("axes.\"{key}\"");
     match v {
@@ -246,11 +267,9 @@ impl Sweep {
         read_scenario: impl Fn(&str) -> Result<String, String>,
     ) -> Result<Self, ParamErrors> {
         let mut t: Table = toml::from_str(text).map_err(|e| {
-            ParamErrors(vec![err(
-                "(file)",
-                "",
-                format!("valid TOML: {}", e.message()),
-            )])
+            let mut problem = err("(file)", "", format!("valid TOML: {}", e.message()));
+            problem.at = e.span().map(|s| scenario::spans::line_col(text, s.start));
+            ParamErrors(vec![problem])
         })?;
         let mut errors = Vec::new();
         match t.remove("format") {
@@ -304,7 +323,13 @@ impl Sweep {
         // never blamed on an axis; a file that is not a valid scenario is described, never
         // echoed (its values may be anything, e.g. a token)
         let base_ok = errors.is_empty()
-            && base_is_valid(&base, base_file.as_deref(), &base_overrides, &mut errors);
+            && base_is_valid(
+                text,
+                &base,
+                base_file.as_deref(),
+                &base_overrides,
+                &mut errors,
+            );
         let mut axes = Vec::new();
         // the product is counted before any value is made (1e21 cases must not allocate)
         let axes_value = t.remove("axes");
@@ -336,12 +361,31 @@ impl Sweep {
                         let mut o = base_overrides.clone();
                         o.push(format!("{k}={val}"));
                         if let Err(e) = scenario::parse(&base, &o) {
+                            // the axis's value by its place: `[i]` in a list, `.from`/`.to`
+                            let at = if v.is_table() {
+                                if std::ptr::eq(val, &vals[0]) {
+                                    "from"
+                                } else {
+                                    "to"
+                                }
+                                .to_string()
+                            } else {
+                                let i = vals.iter().position(|x| std::ptr::eq(x, val));
+                                format!("[{}]", i.unwrap_or(0))
+                            };
+                            let key = if v.is_table() {
+                                format!("axes.\"{k}\".{at}")
+                            } else {
+                                format!("axes.\"{k}\"{at}")
+                            };
                             for e in e.0 {
-                                errors.push(err(
-                                    &format!("axes.\"{k}\" = {val}"),
-                                    e.key.clone() + " = " + &e.value,
-                                    e.expected,
-                                ));
+                                let expected = if e.key == *k {
+                                    e.expected
+                                } else {
+                                    format!("{} (as it makes {} = {})", e.expected, e.key, e.value)
+                                };
+                                let value = if e.key == *k { &e.value } else { val };
+                                errors.push(err(&key, value, expected));
                             }
                         }
                     }
@@ -374,7 +418,7 @@ impl Sweep {
         if errors.is_empty() {
             Ok(sweep)
         } else {
-            Err(ParamErrors(errors))
+            Err(located(errors, text))
         }
     }
 

@@ -84,7 +84,7 @@ fn bad_sweeps_name_the_key() {
         ("format = 1\n", "axes"),
         (
             "format = 1\n[axes]\n\"body.mass_kg\" = [60.0, -5.0]\n",
-            "body.mass_kg = -5",
+            "line 3, column 25: axes.\"body.mass_kg\"[1] = -5: expected a finite number > 0",
         ),
         (
             "format = 1\n[axes]\n\"body.mass_kgg\" = [60.0]\n",
@@ -146,7 +146,47 @@ fn a_base_that_is_not_a_scenario_is_described_never_echoed_nor_blamed_on_an_axis
         files,
     )
     .unwrap_err();
-    assert!(e.0.iter().all(|p| p.key == "base.set"), "{e}");
+    assert_eq!(
+        e.located("s.toml", |_| String::new()),
+        "s.toml:3:1: body.mass_kg = -1: expected a finite number > 0 (set by base.set)"
+    );
+}
+
+#[test]
+fn a_sweeps_problems_are_placed_at_their_keys_and_values() {
+    // each line as `motodyn sweep` prints it, the columns counted by hand (a list's value at
+    // its first character, a range's end at its key)
+    let text = "format = 1\n[base]\npreset = \"naked-650\"\n[axes]\n\
+                surface = [\"dry\", \"lava\"]\n\
+                \"body.mass_kg\" = { from = -10.0, to = 100.0, step = 10.0 }\n\
+                layout = [\"rear\", \"front\"]\n\
+                colour = 3\n";
+    let e = Sweep::parse(text, no_files).unwrap_err();
+    let lines = e.located("s.toml", |_| String::new());
+    assert_eq!(
+        lines.lines().collect::<Vec<_>>(),
+        [
+            "s.toml:5:19: axes.\"surface\"[1] = \"lava\": expected one of dry, wet, snow, ice, or a table with name, b, c, d, e",
+            "s.toml:6:20: axes.\"body.mass_kg\".from = -10: expected a finite number > 0",
+            "s.toml:8:1: axes.\"colour\" = 3: expected a list of values or a range table",
+        ],
+        "{lines}"
+    );
+    // a value that is refused for what it does with another key says so: 2600 rpm makes the
+    // naked-650's downshift line (2500 rpm) too close for a shift out of first (×0.7467)
+    let e = Sweep::parse(
+        "format = 1\n[base]\npreset = \"naked-650\"\n[axes]\n\
+         \"transmission.part_throttle_upshift_rpm\" = [4000, 2600]\n",
+        no_files,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.located("s.toml", |_| String::new()),
+        "s.toml:5:51: axes.\"transmission.part_throttle_upshift_rpm\"[1] = 2600: expected \
+         downshift_rpm < part_throttle_upshift_rpm × 0.7467 (the smallest step ratio), so that an \
+         upshift does not fall below the downshift speed (as it makes \
+         transmission.downshift_rpm = 2500 and transmission.part_throttle_upshift_rpm = 2600)"
+    );
 }
 
 #[test]
