@@ -776,6 +776,15 @@ fn every_documented_error() {
             motodyn(&["run", "case.toml", "--out", "o"], dir.path())
         } else if let Some(args) = input.strip_prefix("args: ") {
             motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
+        } else if let Some((name, rest)) = input
+            .strip_prefix("with ")
+            .and_then(|r| r.split_once(": "))
+        {
+            let (content, args) = rest
+                .split_once("; args: ")
+                .unwrap_or_else(|| panic!("row {id}: `with FILE: CONTENT; args: …`"));
+            std::fs::write(dir.path().join(name), content.replace("\\n", "\n")).unwrap();
+            motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
         } else if input == "special: directory" {
             std::fs::create_dir(dir.path().join("case.toml")).unwrap();
             motodyn(&["run", "case.toml", "--out", "o"], dir.path())
@@ -801,7 +810,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 55, "rows of docs/errors.md");
+    assert_eq!(n, 59, "rows of docs/errors.md");
 }
 
 #[test]
