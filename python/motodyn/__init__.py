@@ -16,6 +16,7 @@ import json
 import math
 import numbers
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -175,7 +176,41 @@ def run(preset: str | None = None,
                                 **_scenario_args(scenario)))
 
 
-def cycle(cycle: str | os.PathLike,
+_TRACE_COLUMNS = ("time_s", "speed_km_per_h", "grade_percent")
+
+
+def _trace_csv(trace: Any) -> str:
+    """A trace given as a DataFrame or a mapping of columns, as the CSV text of a trace file:
+    the columns ``time_s``, ``speed_km_per_h`` and optionally ``grade_percent``, every number
+    written exactly (``repr``)."""
+    if isinstance(trace, pd.DataFrame):
+        columns = {str(c): trace[c].tolist() for c in trace.columns}
+    else:
+        columns = {str(k): list(v) for k, v in trace.items()}
+    unknown = [c for c in columns if c not in _TRACE_COLUMNS]
+    if unknown:
+        raise ScenarioError(f"cycle: column {unknown[0]!r}: expected time_s, speed_km_per_h and "
+                            "optionally grade_percent")
+    names = [c for c in _TRACE_COLUMNS if c in columns]
+    if "time_s" not in columns or "speed_km_per_h" not in columns:
+        raise ScenarioError(f"cycle: columns {', '.join(names) or 'none'}: expected time_s and "
+                            "speed_km_per_h (and optionally grade_percent)")
+    lengths = {len(columns[c]) for c in names}
+    if len(lengths) != 1:
+        raise ScenarioError("cycle: columns of " + ", ".join(
+            f"{c} {len(columns[c])}" for c in names) + " values: expected as many in each")
+
+    def text(x: Any) -> str:
+        if isinstance(x, numbers.Real) and not isinstance(x, bool):
+            return repr(float(x))
+        return str(x).replace(",", " ").replace("\n", " ")
+
+    rows = [",".join(names)]
+    rows += [",".join(text(columns[c][i]) for c in names) for i in range(lengths.pop())]
+    return "\n".join(rows) + "\n"
+
+
+def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]],
           preset: str | None = None,
           scenario: str | os.PathLike | Mapping[str, Any] | None = None,
           set: Mapping[str, Any] | Sequence[str] | None = None,
@@ -184,13 +219,25 @@ def cycle(cycle: str | os.PathLike,
     """Ride a drive cycle with the speed follower, as ``motodyn cycle`` does.
 
     Args:
-        cycle: a built-in cycle (``wmtc-part1``, ``wmtc-part2``, ``wmtc-part3``) or a CSV file
-            with ``time_s``, ``speed_km_per_h`` and optionally ``grade_percent``.
+        cycle: a built-in cycle (``wmtc-part1``, ``wmtc-part2``, ``wmtc-part3``), a CSV file
+            with ``time_s``, ``speed_km_per_h`` and optionally ``grade_percent``, or those
+            columns as a DataFrame or a dict of sequences (the trace is then named ``trace``,
+            and a problem names its row from 0: ``cycle row 2: time_s = 1: …``).
         interval_s: interval of the rows, s.
 
     ``report`` holds the cycle report: rows outside the band, excursions and their causes,
     energy per km.
     """
+    if isinstance(cycle, (pd.DataFrame, Mapping)):
+        try:
+            return _result(_motodyn.cycle("trace", cycle_csv=_trace_csv(cycle), preset=preset,
+                                          set=_overrides(set, None, surface),
+                                          interval_s=interval_s, **_scenario_args(scenario)))
+        except ScenarioError as e:
+            # the CSV's line L is the trace's row L - 2 (from 0, after the header)
+            message = re.sub(r"^trace:(\d+):\d+:",
+                             lambda m: f"cycle row {int(m.group(1)) - 2}:", str(e))
+            raise ScenarioError(message) from None
     text = None
     name = str(cycle)
     if Path(name).suffix.lower() == ".csv" or Path(name).exists():

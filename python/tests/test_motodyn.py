@@ -293,3 +293,23 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     good = tmp_path / "short.csv"
     good.write_text("time_s,speed_km_per_h\n0,0\n10,20\n20,0\n")
     assert motodyn.cycle(good, scenario=scen).report["cycle"] == "short"
+    # the same trace as a DataFrame (or a dict of columns) is the same ride, named "trace";
+    # a problem names its row from 0
+    frame = pd.DataFrame({"time_s": [0.0, 10.0, 20.0], "speed_km_per_h": [0, 20, 0]})
+    from_frame = motodyn.cycle(frame, scenario=scen)
+    assert from_frame.summary == motodyn.cycle(good, scenario=scen).summary
+    assert from_frame.report["cycle"] == "trace"
+    assert motodyn.cycle(dict(frame), scenario=scen).summary == from_frame.summary
+    for trace, message in [
+        ({"time_s": [0, 1, 1], "speed_km_per_h": [0, 10, 20]},
+         "cycle row 2: time_s = 1: expected a time after the previous row's 1"),
+        ({"time_s": [0, 1, 2], "speed_km_per_h": [0, np.nan, 20]},
+         "cycle row 1: speed_km_per_h = NaN: expected a speed in [0, 500]"),
+        ({"time_s": [0, 1], "speed": [0, 1]},
+         "cycle: column 'speed': expected time_s, speed_km_per_h and optionally grade_percent"),
+        ({"time_s": [0, 1, 2], "speed_km_per_h": [0, 1]},
+         "cycle: columns of time_s 3, speed_km_per_h 2 values: expected as many in each"),
+    ]:
+        with pytest.raises(motodyn.ScenarioError) as e:
+            motodyn.cycle(trace, scenario=scen)
+        assert str(e.value) == message
