@@ -145,7 +145,7 @@ def run(preset: str | None = None,
         set: Mapping[str, Any] | Sequence[str] | None = None,
         duration: float | None = None,
         surface: str | None = None,
-        route: str | os.PathLike | None = None,
+        route: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[Any]] | None = None,
         look_ahead: bool = False,
         to_m: float | None = None) -> Result:
     """Run a preset or a scenario, as ``motodyn run`` does.
@@ -157,7 +157,9 @@ def run(preset: str | None = None,
         set: overrides by dotted key, ``{"body.mass_kg": 200}`` or ``["body.mass_kg=200"]``.
         duration: simulated time, s (``run.duration_s``).
         surface: ``dry``, ``wet``, ``snow`` or ``ice``.
-        route: a route file (``.csv``, or TOML with ``[[route.segment]]``), as ``--route``.
+        route: a route file (``.csv``, or TOML with ``[[route.segment]]``), as ``--route``,
+            or its columns (``distance_m``, ``surface``, …) as a DataFrame or a dict of
+            sequences (a problem names its row from 0: ``route row 1: surface = "lava": …``).
         look_ahead: the look-ahead rider rides the route (``--look-ahead``); ``report`` is his
             plan.
         to_m: where the look-ahead ride ends, m (default: 100 m past the last segment's start).
@@ -167,47 +169,73 @@ def run(preset: str | None = None,
             the key, the value and what is accepted).
     """
     kw: dict[str, Any] = {}
-    if route is not None:
+    table = isinstance(route, (pd.DataFrame, Mapping))
+    if table:
+        kw["route_text"] = _table_csv("route", route, _ROUTE_COLUMNS, _ROUTE_COLUMNS[:2],
+                                       nan_is_empty=True)
+        kw["route_csv"] = True
+        kw["route_path"] = "route"
+    elif route is not None:
         kw["route_text"] = _read(route, "route files are UTF-8 CSV or TOML")
         kw["route_csv"] = str(route).lower().endswith(".csv")
         kw["route_path"] = str(route)
-    return _result(_motodyn.run(preset=preset, set=_overrides(set, duration, surface),
-                                look_ahead=look_ahead, to_m=to_m, **kw,
-                                **_scenario_args(scenario)))
+    try:
+        return _result(_motodyn.run(preset=preset, set=_overrides(set, duration, surface),
+                                    look_ahead=look_ahead, to_m=to_m, **kw,
+                                    **_scenario_args(scenario)))
+    except ScenarioError as e:
+        if table:
+            raise _by_row(e, "route") from None
+        raise
 
 
 _TRACE_COLUMNS = ("time_s", "speed_km_per_h", "grade_percent")
+_ROUTE_COLUMNS = ("distance_m", "surface", "grade_percent", "elevation_m", "friction_scale",
+                  "curve_radius_m", "speed_limit_km_per_h")
 
 
-def _trace_csv(trace: Any) -> str:
-    """A trace given as a DataFrame or a mapping of columns, as the CSV text of a trace file:
-    the columns ``time_s``, ``speed_km_per_h`` and optionally ``grade_percent``, every number
-    written exactly (``repr``)."""
-    if isinstance(trace, pd.DataFrame):
-        columns = {str(c): trace[c].tolist() for c in trace.columns}
+def _table_csv(what: str, table: Any, accepted: Sequence[str], required: Sequence[str],
+               nan_is_empty: bool = False) -> str:
+    """A table given as a DataFrame or a mapping of columns, as the CSV text of the file it
+    stands for (a trace, a route): the ``accepted`` columns in their order, every number written
+    exactly (``repr``), ``None`` as an empty cell, and NaN too when ``nan_is_empty`` (a route's
+    empty cell is a straight or no limit, and NaN is how pandas reads one)."""
+    if isinstance(table, pd.DataFrame):
+        columns = {str(c): table[c].tolist() for c in table.columns}
     else:
-        columns = {str(k): list(v) for k, v in trace.items()}
-    unknown = [c for c in columns if c not in _TRACE_COLUMNS]
+        columns = {str(k): list(v) for k, v in table.items()}
+    unknown = [c for c in columns if c not in accepted]
     if unknown:
-        raise ScenarioError(f"cycle: column {unknown[0]!r}: expected time_s, speed_km_per_h and "
-                            "optionally grade_percent")
-    names = [c for c in _TRACE_COLUMNS if c in columns]
-    if "time_s" not in columns or "speed_km_per_h" not in columns:
-        raise ScenarioError(f"cycle: columns {', '.join(names) or 'none'}: expected time_s and "
-                            "speed_km_per_h (and optionally grade_percent)")
+        raise ScenarioError(f"{what}: column {unknown[0]!r}: expected columns among "
+                            f"{', '.join(accepted)}")
+    names = [c for c in accepted if c in columns]
+    if any(c not in columns for c in required):
+        raise ScenarioError(f"{what}: columns {', '.join(names) or 'none'}: expected "
+                            f"{' and '.join(required)} (and optionally the others of "
+                            f"{', '.join(accepted)})")
     lengths = {len(columns[c]) for c in names}
     if len(lengths) != 1:
-        raise ScenarioError("cycle: columns of " + ", ".join(
+        raise ScenarioError(f"{what}: columns of " + ", ".join(
             f"{c} {len(columns[c])}" for c in names) + " values: expected as many in each")
 
-    def text(x: Any) -> str:
+    def cell(x: Any) -> str:
+        if x is None or (nan_is_empty and isinstance(x, float) and math.isnan(x)):
+            return ""
         if isinstance(x, numbers.Real) and not isinstance(x, bool):
             return repr(float(x))
-        return str(x).replace(",", " ").replace("\n", " ")
+        return '"' + str(x).replace('"', '""') + '"'
 
     rows = [",".join(names)]
-    rows += [",".join(text(columns[c][i]) for c in names) for i in range(lengths.pop())]
+    rows += [",".join(cell(columns[c][i]) for c in names) for i in range(lengths.pop())]
     return "\n".join(rows) + "\n"
+
+
+def _by_row(e: ScenarioError, what: str) -> ScenarioError:
+    """``e`` of the CSV text `_table_csv` made, its ``what:LINE:COLUMN:`` places written as the
+    table's rows from 0 (line L is row L - 2, after the header)."""
+    return ScenarioError(re.sub(rf"^{what}:(\d+):\d+:",
+                                lambda m: f"{what} row {int(m.group(1)) - 2}:", str(e),
+                                flags=re.M))
 
 
 def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]],
@@ -221,7 +249,7 @@ def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]
     Args:
         cycle: a built-in cycle (``wmtc-part1``, ``wmtc-part2``, ``wmtc-part3``), a CSV file
             with ``time_s``, ``speed_km_per_h`` and optionally ``grade_percent``, or those
-            columns as a DataFrame or a dict of sequences (the trace is then named ``trace``,
+            columns as a DataFrame or a dict of sequences (the trace is then named ``cycle``,
             and a problem names its row from 0: ``cycle row 2: time_s = 1: …``).
         interval_s: interval of the rows, s.
 
@@ -229,15 +257,13 @@ def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]
     energy per km.
     """
     if isinstance(cycle, (pd.DataFrame, Mapping)):
+        text = _table_csv("cycle", cycle, _TRACE_COLUMNS, _TRACE_COLUMNS[:2])
         try:
-            return _result(_motodyn.cycle("trace", cycle_csv=_trace_csv(cycle), preset=preset,
+            return _result(_motodyn.cycle("cycle", cycle_csv=text, preset=preset,
                                           set=_overrides(set, None, surface),
                                           interval_s=interval_s, **_scenario_args(scenario)))
         except ScenarioError as e:
-            # the CSV's line L is the trace's row L - 2 (from 0, after the header)
-            message = re.sub(r"^trace:(\d+):\d+:",
-                             lambda m: f"cycle row {int(m.group(1)) - 2}:", str(e))
-            raise ScenarioError(message) from None
+            raise _by_row(e, "cycle") from None
     text = None
     name = str(cycle)
     if Path(name).suffix.lower() == ".csv" or Path(name).exists():

@@ -283,6 +283,13 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.run(preset="paper-icem", route=bad_route)
     assert str(e.value) == f'{bad_route}:3:4: surface = "lava": expected one of dry, wet, snow, ice'
+    # the route as a DataFrame (empty cells: None, or NaN) is the file's ride; its problems by row
+    route_frame = pd.read_csv(route)
+    framed = motodyn.run(scenario=scen, route=route_frame, look_ahead=True, duration=150)
+    assert framed.summary == r.summary
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.run(preset="paper-icem", route={"distance_m": [0, 50], "surface": ["dry", "lava"]})
+    assert str(e.value) == 'route row 1: surface = "lava": expected one of dry, wet, snow, ice'
     # a bad trace file: the message names the file as given, and its line
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,speed_km_per_h\n0,0\n1,10\n1,20\n")
@@ -293,12 +300,12 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     good = tmp_path / "short.csv"
     good.write_text("time_s,speed_km_per_h\n0,0\n10,20\n20,0\n")
     assert motodyn.cycle(good, scenario=scen).report["cycle"] == "short"
-    # the same trace as a DataFrame (or a dict of columns) is the same ride, named "trace";
+    # the same trace as a DataFrame (or a dict of columns) is the same ride, named "cycle";
     # a problem names its row from 0
     frame = pd.DataFrame({"time_s": [0.0, 10.0, 20.0], "speed_km_per_h": [0, 20, 0]})
     from_frame = motodyn.cycle(frame, scenario=scen)
     assert from_frame.summary == motodyn.cycle(good, scenario=scen).summary
-    assert from_frame.report["cycle"] == "trace"
+    assert from_frame.report["cycle"] == "cycle"
     assert motodyn.cycle(dict(frame), scenario=scen).summary == from_frame.summary
     for trace, message in [
         ({"time_s": [0, 1, 1], "speed_km_per_h": [0, 10, 20]},
@@ -306,7 +313,7 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
         ({"time_s": [0, 1, 2], "speed_km_per_h": [0, np.nan, 20]},
          "cycle row 1: speed_km_per_h = NaN: expected a speed in [0, 500]"),
         ({"time_s": [0, 1], "speed": [0, 1]},
-         "cycle: column 'speed': expected time_s, speed_km_per_h and optionally grade_percent"),
+         "cycle: column 'speed': expected columns among time_s, speed_km_per_h, grade_percent"),
         ({"time_s": [0, 1, 2], "speed_km_per_h": [0, 1]},
          "cycle: columns of time_s 3, speed_km_per_h 2 values: expected as many in each"),
     ]:
