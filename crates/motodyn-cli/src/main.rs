@@ -32,13 +32,19 @@ struct Cli {
 enum Command {
     /// Simulate one case: timeseries.csv, summary.json and figures in --out.
     Run(run::RunArgs),
-    /// Check a scenario file and report every problem at once (exit 2 if any).
+    /// Check a scenario, sweep, route or drive-cycle file and report every problem at once
+    /// (exit 2 if any).
     Validate {
-        /// Scenario file (TOML).
+        /// The file: a scenario or a sweep (TOML), a route (CSV or TOML), a drive cycle (CSV).
         file: PathBuf,
-        /// Override a parameter, as in `run` (repeatable).
+        /// Override a parameter, as in `run` (repeatable; scenario files only).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// What the file is (default: told from its content: a CSV with a time_s column is a
+        /// drive cycle, another CSV a route; TOML with [axes] or [base] a sweep, with only
+        /// [[route.segment]] a route; anything else a scenario).
+        #[arg(long, value_enum, default_value_t = run::FileKind::Auto)]
+        kind: run::FileKind,
     },
     /// List the built-in presets and surfaces.
     Presets,
@@ -90,7 +96,7 @@ fn main() -> ExitCode {
     };
     let res = match cli.command {
         Command::Run(a) => run::run(&a),
-        Command::Validate { file, set } => run::validate(&file, &set),
+        Command::Validate { file, set, kind } => run::validate(&file, &set, kind),
         Command::Reproduce(a) => study::reproduce_cmd(&a),
         Command::Fit(a) => study::fit_cmd(&a),
         Command::Advise(a) => study::advise_cmd(&a),

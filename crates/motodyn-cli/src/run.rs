@@ -258,37 +258,151 @@ fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
     Ok((sc, label))
 }
 
-pub fn validate(path: &Path, set: &[String]) -> Result<(), CliError> {
-    let text = read_file(path)?;
-    match scenario::parse(&text, set) {
-        Ok(s) => {
-            let road = s.road_name();
-            let rider = match &s.sections.rider {
-                Some(r) => format!(", a rider schedule of {} phases", r.phase.len()),
-                None => String::new(),
-            };
-            println!(
-                "{}: ok ({} on {road}, {} layout{rider}, {} s)",
-                path.display(),
-                match s.params.powertrain {
-                    motodyn::vehicle::PowertrainKind::Icem => "ICEM",
-                    motodyn::vehicle::PowertrainKind::Em => "EM",
-                },
-                s.params.layout.name(),
-                s.run.duration_s
-            );
-            Ok(())
-        }
-        Err(e) => {
-            let n = e.0.len();
-            Err(CliError::Input(format!(
-                "{} problem{} found\n{}",
-                n,
-                if n == 1 { "" } else { "s" },
-                describe(&e, &[], &path.display().to_string())
-            )))
+/// What `motodyn validate` checks a file as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FileKind {
+    /// Told from the file's content.
+    Auto,
+    /// A scenario (TOML).
+    Scenario,
+    /// A sweep file (TOML with [axes]).
+    Sweep,
+    /// A route (CSV, or TOML with [[route.segment]] tables).
+    Route,
+    /// A drive cycle (CSV with time_s and speed_km_per_h).
+    Cycle,
+}
+
+impl FileKind {
+    fn name(self) -> &'static str {
+        match self {
+            FileKind::Auto => "auto",
+            FileKind::Scenario => "scenario",
+            FileKind::Sweep => "sweep",
+            FileKind::Route => "route",
+            FileKind::Cycle => "drive cycle",
         }
     }
+
+    /// The kind of `text` (the file at `path`): a CSV with a `time_s` column is a drive cycle,
+    /// another CSV a route; TOML with `axes` or `base` at the top is a sweep, TOML holding only
+    /// `route` a route, anything else (TOML that does not parse too) a scenario.
+    fn of(path: &Path, text: &str) -> FileKind {
+        let csv = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+        if csv {
+            let header = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+            let trace = header
+                .split(',')
+                .any(|c| c.trim().trim_matches('"') == "time_s");
+            return if trace {
+                FileKind::Cycle
+            } else {
+                FileKind::Route
+            };
+        }
+        match text.parse::<toml::Table>() {
+            Ok(t) if t.contains_key("axes") || t.contains_key("base") => FileKind::Sweep,
+            Ok(t) if t.len() == 1 && t.contains_key("route") => FileKind::Route,
+            _ => FileKind::Scenario,
+        }
+    }
+}
+
+/// The problems of a file as `validate` reports them: their count, then a line each.
+fn problems(n: usize, lines: String) -> CliError {
+    CliError::Input(format!(
+        "{n} problem{} found\n{lines}",
+        if n == 1 { "" } else { "s" }
+    ))
+}
+
+pub fn validate(path: &Path, set: &[String], kind: FileKind) -> Result<(), CliError> {
+    let text = read_file(path)?;
+    let shown = path.display().to_string();
+    let kind = match kind {
+        FileKind::Auto => FileKind::of(path, &text),
+        k => k,
+    };
+    if !set.is_empty() && kind != FileKind::Scenario {
+        return Err(CliError::Input(format!(
+            "--set {}: expected a scenario file to override ({shown} is a {} file)",
+            set[0],
+            kind.name()
+        )));
+    }
+    match kind {
+        FileKind::Sweep => {
+            let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            let sweep = motodyn_studies::sweep::Sweep::parse(&text, |p| {
+                let file = dir.join(p);
+                std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))
+            })
+            .map_err(|e| problems(e.0.len(), e.located(&shown, |_| String::new())))?;
+            let axes: Vec<&str> = sweep.axes.iter().map(|a| a.0.as_str()).collect();
+            println!(
+                "{shown}: ok (a sweep of {} cases over {})",
+                sweep.len(),
+                axes.join(" × ")
+            );
+        }
+        FileKind::Route => {
+            let csv = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+            let dry = motodyn::road::Surface::named("dry").expect("dry is a surface");
+            let route = scenario::sections::read_route(&text, csv, &dry)
+                .map_err(|e| problems(e.0.len(), describe(&e, &[], &shown)))?;
+            let last = route.segment.last().map_or(0.0, |s| s.start_m);
+            let curves = route
+                .segment
+                .iter()
+                .filter(|s| s.curve_radius_m.is_some())
+                .count();
+            println!(
+                "{shown}: ok (a route of {} segments from 0 to {} m, {curves} of them curves)",
+                route.segment.len(),
+                motodyn::error::num(last)
+            );
+        }
+        FileKind::Cycle => {
+            let trace = motodyn::rider::SpeedTrace::from_csv_file(path, &text)
+                .map_err(|e| problems(1, e.to_string()))?;
+            let top = trace.points().map(|p| p.1).fold(0.0, f64::max) * 3.6;
+            println!(
+                "{shown}: ok (a drive cycle of {} points over {} s, up to {} km/h{})",
+                trace.points().count(),
+                motodyn::error::num(trace.duration_s()),
+                motodyn::error::num((top * 10.0).round() / 10.0),
+                if trace.has_grade() {
+                    ", with grades"
+                } else {
+                    ""
+                }
+            );
+        }
+        FileKind::Scenario | FileKind::Auto => match scenario::parse(&text, set) {
+            Ok(s) => {
+                let road = s.road_name();
+                let rider = match &s.sections.rider {
+                    Some(r) => format!(", a rider schedule of {} phases", r.phase.len()),
+                    None => String::new(),
+                };
+                println!(
+                    "{shown}: ok ({} on {road}, {} layout{rider}, {} s)",
+                    match s.params.powertrain {
+                        motodyn::vehicle::PowertrainKind::Icem => "ICEM",
+                        motodyn::vehicle::PowertrainKind::Em => "EM",
+                    },
+                    s.params.layout.name(),
+                    s.run.duration_s
+                );
+            }
+            Err(e) => return Err(problems(e.0.len(), describe(&e, &[], &shown))),
+        },
+    }
+    Ok(())
 }
 
 fn progress(duration_s: f64) -> ProgressBar {

@@ -776,9 +776,8 @@ fn every_documented_error() {
             motodyn(&["run", "case.toml", "--out", "o"], dir.path())
         } else if let Some(args) = input.strip_prefix("args: ") {
             motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
-        } else if let Some((name, rest)) = input
-            .strip_prefix("with ")
-            .and_then(|r| r.split_once(": "))
+        } else if let Some((name, rest)) =
+            input.strip_prefix("with ").and_then(|r| r.split_once(": "))
         {
             let (content, args) = rest
                 .split_once("; args: ")
@@ -810,7 +809,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 59, "rows of docs/errors.md");
+    assert_eq!(n, 60, "rows of docs/errors.md");
 }
 
 #[test]
@@ -2327,5 +2326,102 @@ fn export_fmu_packs_description_binary_and_scenario_and_refuses_bad_input() {
     assert_eq!(
         left,
         ["bike.fmu", "libstand-in.so", "rider.toml", "six.fmu"]
+    );
+}
+
+#[test]
+fn validate_tells_a_sweep_a_route_and_a_drive_cycle_from_a_scenario_and_checks_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = scenarios_dir();
+    let files = [
+        (
+            "sweep.toml",
+            "format = 1\n[base]\npreset = \"naked-650\"\n[axes]\nsurface = [\"dry\", \"wet\"]\n\
+             \"body.mass_kg\" = { from = 200, to = 300, step = 50 }\n",
+        ),
+        (
+            "bad-sweep.toml",
+            "format = 1\n[axes]\nsurface = [\"dry\", \"lava\"]\n",
+        ),
+        (
+            "route.toml",
+            "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n\
+             [[route.segment]]\nstart_m = 100.0\nsurface = \"wet\"\ncurve_radius_m = 50.0\n",
+        ),
+        ("bad-route.csv", "distance_m,surface\n0,dry\n50,lava\n"),
+        ("trace.csv", "time_s,speed_km_per_h\n0,0\n10,36\n20,0\n"),
+        ("bad-trace.csv", "time_s,speed_km_per_h\n0,0\n10,abc\n"),
+    ];
+    for (name, content) in files {
+        std::fs::write(dir.path().join(name), content).unwrap();
+    }
+    let bends = root.join("route-bends.csv");
+    let naked = root.join("naked-650.toml");
+    for (file, code, out) in [
+        ("sweep.toml", 0, "sweep.toml: ok (a sweep of 6 cases over surface × body.mass_kg)\n"),
+        (
+            "bad-sweep.toml",
+            2,
+            "error: 1 problem found\nbad-sweep.toml:3:19: axes.\"surface\"[1] = \"lava\": \
+             expected one of dry, wet, snow, ice, or a table with name, b, c, d, e\n",
+        ),
+        (
+            "route.toml",
+            0,
+            "route.toml: ok (a route of 2 segments from 0 to 100 m, 1 of them curves)\n",
+        ),
+        (
+            bends.to_str().unwrap(),
+            0,
+            &format!(
+                "{}: ok (a route of 8 segments from 0 to 1500 m, 2 of them curves)\n",
+                bends.display()
+            ),
+        ),
+        (
+            "bad-route.csv",
+            2,
+            "error: 1 problem found\nbad-route.csv:3:4: surface = \"lava\": expected one of dry, \
+             wet, snow, ice\n",
+        ),
+        (
+            "trace.csv",
+            0,
+            "trace.csv: ok (a drive cycle of 3 points over 20 s, up to 36 km/h)\n",
+        ),
+        (
+            "bad-trace.csv",
+            2,
+            "error: 1 problem found\nbad-trace.csv:3:4: speed_km_per_h = `abc`: expected a number\n",
+        ),
+        (
+            naked.to_str().unwrap(),
+            0,
+            &format!("{}: ok (ICEM on dry, chain layout, 20 s)\n", naked.display()),
+        ),
+    ] {
+        let o = motodyn(&["validate", file], dir.path());
+        assert_eq!(o.status.code(), Some(code), "{file}: {}", text(&o));
+        assert_eq!(text(&o), out, "{file}");
+    }
+    // --set overrides a scenario only; --kind says what a file is
+    let o = motodyn(
+        &["validate", "sweep.toml", "--set", "body.mass_kg=3"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        text(&o),
+        "error: --set body.mass_kg=3: expected a scenario file to override (sweep.toml is a sweep file)\n"
+    );
+    let o = motodyn(
+        &["validate", "sweep.toml", "--kind", "scenario"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("sweep.toml:2:2: base = a table"),
+        "{}",
+        text(&o)
     );
 }
