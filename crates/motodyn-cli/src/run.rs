@@ -154,10 +154,31 @@ pub fn load_scenario(
     flags: &[&str],
 ) -> Result<(Scenario, String), CliError> {
     let (res, source) = match (file, preset) {
-        (Some(path), _) => (
-            scenario::parse(&read_file(path)?, overrides),
-            path.display().to_string(),
-        ),
+        (Some(path), _) => {
+            let text = read_file(path)?;
+            let res = scenario::parse(&text, overrides);
+            // a sweep, a route or a drive cycle given where a scenario goes: say where it goes
+            // instead of listing its keys as unknown
+            if res.is_err() {
+                let shown = path.display();
+                let hint = match FileKind::of(path, &text) {
+                    FileKind::Sweep => Some(format!(
+                        "{shown} is a sweep file (it has [axes] or [base]): run it with `motodyn sweep {shown} --out DIR`"
+                    )),
+                    FileKind::Route => Some(format!(
+                        "{shown} is a route file: give it with --route {shown} (and a scenario or --preset for the vehicle)"
+                    )),
+                    FileKind::Cycle => Some(format!(
+                        "{shown} is a drive cycle: ride it with `motodyn cycle {shown} --preset NAME` (or a scenario file)"
+                    )),
+                    FileKind::Scenario | FileKind::Auto => None,
+                };
+                if let Some(hint) = hint {
+                    return Err(CliError::Input(hint));
+                }
+            }
+            (res, path.display().to_string())
+        }
         (None, Some(name)) => (
             scenario::from_preset(name, overrides),
             format!("preset {name}"),
