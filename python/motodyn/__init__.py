@@ -313,11 +313,13 @@ def _frame(header: list[str], rows: list[list[str]]) -> pd.DataFrame:
     return frame
 
 
-def _shard(spec_text: str, base_dir: str, shard: int, shards: int, spec_path: str | None = None):
-    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards, spec_path)
+def _shard(spec_text: str, base_dir: str, shard: int, shards: int, spec_path: str | None = None,
+           placed: bool = True):
+    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards, spec_path, placed)
 
 
-def sweep(spec: str | os.PathLike, client: Any = None, chunks: int | None = None,
+def sweep(spec: str | os.PathLike | Mapping[str, Any], client: Any = None,
+          chunks: int | None = None,
           base_dir: str | os.PathLike | None = None) -> pd.DataFrame:
     """Run a sweep file (as ``motodyn sweep``) and return one row per case, sorted by case.
 
@@ -327,14 +329,20 @@ def sweep(spec: str | os.PathLike, client: Any = None, chunks: int | None = None
     to the local sweep row for row.
 
     Args:
-        spec: a sweep file (path) or the TOML text of one.
+        spec: a sweep file (path), the TOML text of one, or a dict of its keys (``{"format": 1,
+            "base": {"preset": "naked-650"}, "axes": {"body.mass_kg": np.linspace(200, 300,
+            11)}}``; values as in a scenario dict).
         client: a ``dask.distributed.Client`` (None: run locally).
         chunks: number of shards for the cluster.
         base_dir: where base scenarios named by path are read (default: the spec file's folder,
             or the working directory for TOML text).
     """
-    path = Path(spec) if not (isinstance(spec, str) and "\n" in spec) else None
-    if path is not None:
+    table = isinstance(spec, Mapping)
+    path = Path(spec) if not (table or isinstance(spec, str) and "\n" in spec) else None
+    if table:
+        text = _motodyn.dict_toml(spec)
+        base = str(base_dir if base_dir is not None else Path.cwd())
+    elif path is not None:
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as e:
@@ -343,16 +351,16 @@ def sweep(spec: str | os.PathLike, client: Any = None, chunks: int | None = None
     else:
         text = str(spec)
         base = str(base_dir if base_dir is not None else Path.cwd())
-    name = None if path is None else str(path)
+    name = "sweep dict" if table else None if path is None else str(path)
     if client is None:
-        header, rows = _shard(text, base, 0, 1, name)
+        header, rows = _shard(text, base, 0, 1, name, not table)
         return _frame(header, rows)
     if chunks is None:
         threads = sum(client.nthreads().values()) or 1
         chunks = 2 * threads
     chunks = max(1, int(chunks))
     futures = client.map(_shard, [text] * chunks, [base] * chunks, list(range(chunks)),
-                         [chunks] * chunks, [name] * chunks, pure=False)
+                         [chunks] * chunks, [name] * chunks, [not table] * chunks, pure=False)
     parts = client.gather(futures)
     header = parts[0][0]
     rows = [r for _, part in parts for r in part]

@@ -47,4 +47,6 @@ def sweep_rows(
     shard: int = 0,
     shards: int = 1,
     spec_path: str | None = None,
+    placed: bool = True,
 ) -> tuple[list[str], list[list[str]]]: ...
+def dict_toml(dict: Mapping[str, Any]) -> str: ...

@@ -402,9 +402,10 @@ fn schema() -> String {
 /// Shard `shard` of `shards` of a sweep file's cases (`motodyn sweep --shard I/N`): the CSV
 /// header and the rows (strings, exactly as `sweep.csv` writes them). Base scenarios named
 /// by path are read relative to `base_dir`. Problems are placed `SPEC_PATH:LINE:COLUMN:` (the
-/// file's path, or `sweep` for text), as `motodyn sweep` places them.
+/// file's path, or `sweep` for text), as `motodyn sweep` places them; with `placed = false`
+/// (TOML made from a dict, whose lines the user never saw) they are `SPEC_PATH: …`.
 #[pyfunction]
-#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1, spec_path=None))]
+#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1, spec_path=None, placed=true))]
 fn sweep_rows(
     py: Python<'_>,
     spec_text: &str,
@@ -412,6 +413,7 @@ fn sweep_rows(
     shard: usize,
     shards: usize,
     spec_path: Option<&str>,
+    placed: bool,
 ) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
     if shards == 0 || shard >= shards {
         return Err(ScenarioError::new_err(format!(
@@ -424,12 +426,24 @@ fn sweep_rows(
     })
     .map_err(|e| {
         let source = motodyn::error::printable(spec_path.unwrap_or("sweep"));
-        ScenarioError::new_err(e.located(&source, |_| String::new()))
+        ScenarioError::new_err(if placed {
+            e.located(&source, |_| String::new())
+        } else {
+            e.lines(|p| format!("{source}: {}", p.message())).join("\n")
+        })
     })?;
     let indices = sweep.shard(shard, shards);
     let results = py.detach(|| sweep.run(&indices, |_| {}));
     let rows = results.iter().map(motodyn_studies::sweep::row).collect();
     Ok((sweep.header(), rows))
+}
+
+/// A dict (a sweep's, as a scenario dict is read: [`dict_table`]) as TOML text.
+#[pyfunction]
+fn dict_toml(dict: &Bound<'_, PyAny>) -> PyResult<String> {
+    let table =
+        dict_table(dict).map_err(|e| ScenarioError::new_err(e.replacen(DICT, "sweep dict", 1)))?;
+    toml::to_string(&table).map_err(|e| ScenarioError::new_err(format!("sweep dict: {e}")))
 }
 
 /// The Rust side of the `motodyn` Python package.
@@ -441,6 +455,7 @@ fn _motodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(schema, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(dict_toml, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -245,6 +245,19 @@ def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
     with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.sweep(bad.read_text())
     assert str(e.value).startswith('sweep:3:19: axes."surface"[1]')
+    # a dict is the file (NumPy's values too), its problems named without places
+    text = ('format = 1\n[base]\npreset = "paper-em"\nset = ["run.duration_s=2"]\n[axes]\n'
+            'surface = ["dry", "wet"]\n"body.mass_kg" = [60.0, 70.0, 80.0]\n')
+    spec = {"format": 1, "base": {"preset": "paper-em", "set": ["run.duration_s=2"]},
+            "axes": {"surface": ["dry", "wet"], "body.mass_kg": np.linspace(60, 80, 3)}}
+    assert motodyn.sweep(spec).equals(motodyn.sweep(text))
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.sweep({"format": 1, "axes": {"surface": ["dry", "lava"]}})
+    assert str(e.value) == ('sweep dict: axes."surface"[1] = "lava": expected one of dry, wet, '
+                            "snow, ice, or a table with name, b, c, d, e")
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.sweep({"format": 1, "axes": {"surface": None}})
+    assert str(e.value).startswith("sweep dict: axes.surface = None: expected a dict, a list")
 
 
 def test_the_example_script_writes_its_figure(tmp_path):
