@@ -157,24 +157,9 @@ pub fn load_scenario(
         (Some(path), _) => {
             let text = read_file(path)?;
             let res = scenario::parse(&text, overrides);
-            // a sweep, a route or a drive cycle given where a scenario goes: say where it goes
-            // instead of listing its keys as unknown
             if res.is_err() {
-                let shown = path.display();
-                let hint = match FileKind::of(path, &text) {
-                    FileKind::Sweep => Some(format!(
-                        "{shown} is a sweep file (it has [axes] or [base]): run it with `motodyn sweep {shown} --out DIR`"
-                    )),
-                    FileKind::Route => Some(format!(
-                        "{shown} is a route file: give it with --route {shown} (and a scenario or --preset for the vehicle)"
-                    )),
-                    FileKind::Cycle => Some(format!(
-                        "{shown} is a drive cycle: ride it with `motodyn cycle {shown} --preset NAME` (or a scenario file)"
-                    )),
-                    FileKind::Scenario | FileKind::Auto => None,
-                };
-                if let Some(hint) = hint {
-                    return Err(CliError::Input(hint));
+                if let Some(e) = misplaced(path, &text) {
+                    return Err(e);
                 }
             }
             (res, path.display().to_string())
@@ -195,6 +180,26 @@ pub fn load_scenario(
         Ok(s) => Ok((s, source)),
         Err(e) => Err(CliError::Input(describe(&e, flags, &source))),
     }
+}
+
+/// A sweep, a route or a drive cycle given where a scenario goes (`text`, the file at `path`,
+/// which does not parse as a scenario): the error that says what it is and which command
+/// takes it, instead of its keys listed as unknown.
+pub fn misplaced(path: &Path, text: &str) -> Option<CliError> {
+    let shown = path.display();
+    let hint = match FileKind::of(path, text) {
+        FileKind::Sweep => format!(
+            "{shown} is a sweep file (it has [axes] or [base]): run it with `motodyn sweep {shown} --out DIR`"
+        ),
+        FileKind::Route => format!(
+            "{shown} is a route file: give it with --route {shown} (and a scenario or --preset for the vehicle)"
+        ),
+        FileKind::Cycle => format!(
+            "{shown} is a drive cycle: ride it with `motodyn cycle {shown} --preset NAME` (or a scenario file)"
+        ),
+        FileKind::Scenario | FileKind::Auto => return None,
+    };
+    Some(CliError::Input(hint))
 }
 
 /// Default limit of `--max-output-mb`: a 20 s run writes under 1 MB; 1000 MB is a 10 000 s run

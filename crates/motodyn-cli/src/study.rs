@@ -100,7 +100,15 @@ pub struct FitArgs {
 
 pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     let scenario = match (&a.scenario, &a.preset) {
-        (Some(p), _) => read_file(p)?,
+        (Some(p), _) => {
+            let text = read_file(p)?;
+            if motodyn::scenario::parse(&text, &[]).is_err() {
+                if let Some(e) = crate::run::misplaced(p, &text) {
+                    return Err(e);
+                }
+            }
+            text
+        }
         (None, Some(name)) => format!(
             "format = {FORMAT_VERSION}\npreset = {}\n",
             toml::Value::String(name.clone())

@@ -350,34 +350,27 @@ impl Sweep {
             Some(Value::Table(a)) => {
                 for (k, v) in &a {
                     let vals = axis_values(k, v, &mut errors);
-                    // each value alone must make a valid scenario; a range is checked at its ends
-                    // (every admissible set of a numeric key is an interval)
-                    let probe: Vec<&String> = if v.is_table() && vals.len() > 2 {
-                        vec![&vals[0], &vals[vals.len() - 1]]
-                    } else {
-                        vals.iter().collect()
+                    // each value alone must make a valid scenario, named by its place in the
+                    // file (`[i]` in a list, `.from`/`.to` of a range); a range is checked at
+                    // its ends (every admissible set of a numeric key is an interval)
+                    let probe: Vec<(String, &String)> = match (v.is_table(), vals.first()) {
+                        (true, Some(first)) => {
+                            let mut ends = vec![(format!("axes.\"{k}\".from"), first)];
+                            if vals.len() > 1 {
+                                ends.push((format!("axes.\"{k}\".to"), &vals[vals.len() - 1]));
+                            }
+                            ends
+                        }
+                        _ => vals
+                            .iter()
+                            .enumerate()
+                            .map(|(i, x)| (format!("axes.\"{k}\"[{i}]"), x))
+                            .collect(),
                     };
-                    for val in probe.into_iter().filter(|_| base_ok) {
+                    for (key, val) in probe.into_iter().filter(|_| base_ok) {
                         let mut o = base_overrides.clone();
                         o.push(format!("{k}={val}"));
                         if let Err(e) = scenario::parse(&base, &o) {
-                            // the axis's value by its place: `[i]` in a list, `.from`/`.to`
-                            let at = if v.is_table() {
-                                if std::ptr::eq(val, &vals[0]) {
-                                    "from"
-                                } else {
-                                    "to"
-                                }
-                                .to_string()
-                            } else {
-                                let i = vals.iter().position(|x| std::ptr::eq(x, val));
-                                format!("[{}]", i.unwrap_or(0))
-                            };
-                            let key = if v.is_table() {
-                                format!("axes.\"{k}\".{at}")
-                            } else {
-                                format!("axes.\"{k}\"{at}")
-                            };
                             for e in e.0 {
                                 let expected = if e.key == *k {
                                     e.expected
