@@ -34,6 +34,7 @@ __all__ = [
     "SimulationError",
     "advise",
     "cycle",
+    "parameters",
     "presets",
     "run",
     "schema",
@@ -294,6 +295,20 @@ def presets() -> list[dict[str, Any]]:
     paragraph, as ``motodyn presets`` prints them."""
     return [{"name": n, "description": d, "sources": list(src)}
             for n, d, src in _motodyn.presets()]
+
+
+def parameters(preset: str | None = None,
+               scenario: str | os.PathLike | Mapping[str, Any] | None = None,
+               set: Mapping[str, Any] | Sequence[str] | None = None,
+               duration: float | None = None,
+               surface: str | None = None) -> dict[str, Any]:
+    """Every parameter of a preset or a scenario, with its overrides and run options, as a
+    dict: what :func:`run` would simulate (its ``Result.parameters``) and the CLI writes to
+    ``parameters.toml``, checked the same way (a bad key or value raises
+    :class:`ScenarioError`), without running it."""
+    text = _motodyn.parameters(preset=preset, set=_overrides(set, duration, surface),
+                               **_scenario_args(scenario))
+    return tomllib.loads(text)
 
 
 def schema() -> dict[str, Any]:

@@ -41,6 +41,13 @@ def advise(
 ) -> str: ...
 def presets() -> list[tuple[str, str, list[str]]]: ...
 def schema() -> str: ...
+def parameters(
+    preset: str | None = None,
+    toml_text: str | None = None,
+    table: Mapping[str, Any] | None = None,
+    toml_path: str | None = None,
+    set: Sequence[str] = ...,
+) -> str: ...
 def sweep_rows(
     spec_text: str,
     base_dir: str = ".",

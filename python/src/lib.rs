@@ -393,6 +393,21 @@ fn presets() -> Vec<(&'static str, &'static str, Vec<String>)> {
         .collect()
 }
 
+/// Every parameter of a scenario and its run options, as the TOML text of `parameters.toml`
+/// (what `run` would simulate), without running it.
+#[pyfunction]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new()))]
+fn parameters(
+    preset: Option<&str>,
+    toml_text: Option<&str>,
+    table: Option<Bound<'_, PyAny>>,
+    toml_path: Option<&str>,
+    set: Vec<String>,
+) -> PyResult<String> {
+    let sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    toml::to_string(&sc.to_table()).map_err(|e| ScenarioError::new_err(format!("parameters: {e}")))
+}
+
 /// The JSON Schema of scenario files (`motodyn schema`), as JSON text.
 #[pyfunction]
 fn schema() -> String {
@@ -454,6 +469,7 @@ fn _motodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(advise, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(schema, m)?)?;
+    m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(dict_toml, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;

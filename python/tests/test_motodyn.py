@@ -124,6 +124,18 @@ def test_a_dict_scenarios_problems_name_its_keys(scenario, message):
     assert str(e.value) == message
 
 
+def test_the_parameters_are_the_runs_without_running_it():
+    kw = dict(scenario={"format": 2, "preset": "naked-650", "body": {"mass_kg": 230}},
+              set={"tire.rolling_radius_m": 0.3}, duration=2, surface="wet")
+    p = motodyn.parameters(**kw)
+    assert p == motodyn.run(**kw).parameters
+    assert p["body"]["mass_kg"] == 230.0 and p["surface"]["name"] == "wet"
+    assert p["run"]["duration_s"] == 2.0
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.parameters(preset="paper-em", set={"body.mass_kg": -1})
+    assert str(e.value) == "preset paper-em: body.mass_kg = -1: expected a finite number > 0"
+
+
 def test_numpy_values_are_numbers_in_a_dict_and_in_overrides():
     ratios = [2.846, 2.125, 1.632, 1.300, 1.091, 0.964]
     plain = motodyn.run(scenario={"format": 2, "preset": "naked-650", "body": {"mass_kg": 250},
