@@ -169,17 +169,7 @@ def run(preset: str | None = None,
         ScenarioError: a key, a value or a combination motodyn refuses (the message names
             the key, the value and what is accepted).
     """
-    kw: dict[str, Any] = {}
-    table = isinstance(route, (pd.DataFrame, Mapping))
-    if table:
-        kw["route_text"] = _table_csv("route", route, _ROUTE_COLUMNS, _ROUTE_COLUMNS[:2],
-                                       nan_is_empty=True)
-        kw["route_csv"] = True
-        kw["route_path"] = "route"
-    elif route is not None:
-        kw["route_text"] = _read(route, "route files are UTF-8 CSV or TOML")
-        kw["route_csv"] = str(route).lower().endswith(".csv")
-        kw["route_path"] = str(route)
+    kw, table = _route_args(route)
     try:
         return _result(_motodyn.run(preset=preset, set=_overrides(set, duration, surface),
                                     look_ahead=look_ahead, to_m=to_m, **kw,
@@ -239,6 +229,18 @@ def _by_row(e: ScenarioError, what: str) -> ScenarioError:
                                 flags=re.M))
 
 
+def _route_args(route: Any) -> tuple[dict[str, Any], bool]:
+    """The Rust side's route arguments for ``route=`` (a file, or a table of its columns), and
+    whether it was a table (whose problems are then named by row)."""
+    if route is None:
+        return {}, False
+    if isinstance(route, (pd.DataFrame, Mapping)):
+        text = _table_csv("route", route, _ROUTE_COLUMNS, _ROUTE_COLUMNS[:2], nan_is_empty=True)
+        return {"route_text": text, "route_csv": True, "route_path": "route"}, True
+    return {"route_text": _read(route, "route files are UTF-8 CSV or TOML"),
+            "route_csv": str(route).lower().endswith(".csv"), "route_path": str(route)}, False
+
+
 def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]],
           preset: str | None = None,
           scenario: str | os.PathLike | Mapping[str, Any] | None = None,
@@ -278,13 +280,29 @@ def advise(preset: str | None = None,
            scenario: str | os.PathLike | Mapping[str, Any] | None = None,
            set: Mapping[str, Any] | Sequence[str] | None = None,
            sight_distances_m: Sequence[float] = (50.0, 100.0, 150.0),
-           surface: str | None = None) -> dict[str, Any]:
+           surface: str | None = None,
+           route: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[Any]] | None = None,
+           step_m: float = 25.0,
+           to_m: float | None = None,
+           abs: bool = False) -> dict[str, Any]:
     """The suitable-speed advice of ``motodyn advise`` (as ``advice.json``): per surface the
     study's metric, acceleration times, stops with and without ABS, and the highest speed that
-    stops within each sight distance."""
-    text = _motodyn.advise(preset=preset, set=_overrides(set, None, surface),
-                           sight_distances_m=[float(d) for d in sight_distances_m],
-                           **_scenario_args(scenario))
+    stops within each sight distance.
+
+    With ``route`` (a file or its columns as a DataFrame, as :func:`run` takes it), the advice
+    along the route, as ``advise --route`` gives it (``route_advice.json``): at every ``step_m``
+    up to ``to_m`` (default: 100 m past the last segment's start) and just after each segment
+    start, the suitable speed and what sets it; ``abs`` brakes with ABS."""
+    kw, table = _route_args(route)
+    try:
+        text = _motodyn.advise(preset=preset, set=_overrides(set, None, surface),
+                               sight_distances_m=[float(d) for d in sight_distances_m],
+                               step_m=float(step_m), to_m=None if to_m is None else float(to_m),
+                               abs=bool(abs), **kw, **_scenario_args(scenario))
+    except ScenarioError as e:
+        if table:
+            raise _by_row(e, "route") from None
+        raise
     return json.loads(text)
 
 

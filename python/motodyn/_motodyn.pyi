@@ -38,6 +38,12 @@ def advise(
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     sight_distances_m: Sequence[float] = ...,
+    route_text: str | None = None,
+    route_path: str | None = None,
+    route_csv: bool = False,
+    step_m: float = 25.0,
+    to_m: float | None = None,
+    abs: bool = False,
 ) -> str: ...
 def presets() -> list[tuple[str, str, list[str]]]: ...
 def schema() -> str: ...

@@ -179,6 +179,31 @@ fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String
     Err(refuse(format!("expected {DICT_VALUES}")))
 }
 
+/// The route of `text` (CSV when `csv`; the file at `path`, for the messages) in the scenario;
+/// refused with a surface or a grade among the overrides (the route sets them), as `--route`.
+fn with_route(
+    sc: &mut Scenario,
+    text: &str,
+    path: Option<&str>,
+    csv: bool,
+    set: &[String],
+) -> PyResult<()> {
+    if let Some(o) = set
+        .iter()
+        .find(|o| o.starts_with("surface=") || o.starts_with("body.grade_deg="))
+    {
+        return Err(ScenarioError::new_err(format!(
+            "route with {}: the route sets the surface and the grade of every segment; give them in the route",
+            o.split('=').next().unwrap_or_default()
+        )));
+    }
+    let source = motodyn::error::printable(path.unwrap_or("route"));
+    let spec = scenario::sections::read_route(text, csv, &sc.params.surface)
+        .map_err(|e| ScenarioError::new_err(e.located(&source, |_| String::new())))?;
+    sc.sections.route = Some(spec);
+    Ok(())
+}
+
 /// One column of the time series: numbers, or words (`lift_off`).
 #[derive(IntoPyObject)]
 enum Column {
@@ -251,19 +276,7 @@ fn run(
 ) -> PyResult<RunOutput> {
     let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     if let Some(text) = route_text {
-        if let Some(o) = set
-            .iter()
-            .find(|o| o.starts_with("surface=") || o.starts_with("body.grade_deg="))
-        {
-            return Err(ScenarioError::new_err(format!(
-                "route with {}: the route sets the surface and the grade of every segment; give them in the route",
-                o.split('=').next().unwrap_or_default()
-            )));
-        }
-        let source = motodyn::error::printable(route_path.unwrap_or("route"));
-        let spec = scenario::sections::read_route(text, route_csv, &sc.params.surface)
-            .map_err(|e| ScenarioError::new_err(e.located(&source, |_| String::new())))?;
-        sc.sections.route = Some(spec);
+        with_route(&mut sc, text, route_path, route_csv, &set)?;
     } else if look_ahead {
         return Err(ScenarioError::new_err(
             "look_ahead=True: expected a route (route=) for the look-ahead rider to ride",
@@ -356,9 +369,13 @@ fn cycle(
     })
 }
 
-/// The suitable-speed advice of `motodyn advise` as JSON.
+/// The suitable-speed advice of `motodyn advise` as JSON; with a route (`route_text`, CSV when
+/// `route_csv`), the advice along it as `advise --route` gives it (`route_advice.json`): a point
+/// every `step_m` up to `to_m` (default: 100 m past the last segment's start), braking with ABS
+/// when `abs`.
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0]))]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0], route_text=None, route_path=None, route_csv=false, step_m=25.0, to_m=None, abs=false))]
+#[allow(clippy::too_many_arguments)]
 fn advise(
     py: Python<'_>,
     preset: Option<&str>,
@@ -367,8 +384,14 @@ fn advise(
     toml_path: Option<&str>,
     set: Vec<String>,
     sight_distances_m: Vec<f64>,
+    route_text: Option<&str>,
+    route_path: Option<&str>,
+    route_csv: bool,
+    step_m: f64,
+    to_m: Option<f64>,
+    abs: bool,
 ) -> PyResult<String> {
-    let sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     if let Some(d) = sight_distances_m
         .iter()
         .find(|d| !(d.is_finite() && **d > 0.0 && **d <= 10_000.0))
@@ -377,10 +400,35 @@ fn advise(
             "sight_distances_m: {d}: expected distances in (0, 10000] m"
         )));
     }
+    let Some(text) = route_text else {
+        let advice = py
+            .detach(|| motodyn_studies::advise::advise(&sc.params, &sc.run, &sight_distances_m))
+            .map_err(|e| SimulationError::new_err(e.to_string()))?;
+        return Ok(serde_json::to_string(&advice).expect("advice serialises"));
+    };
+    with_route(&mut sc, text, route_path, route_csv, &set)?;
+    let route = sc.setup().route.expect("a route was just set");
+    let last = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
+    let to = to_m.unwrap_or(last + 100.0);
+    if let Some(problem) =
+        motodyn_studies::advise::route_span_problem(step_m, to, "step_m =", "to_m =")
+    {
+        return Err(ScenarioError::new_err(problem));
+    }
     let advice = py
-        .detach(|| motodyn_studies::advise::advise(&sc.params, &sc.run, &sight_distances_m))
+        .detach(|| {
+            motodyn_studies::advise::advise_route(
+                &sc.params,
+                &route,
+                &sight_distances_m,
+                step_m,
+                to,
+                abs,
+                &sc.run,
+            )
+        })
         .map_err(|e| SimulationError::new_err(e.to_string()))?;
-    Ok(serde_json::to_string(&advice).expect("advice serialises"))
+    Ok(serde_json::to_string(&advice).expect("the route advice serialises"))
 }
 
 /// The built-in presets: `(name, description, sources)`, the sources being the citation

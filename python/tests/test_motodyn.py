@@ -124,6 +124,24 @@ def test_a_dict_scenarios_problems_name_its_keys(scenario, message):
     assert str(e.value) == message
 
 
+def test_advice_along_a_route_is_the_clis(tmp_path):
+    route = ROOT / "scenarios" / "route-bends.csv"
+    a = motodyn.advise(preset="naked-650", route=route, to_m=400, step_m=50)
+    subprocess.run([cli(), "advise", "--preset", "naked-650", "--route", str(route), "--to",
+                    "400", "--step", "50", "--out", str(tmp_path / "a")],
+                   check=True, capture_output=True)
+    assert a == json.loads((tmp_path / "a" / "route_advice.json").read_text())
+    # every 50 m to 400 m, and just after the segment starts at 300 m
+    assert [round(p["distance_m"]) for p in a["points"]][:3] == [0, 50, 100]
+    # the same route as a DataFrame gives the same advice; its problems by row
+    assert motodyn.advise(preset="naked-650", route=pd.read_csv(route), to_m=400,
+                          step_m=50) == a
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.advise(preset="naked-650", route=route, step_m=0.5)
+    assert str(e.value) == ("step_m = 0.5: expected a step of at least 1 m and at most 20 000 "
+                            "points up to to_m = 1600 m")
+
+
 def test_the_parameters_are_the_runs_without_running_it():
     kw = dict(scenario={"format": 2, "preset": "naked-650", "body": {"mass_kg": 230}},
               set={"tire.rolling_radius_m": 0.3}, duration=2, surface="wet")

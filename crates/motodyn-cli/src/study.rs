@@ -401,18 +401,9 @@ fn advise_route_cmd(
     let route = sc.setup().route.expect("a route was just set");
     let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
     let to = a.to.unwrap_or(last_start + 100.0);
-    if !(to.is_finite() && to > 0.0 && to <= 1e6) {
-        return Err(CliError::Input(format!(
-            "--to {}: expected a distance in (0, 1000000] m",
-            motodyn::error::num(to)
-        )));
-    }
-    if !(a.step.is_finite() && a.step >= 1.0 && to / a.step <= 20_000.0) {
-        return Err(CliError::Input(format!(
-            "--step {}: expected a step of at least 1 m and at most 20 000 points up to --to {} m",
-            motodyn::error::num(a.step),
-            motodyn::error::num(to)
-        )));
+    if let Some(problem) = motodyn_studies::advise::route_span_problem(a.step, to, "--step", "--to")
+    {
+        return Err(CliError::Input(problem));
     }
     let staging = match &a.out {
         Some(dir) => Some(Staging::new(dir, a.force)?),

@@ -357,6 +357,27 @@ pub struct RouteAdvice {
     pub points: Vec<RoutePoint>,
 }
 
+/// Why `step_m` and `to_m` cannot make a route profile for [`advise_route`] (`None` when they
+/// can): the last point within (0, 10⁶] m, a step of at least 1 m and at most 20 000 points.
+/// `step` and `to` are how the caller names them (`--step`, `step_m`).
+pub fn route_span_problem(step_m: f64, to_m: f64, step: &str, to: &str) -> Option<String> {
+    let num = motodyn::error::num;
+    if !(to_m.is_finite() && to_m > 0.0 && to_m <= 1e6) {
+        return Some(format!(
+            "{to} {}: expected a distance in (0, 1000000] m",
+            num(to_m)
+        ));
+    }
+    if !(step_m.is_finite() && step_m >= 1.0 && to_m / step_m <= 20_000.0) {
+        return Some(format!(
+            "{step} {}: expected a step of at least 1 m and at most 20 000 points up to {to} {} m",
+            num(step_m),
+            num(to_m)
+        ));
+    }
+    None
+}
+
 /// The suitable speed as a profile along `route` for the motorcycle `p` (docs/model.md §17.1):
 /// at every `step_m` from 0 to `to_m`, and just after each segment start, the lowest of the
 /// curve's speed with the margin `p.look_ahead.curve_friction_use`, the speed from which an
