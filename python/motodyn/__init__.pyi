@@ -8,6 +8,9 @@ from ._motodyn import ScenarioError as ScenarioError, SimulationError as Simulat
 
 __version__: str
 
+# a route or a trace given as its columns
+_Table = pd.DataFrame | Mapping[str, Sequence[Any]]
+
 @dataclass
 class Result:
     timeseries: pd.DataFrame
@@ -22,12 +25,12 @@ def run(
     set: Mapping[str, Any] | Sequence[str] | None = None,
     duration: float | None = None,
     surface: str | None = None,
-    route: str | os.PathLike[str] | None = None,
+    route: str | os.PathLike[str] | _Table | None = None,
     look_ahead: bool = False,
     to_m: float | None = None,
 ) -> Result: ...
 def cycle(
-    cycle: str | os.PathLike[str],
+    cycle: str | os.PathLike[str] | _Table,
     preset: str | None = None,
     scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
     set: Mapping[str, Any] | Sequence[str] | None = None,
@@ -40,11 +43,22 @@ def advise(
     set: Mapping[str, Any] | Sequence[str] | None = None,
     sight_distances_m: Sequence[float] = ...,
     surface: str | None = None,
+    route: str | os.PathLike[str] | _Table | None = None,
+    step_m: float = 25.0,
+    to_m: float | None = None,
+    abs: bool = False,
+) -> dict[str, Any]: ...
+def parameters(
+    preset: str | None = None,
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    set: Mapping[str, Any] | Sequence[str] | None = None,
+    duration: float | None = None,
+    surface: str | None = None,
 ) -> dict[str, Any]: ...
 def presets() -> list[dict[str, Any]]: ...
 def schema() -> dict[str, Any]: ...
 def sweep(
-    spec: str | os.PathLike[str],
+    spec: str | os.PathLike[str] | Mapping[str, Any],
     client: Any = None,
     chunks: int | None = None,
     base_dir: str | os.PathLike[str] | None = None,

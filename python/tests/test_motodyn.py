@@ -124,6 +124,33 @@ def test_a_dict_scenarios_problems_name_its_keys(scenario, message):
     assert str(e.value) == message
 
 
+@pytest.mark.parametrize("stub, module", [
+    ("__init__.pyi", motodyn), ("_motodyn.pyi", motodyn._motodyn)])
+def test_the_type_stubs_are_the_functions(stub, module):
+    """Every function of a stub has the parameters, in order, and the defaults of the function
+    it describes (`...` in a stub stands for any default), and every public function has one:
+    the stubs editors and type checkers read are the functions that run."""
+    import ast
+    import inspect
+    tree = ast.parse((ROOT / "python" / "motodyn" / stub).read_text())
+    stubs = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef)}
+    public = [n for n in (module.__all__ if hasattr(module, "__all__") else dir(module))
+              if callable(getattr(module, n)) and not n.startswith("_")
+              and not isinstance(getattr(module, n), type)]
+    assert sorted(stubs) == sorted(public)
+    for name, f in stubs.items():
+        params = inspect.signature(getattr(module, name)).parameters
+        assert [a.arg for a in f.args.args] == list(params), name
+        defaults = [None] * (len(f.args.args) - len(f.args.defaults)) + f.args.defaults
+        for a, d in zip(f.args.args, defaults):
+            real = params[a.arg].default
+            if d is None:
+                assert real is inspect.Parameter.empty, (name, a.arg)
+            elif not (isinstance(d, ast.Constant) and d.value is Ellipsis) and real is not ...:
+                # (PyO3 writes `...` for a default that is no Python literal)
+                assert ast.literal_eval(d) == real, (name, a.arg, real)
+
+
 def test_advice_along_a_route_is_the_clis(tmp_path):
     route = ROOT / "scenarios" / "route-bends.csv"
     a = motodyn.advise(preset="naked-650", route=route, to_m=400, step_m=50)
