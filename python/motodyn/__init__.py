@@ -17,10 +17,11 @@ import math
 import numbers
 import os
 import re
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -347,13 +348,22 @@ def _frame(header: list[str], rows: list[list[str]]) -> pd.DataFrame:
 
 
 def _shard(spec_text: str, base_dir: str, shard: int, shards: int, spec_path: str | None = None,
-           placed: bool = True):
-    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards, spec_path, placed)
+           placed: bool = True, progress: Any = None):
+    return _motodyn.sweep_rows(spec_text, base_dir, shard, shards, spec_path, placed, progress)
+
+
+def _progress_line(done: int, total: int) -> None:
+    """``progress=True`` of :func:`sweep`: one line on stderr, rewritten in place."""
+    sys.stderr.write(f"\rmotodyn sweep: {done} of {total} cases ({100 * done // total} %)")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
 
 
 def sweep(spec: str | os.PathLike | Mapping[str, Any], client: Any = None,
           chunks: int | None = None,
-          base_dir: str | os.PathLike | None = None) -> pd.DataFrame:
+          base_dir: str | os.PathLike | None = None,
+          progress: bool | Callable[[int, int], Any] = False) -> pd.DataFrame:
     """Run a sweep file (as ``motodyn sweep``) and return one row per case, sorted by case.
 
     Without ``client`` the cases run here on all cores. Given a ``dask.distributed.Client``,
@@ -369,6 +379,12 @@ def sweep(spec: str | os.PathLike | Mapping[str, Any], client: Any = None,
         chunks: number of shards for the cluster.
         base_dir: where base scenarios named by path are read (default: the spec file's folder,
             or the working directory for TOML text).
+        progress: ``True`` for a line on stderr, or a callable ``progress(done, total)`` (e.g.
+            a tqdm bar's update), called on this thread every 50 ms that the count rose, last
+            with ``done == total``; an exception it raises stops the sweep. A local sweep only: on a cluster, Dask's dashboard or
+            ``distributed.progress`` shows the shards.
+
+    A local sweep stops on Ctrl-C (``KeyboardInterrupt``) within a few cases.
     """
     table = isinstance(spec, Mapping)
     path = Path(spec) if not (table or isinstance(spec, str) and "\n" in spec) else None
@@ -385,9 +401,16 @@ def sweep(spec: str | os.PathLike | Mapping[str, Any], client: Any = None,
         text = str(spec)
         base = str(base_dir if base_dir is not None else Path.cwd())
     name = "sweep dict" if table else None if path is None else str(path)
+    report = _progress_line if progress is True else progress or None
+    if report is not None and not callable(report):
+        raise ScenarioError(f"progress = {progress!r}: expected True or a callable "
+                            "progress(done, total)")
     if client is None:
-        header, rows = _shard(text, base, 0, 1, name, not table)
+        header, rows = _shard(text, base, 0, 1, name, not table, report)
         return _frame(header, rows)
+    if report is not None:
+        raise ScenarioError("progress: a local sweep's only; on a cluster, Dask's dashboard or "
+                            "distributed.progress shows the shards")
     if chunks is None:
         threads = sum(client.nthreads().values()) or 1
         chunks = 2 * threads

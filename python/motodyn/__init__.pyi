@@ -1,6 +1,6 @@
 import os
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import pandas as pd
 
@@ -62,4 +62,5 @@ def sweep(
     client: Any = None,
     chunks: int | None = None,
     base_dir: str | os.PathLike[str] | None = None,
+    progress: bool | Callable[[int, int], Any] = False,
 ) -> pd.DataFrame: ...

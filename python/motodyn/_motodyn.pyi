@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (see motodyn/__init__.py for the documented API)."""
 
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 __version__: str
 
@@ -61,5 +61,6 @@ def sweep_rows(
     shards: int = 1,
     spec_path: str | None = None,
     placed: bool = True,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> tuple[list[str], list[list[str]]]: ...
 def dict_toml(dict: Mapping[str, Any]) -> str: ...

@@ -10,6 +10,7 @@ use motodyn::scenario::{self, Scenario};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 create_exception!(
     _motodyn,
@@ -466,9 +467,12 @@ fn schema() -> String {
 /// header and the rows (strings, exactly as `sweep.csv` writes them). Base scenarios named
 /// by path are read relative to `base_dir`. Problems are placed `SPEC_PATH:LINE:COLUMN:` (the
 /// file's path, or `sweep` for text), as `motodyn sweep` places them; with `placed = false`
-/// (TOML made from a dict, whose lines the user never saw) they are `SPEC_PATH: …`.
+/// (TOML made from a dict, whose lines the user never saw) they are `SPEC_PATH: …`. While it
+/// runs, Ctrl-C stops it (`KeyboardInterrupt`) and `progress(done, total)` is called, on this
+/// thread, every 50 ms that the count rose; an exception of `progress` stops it and is raised.
 #[pyfunction]
-#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1, spec_path=None, placed=true))]
+#[pyo3(signature = (spec_text, base_dir=".".to_string(), shard=0, shards=1, spec_path=None, placed=true, progress=None))]
+#[allow(clippy::too_many_arguments)]
 fn sweep_rows(
     py: Python<'_>,
     spec_text: &str,
@@ -477,6 +481,7 @@ fn sweep_rows(
     shards: usize,
     spec_path: Option<&str>,
     placed: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(Vec<String>, Vec<Vec<String>>)> {
     if shards == 0 || shard >= shards {
         return Err(ScenarioError::new_err(format!(
@@ -496,7 +501,44 @@ fn sweep_rows(
         })
     })?;
     let indices = sweep.shard(shard, shards);
-    let results = py.detach(|| sweep.run(&indices, |_| {}));
+    let total = indices.len();
+    // the cases run on a thread of their own (and the pool); this thread, the interpreter's,
+    // looks at them every 50 ms: it checks the interpreter's signals (Ctrl-C stops the sweep:
+    // signals are handled on the main thread only) and calls `progress` with the rising count
+    let done = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let results = std::thread::scope(|scope| -> PyResult<_> {
+        let worker = scope.spawn(|| {
+            sweep.run_until(
+                &indices,
+                |n| {
+                    done.fetch_max(n, Ordering::SeqCst);
+                },
+                &stop,
+            )
+        });
+        let mut reported = 0;
+        loop {
+            let finished = worker.is_finished();
+            let n = done.load(Ordering::SeqCst);
+            let outcome = py.check_signals().and_then(|()| match &progress {
+                Some(f) if n > reported => f.call1(py, (n, total)).map(drop),
+                _ => Ok(()),
+            });
+            reported = reported.max(n);
+            if let Err(e) = outcome {
+                stop.store(true, Ordering::SeqCst);
+                // the cases under way finish; the others are skipped
+                let _ = py.detach(|| worker.join());
+                return Err(e);
+            }
+            if finished {
+                return Ok(worker.join().expect("a sweep's cases do not panic"));
+            }
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
+        }
+    })?;
+    let results = results.expect("only an exception stops the sweep");
     let rows = results.iter().map(motodyn_studies::sweep::row).collect();
     Ok((sweep.header(), rows))
 }

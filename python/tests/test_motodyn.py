@@ -317,6 +317,48 @@ def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
     assert str(e.value).startswith("sweep dict: axes.surface = None: expected a dict, a list")
 
 
+def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys):
+    import os
+    import signal
+    spec = {"format": 1, "base": {"preset": "paper-em", "set": ["run.duration_s=5"]},
+            "axes": {"body.mass_kg": np.linspace(60, 120, 300)}}
+    seen = []
+    frame = motodyn.sweep(spec, progress=lambda done, total: seen.append((done, total)))
+    assert frame.equals(motodyn.sweep(spec))
+    assert seen[-1] == (300, 300) and all(t == 300 for _, t in seen)
+    assert all(a < b for (a, _), (b, _) in zip(seen, seen[1:])), seen
+
+    class Enough(Exception):
+        pass
+
+    def enough(done, total):
+        seen.append(done)
+        if done >= 30:
+            raise Enough(done)
+
+    seen.clear()
+    with pytest.raises(Enough):
+        motodyn.sweep(spec, progress=enough)
+    assert max(seen) < 300
+
+    # Ctrl-C (SIGINT to this process, once 30 cases are done): a KeyboardInterrupt, the rest
+    # skipped
+    def interrupt(done, total):
+        seen.append(done)
+        if done >= 30:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    seen.clear()
+    with pytest.raises(KeyboardInterrupt):
+        motodyn.sweep(spec, progress=interrupt)
+    assert max(seen) < 300
+    # progress=True: a line on stderr, rewritten in place
+    motodyn.sweep(spec, progress=True)
+    assert capsys.readouterr().err.endswith("\rmotodyn sweep: 300 of 300 cases (100 %)\n")
+    with pytest.raises(motodyn.ScenarioError, match="progress = 3"):
+        motodyn.sweep(spec, progress=3)
+
+
 def test_the_example_script_writes_its_figure(tmp_path):
     out = tmp_path / "fig.png"
     subprocess.run([sys.executable, str(ROOT / "examples" / "plot_run.py"), str(out)], check=True,

@@ -21,7 +21,7 @@ use motodyn::scenario::{self, FORMAT_VERSION};
 pub const SWEEP_FORMAT: i64 = 1;
 use motodyn::simulate::{simulate_streaming, Sample, Summary, SCALAR_FIELDS};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use toml::{Table, Value};
 
 /// Largest number of cases a sweep may have.
@@ -469,16 +469,36 @@ impl Sweep {
     /// Run the given cases in parallel on the current rayon pool; `progress` is called with the
     /// number finished after each case.
     pub fn run(&self, indices: &[usize], progress: impl Fn(usize) + Sync) -> Vec<CaseResult> {
+        let never = AtomicBool::new(false);
+        self.run_until(indices, progress, &never)
+            .expect("a sweep that is never stopped finishes")
+    }
+
+    /// [`Sweep::run`] that `stop` can end early (set it from `progress`, or from another
+    /// thread): the cases not yet started are skipped, and the result is `None`.
+    pub fn run_until(
+        &self,
+        indices: &[usize],
+        progress: impl Fn(usize) + Sync,
+        stop: &AtomicBool,
+    ) -> Option<Vec<CaseResult>> {
         let done = AtomicUsize::new(0);
-        indices
+        let results: Vec<Option<CaseResult>> = indices
             .par_iter()
             .map(|&i| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
                 let case = self.case(i);
                 let outcome = self.run_case(&case, |_| {});
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                CaseResult { case, outcome }
+                Some(CaseResult { case, outcome })
             })
-            .collect()
+            .collect();
+        if stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        results.into_iter().collect()
     }
 
     /// CSV header of the summary rows.
