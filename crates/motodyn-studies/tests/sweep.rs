@@ -264,3 +264,38 @@ set = ["run.duration_s=8"]
         .to_string();
     assert!(e.contains("an index from 0 to 5"), "{e}");
 }
+
+#[test]
+fn a_sweep_stopped_from_its_progress_skips_the_cases_not_started() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let s = Sweep::parse(FILE, no_files).unwrap();
+    let idx: Vec<usize> = (0..s.len()).collect();
+    // never stopped: the rows of `run`
+    let never = AtomicBool::new(false);
+    let whole = s.run_until(&idx, |_| {}, &never).unwrap();
+    let plain = s.run(&idx, |_| {});
+    assert_eq!(whole.len(), plain.len());
+    for (a, b) in whole.iter().zip(&plain) {
+        assert_eq!((&a.case.values, &a.outcome), (&b.case.values, &b.outcome));
+    }
+    // stopped after 3 cases: no result, and fewer cases run than the 18 (each worker finishes
+    // the case it has, at most one per thread of the pool)
+    let stop = AtomicBool::new(false);
+    let ran = AtomicUsize::new(0);
+    let out = s.run_until(
+        &idx,
+        |n| {
+            ran.fetch_max(n, Ordering::SeqCst);
+            if n >= 3 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        },
+        &stop,
+    );
+    assert!(out.is_none());
+    let threads = rayon::current_num_threads();
+    assert!(
+        ran.load(Ordering::SeqCst) < 3 + threads,
+        "{ran:?} cases with {threads} threads"
+    );
+}
