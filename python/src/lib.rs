@@ -189,13 +189,9 @@ fn with_route(
     csv: bool,
     set: &[String],
 ) -> PyResult<()> {
-    if let Some(o) = set
-        .iter()
-        .find(|o| o.starts_with("surface=") || o.starts_with("body.grade_deg="))
-    {
+    if let Some(key) = scenario::sections::route_conflict(set) {
         return Err(ScenarioError::new_err(format!(
-            "route with {}: the route sets the surface and the grade of every segment; give them in the route",
-            o.split('=').next().unwrap_or_default()
+            "route with {key}: the route sets the surface and the grade of every segment; give them in the route"
         )));
     }
     let source = motodyn::error::printable(path.unwrap_or("route"));

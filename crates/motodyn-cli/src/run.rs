@@ -41,22 +41,15 @@ pub struct RunArgs {
 /// Read a route file (`--route`) into the scenario: CSV by its extension, TOML otherwise.
 /// Refused with a surface or a grade given on the command line (the route sets them).
 pub fn apply_route(sc: &mut Scenario, path: &Path, overrides: &[String]) -> Result<(), CliError> {
-    if let Some(o) = overrides
-        .iter()
-        .find(|o| o.starts_with("surface=") || o.starts_with("body.grade_deg="))
-    {
+    if let Some(key) = scenario::sections::route_conflict(overrides) {
         return Err(CliError::Input(format!(
-            "--route {} with {}: the route sets the surface and the grade of every segment; give them in the route file",
+            "--route {} with {key}: the route sets the surface and the grade of every segment; give them in the route file",
             path.display(),
-            o.split('=').next().unwrap_or_default()
         )));
     }
     let text = read_text(path, "route files are UTF-8 CSV or TOML")?;
-    let csv = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let name = path.display().to_string();
-    let spec = scenario::sections::read_route(&text, csv, &sc.params.surface)
+    let spec = scenario::sections::read_route(&text, is_csv(path), &sc.params.surface)
         .map_err(|e| CliError::Input(describe(&e, &[], &name)))?;
     sc.sections.route = Some(spec);
     Ok(())
@@ -284,6 +277,12 @@ fn load(a: &RunArgs) -> Result<(Scenario, String), CliError> {
     Ok((sc, label))
 }
 
+/// Whether `path` names a CSV file (by its extension, in any case).
+fn is_csv(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
 /// What `motodyn validate` checks a file as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FileKind {
@@ -314,10 +313,7 @@ impl FileKind {
     /// another CSV a route; TOML with `axes` or `base` at the top is a sweep, TOML holding only
     /// `route` a route, anything else (TOML that does not parse too) a scenario.
     fn of(path: &Path, text: &str) -> FileKind {
-        let csv = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-        if csv {
+        if is_csv(path) {
             let header = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
             let trace = header
                 .split(',')
@@ -374,11 +370,8 @@ pub fn validate(path: &Path, set: &[String], kind: FileKind) -> Result<(), CliEr
             );
         }
         FileKind::Route => {
-            let csv = path
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
             let dry = motodyn::road::Surface::named("dry").expect("dry is a surface");
-            let route = scenario::sections::read_route(&text, csv, &dry)
+            let route = scenario::sections::read_route(&text, is_csv(path), &dry)
                 .map_err(|e| problems(e.0.len(), describe(&e, &[], &shown)))?;
             let last = route.segment.last().map_or(0.0, |s| s.start_m);
             let curves = route

@@ -509,3 +509,22 @@ fn the_rider_slows_before_an_icy_stretch_at_a_comfortable_deceleration() {
         "the ride ends at --to"
     );
 }
+
+#[test]
+fn a_route_conflicts_with_a_surface_or_a_grade_among_the_overrides() {
+    use motodyn::scenario::sections::route_conflict;
+    let o = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    assert_eq!(
+        route_conflict(&o(&["body.mass_kg=200", "surface=\"wet\""])),
+        Some("surface")
+    );
+    assert_eq!(
+        route_conflict(&o(&["body.grade_deg=2"])),
+        Some("body.grade_deg")
+    );
+    // a key that only begins like one is none of them
+    assert_eq!(
+        route_conflict(&o(&["surfaces=1", "body.grade_degree=1", "run.rtol=1e-6"])),
+        None
+    );
+}

@@ -617,6 +617,16 @@ fn tire_law(v: Value, reference: &Value, errors: &mut Vec<ParamError>) -> Option
     ok.then_some(spec)
 }
 
+/// The key among `overrides` (`KEY=VALUE` texts) that a route file would contradict: the
+/// route sets the surface and the grade of every segment, so `surface` and `body.grade_deg`
+/// cannot be given with it (`--route`, Python's `route=`).
+pub fn route_conflict(overrides: &[String]) -> Option<&str> {
+    overrides.iter().find_map(|o| {
+        let key = o.split('=').next().unwrap_or_default();
+        ["surface", "body.grade_deg"].contains(&key).then_some(key)
+    })
+}
+
 /// Read a route file (`docs/scenario-format.md` §Route files): TOML with `[[route.segment]]`
 /// tables as in a scenario, or CSV (`csv = true`) with one row per segment and the columns
 /// `distance_m` (where the segment starts), `surface` (a name), and optionally
