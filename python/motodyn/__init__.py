@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-import numpy as np
 import pandas as pd
 
 from . import _motodyn
@@ -80,32 +79,10 @@ def _overrides(set: Mapping[str, Any] | Iterable[str] | None, duration: float | 
         return out
     if isinstance(set, Mapping):
         for key, value in set.items():
-            out.append(f"{key}={_toml_value(value, str(key))}")
+            out.append(f"{key}={_motodyn.toml_value(value, str(key))}")
     else:
         out.extend(str(s) for s in set)
     return out
-
-
-def _toml_value(v: Any, key: str) -> str:
-    """``v`` as a TOML value: booleans, integers and numbers (NumPy's too; NaN and the
-    infinities are written as TOML's ``nan`` and ``inf``, for motodyn's checks to name),
-    strings and lists of them."""
-    if isinstance(v, (bool, np.bool_)):
-        return "true" if v else "false"
-    if isinstance(v, numbers.Integral):
-        return str(int(v))
-    if isinstance(v, numbers.Real):
-        x = float(v)
-        if math.isnan(x):
-            return "nan"
-        if math.isinf(x):
-            return "inf" if x > 0 else "-inf"
-        return repr(x)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(x, key) for x in v) + "]"
-    raise ScenarioError(f"set: {key} = {v!r}: expected a number, a string, a boolean or a list of them")
 
 
 def _scenario_args(scenario: str | os.PathLike | Mapping[str, Any] | None) -> dict[str, str]:

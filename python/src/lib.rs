@@ -84,7 +84,7 @@ fn dict_table(dict: &Bound<'_, PyAny>) -> Result<toml::Value, String> {
             type_name(dict)
         ));
     }
-    dict_value(dict, "")
+    dict_value(dict, "", DICT)
 }
 
 fn type_name(value: &Bound<'_, PyAny>) -> String {
@@ -94,13 +94,15 @@ fn type_name(value: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "an object".into(), |n| format!("a {n}"))
 }
 
-fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String> {
+/// `value` (at the dotted `key`) as a TOML value, by the rules of [`dict_table`]; a refused
+/// one is named `{source}: {key} = …`.
+fn dict_value(value: &Bound<'_, PyAny>, key: &str, source: &str) -> Result<toml::Value, String> {
     use pyo3::types::{PyBool, PyBytes, PyFloat, PyFrozenSet, PyInt, PyMapping, PySet, PyString};
     let refuse = |what: String| {
         let shown = value
             .repr()
             .map_or_else(|_| type_name(value), |r| r.to_string());
-        format!("{DICT}: {key} = {}: {what}", motodyn::error::clip(shown))
+        format!("{source}: {key} = {}: {what}", motodyn::error::clip(shown))
     };
     if let Ok(b) = value.cast::<PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
@@ -132,7 +134,7 @@ fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String
                     format!(" under {key}")
                 };
                 return Err(format!(
-                    "{DICT}: key {}{at}: expected a string (the key names of a scenario file)",
+                    "{source}: key {}{at}: expected a string (the key names of a scenario file)",
                     motodyn::error::clip(shown)
                 ));
             };
@@ -141,7 +143,7 @@ fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String
             } else {
                 format!("{key}.{name}")
             };
-            table.insert(name, dict_value(&v, &path)?);
+            table.insert(name, dict_value(&v, &path, source)?);
         }
         return Ok(toml::Value::Table(table));
     }
@@ -163,7 +165,7 @@ fn dict_value(value: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, String
         let mut array = Vec::new();
         for (i, item) in items.enumerate() {
             let item = item.map_err(|e| refuse(format!("cannot iterate over it: {e}")))?;
-            array.push(dict_value(&item, &format!("{key}[{i}]"))?);
+            array.push(dict_value(&item, &format!("{key}[{i}]"), source)?);
         }
         return Ok(toml::Value::Array(array));
     }
@@ -539,6 +541,15 @@ fn sweep_rows(
     Ok((sweep.header(), rows))
 }
 
+/// The value of an override `set={key: value}` as the TOML text of `--set key=value`, by the
+/// rules of a scenario dict's values ([`dict_table`]: NumPy's scalars and arrays, NaN as `nan`).
+#[pyfunction]
+fn toml_value(value: &Bound<'_, PyAny>, key: &str) -> PyResult<String> {
+    dict_value(value, key, "set")
+        .map(|v| v.to_string())
+        .map_err(ScenarioError::new_err)
+}
+
 /// A dict (a sweep's, as a scenario dict is read: [`dict_table`]) as TOML text.
 #[pyfunction]
 fn dict_toml(dict: &Bound<'_, PyAny>) -> PyResult<String> {
@@ -558,6 +569,7 @@ fn _motodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(dict_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(toml_value, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

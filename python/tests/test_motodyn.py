@@ -199,8 +199,8 @@ def test_numpy_values_are_numbers_in_a_dict_and_in_overrides():
     assert str(e.value) == "preset paper-em: body.mass_kg = NaN: expected a finite number > 0"
     with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.run(preset="paper-em", set={"body.mass_kg": None})
-    assert str(e.value) == ("set: body.mass_kg = None: expected a number, a string, a boolean "
-                            "or a list of them")
+    assert str(e.value) == ("set: body.mass_kg = None: expected a dict, a list, a number, a "
+                            "string or a boolean (the values of a scenario file)")
 
 
 def test_presets_schema_and_advice():
