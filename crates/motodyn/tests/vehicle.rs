@@ -633,6 +633,20 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
     );
 }
 
+/// The naked-650 at full throttle from rest, then from 6 s the throttle closed and the second
+/// phase's `brakes` (its keys, TOML), 14 s in all: the scenario and its vehicle.
+fn naked_650_braked_from_six_s(
+    brakes: &str,
+) -> (motodyn::scenario::Scenario, motodyn::vehicle::Vehicle) {
+    let text = format!(
+        "format = 2\npreset = \"naked-650\"\n[[rider.phase]]\nthrottle = 1.0\n\
+         [[rider.phase]]\nstart_s = 6.0\nthrottle = 0.0\n{brakes}\n[run]\nduration_s = 14.0\n"
+    );
+    let sc = motodyn::scenario::parse(&text, &[]).unwrap();
+    let v = sc.vehicle().unwrap();
+    (sc, v)
+}
+
 /// Braking hard in gear with the clutch out (naked-650; front 0.6 and rear 0.3 of the brakes
 /// from 6 s): the unloaded rear wheel skids and drags the engine below the downshift line
 /// within a shift's interruption, so a downshift engages with its line already passed. The
@@ -643,20 +657,7 @@ fn the_gearbox_shifts_up_at_the_scheduled_speed_with_its_interruption() {
 #[test]
 fn a_downshift_that_engages_below_its_line_shifts_on_down() {
     use motodyn::units::rpm_to_rad_s;
-    let text = r#"format = 2
-preset = "naked-650"
-[[rider.phase]]
-throttle = 1.0
-[[rider.phase]]
-start_s = 6.0
-throttle = 0.0
-brake_front = 0.6
-brake_rear = 0.3
-[run]
-duration_s = 14.0
-"#;
-    let sc = motodyn::scenario::parse(text, &[]).unwrap();
-    let v = sc.vehicle().unwrap();
+    let (sc, v) = naked_650_braked_from_six_s("brake_front = 0.6\nbrake_rear = 0.3");
     let gb = v.gearbox.unwrap();
     let chain = &sc.params.chain;
     let g_chain = f64::from(chain.rear_sprocket_teeth) / f64::from(chain.front_sprocket_teeth);
@@ -722,20 +723,7 @@ duration_s = 14.0
 #[test]
 fn with_the_lever_pulled_the_schedule_shifts_down_on_the_hubs_speed() {
     use motodyn::units::rpm_to_rad_s;
-    let text = r#"format = 2
-preset = "naked-650"
-[[rider.phase]]
-throttle = 1.0
-[[rider.phase]]
-start_s = 6.0
-throttle = 0.0
-brake_front = 0.4
-drive = "disconnected"
-[run]
-duration_s = 14.0
-"#;
-    let sc = motodyn::scenario::parse(text, &[]).unwrap();
-    let v = sc.vehicle().unwrap();
+    let (sc, v) = naked_650_braked_from_six_s("brake_front = 0.4\ndrive = \"disconnected\"");
     let omega_down = rpm_to_rad_s(sc.params.transmission.downshift_rpm);
     let ih = v.idx.prime.unwrap();
     let (steps, shifts) = drive_with_shifts(&v, 14.0, SolverOptions::default());
