@@ -850,6 +850,33 @@ mod style_tests {
         assert!(dashed >= solid + 20, "solid {solid}, dashed {dashed}");
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    #[test]
+    fn every_bar_of_a_long_ledger_is_named() {
+        // the 15 entries of an ICE cycle's ledger; plotters' default drew 10 labels at most,
+        // so every other bar went unnamed
+        let dir = std::env::temp_dir().join(format!("motodyn-bars-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bars: Vec<(String, f64)> = (0..15)
+            .map(|i| (format!("entry{i:02}"), 1.0 + i as f64))
+            .collect();
+        render(
+            &dir.join("bars"),
+            (1200, 800),
+            &super::BarChart {
+                title: "t",
+                x_label: "x",
+                bars: &bars,
+            },
+        )
+        .unwrap();
+        let svg = std::fs::read_to_string(dir.join("bars.svg")).unwrap();
+        // plotters writes a text element's content on a line of its own
+        for (name, _) in &bars {
+            assert_eq!(svg.matches(&format!(">\n{name}\n<")).count(), 1, "{name}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
 
 /// A horizontal bar chart: one bar per label, its value written beside it.
@@ -885,6 +912,9 @@ impl Figure for BarChart<'_> {
         chart
             .configure_mesh()
             .disable_y_mesh()
+            // one label per bar: plotters' default of 10 labels at most drops every other
+            // name of a longer ledger
+            .y_labels(2 * n + 1)
             .x_desc(self.x_label)
             .axis_desc_style(("sans-serif", 22))
             .label_style(("sans-serif", 18))
