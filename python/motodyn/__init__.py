@@ -146,6 +146,7 @@ def run(preset: str | None = None,
     Raises:
         ScenarioError: a key, a value or a combination motodyn refuses (the message names
             the key, the value and what is accepted).
+        KeyboardInterrupt: Ctrl-C while it runs (seen at the next output row).
     """
     kw, table = _route_args(route)
     try:
@@ -235,7 +236,7 @@ def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]
         interval_s: interval of the rows, s.
 
     ``report`` holds the cycle report: rows outside the band, excursions and their causes,
-    energy per km.
+    energy per km. Ctrl-C stops it (``KeyboardInterrupt``).
     """
     if isinstance(cycle, (pd.DataFrame, Mapping)):
         text = _table_csv("cycle", cycle, _TRACE_COLUMNS, _TRACE_COLUMNS[:2])
@@ -270,7 +271,8 @@ def advise(preset: str | None = None,
     With ``route`` (a file or its columns as a DataFrame, as :func:`run` takes it), the advice
     along the route, as ``advise --route`` gives it (``route_advice.json``): at every ``step_m``
     up to ``to_m`` (default: 100 m past the last segment's start) and just after each segment
-    start, the suitable speed and what sets it; ``abs`` brakes with ABS."""
+    start, the suitable speed and what sets it; ``abs`` brakes with ABS. Ctrl-C stops it
+    (``KeyboardInterrupt``, seen between its simulated stops)."""
     kw, table = _route_args(route)
     try:
         text = _motodyn.advise(preset=preset, set=_overrides(set, None, surface),

@@ -25,6 +25,56 @@ create_exception!(
     "A run the solver could not finish (the message says where and why)."
 );
 
+/// Run `work` on rayon's pool while this thread, the interpreter's, waits for it: every
+/// 50 ms it checks the interpreter's signals (Ctrl-C; Python handles them on the main thread
+/// only, so a call that held this thread until the work was done could not be interrupted) and
+/// calls `tick` (a sweep's progress), and once more when the work is done. A
+/// `KeyboardInterrupt` or an error of `tick` sets `stop`, which `work` looks at to give up
+/// soon; once it has, that error is raised. The result is taken as soon as it is ready (no
+/// wait for the next poll).
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&AtomicBool) -> T + Send,
+    mut tick: impl FnMut() -> PyResult<()>,
+) -> PyResult<T> {
+    use std::sync::mpsc::{sync_channel, RecvTimeoutError};
+    let stop = AtomicBool::new(false);
+    let (sender, mut receiver) = sync_channel(1);
+    let stop = &stop;
+    // rayon's threads live on: a thread started per call cost about 3 ms more per paper run,
+    // the same instructions on a cold stack and heap (docs/decisions.md)
+    rayon::in_place_scope(|scope| {
+        scope.spawn(move |_| {
+            // the receiver is gone only if this thread gave up waiting, after an error
+            let _ = sender.send(work(stop));
+        });
+        loop {
+            // (the receiver is not `Sync`: it goes into the released section and comes back)
+            let (ready, back) = py.detach(move || {
+                let ready = receiver.recv_timeout(std::time::Duration::from_millis(50));
+                (ready, receiver)
+            });
+            receiver = back;
+            match ready {
+                Ok(result) => return tick().map(|()| result),
+                // a panic of the work: the scope raises it again once this returns
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(SimulationError::new_err("the computation panicked"))
+                }
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals().and_then(|()| tick()) {
+                        // the work under way ends soon after; its result is dropped (waited
+                        // for here, with the interpreter released, not by the scope)
+                        stop.store(true, Ordering::SeqCst);
+                        let _ = py.detach(move || receiver.recv());
+                        return Err(e);
+                    }
+                }
+            }
+        }
+    })
+}
+
 /// The scenario of a preset or of TOML text (read from the file `toml_path`, for the
 /// messages) or of a Python dict (`table`), with overrides. Its problems are reported as the
 /// command line reports them: `FILE:LINE:COLUMN: …`, `preset NAME: …`, and `scenario dict: …`
@@ -231,12 +281,26 @@ fn simulate(
     report: impl FnOnce(&[motodyn::simulate::Sample], &motodyn::simulate::Summary) -> Option<String>,
 ) -> PyResult<RunOutput> {
     let kind = sc.params.powertrain;
-    let outcome = py.detach(|| motodyn::simulate::simulate(vehicle, opts));
-    let (samples, summary, error) = match outcome {
-        Ok(r) => (r.samples, r.summary, None),
+    // every row is kept; the run looks at the stop flag at each (Ctrl-C: `interruptible`)
+    let (samples, outcome) = interruptible(
+        py,
+        |stop| {
+            // grown as rows come, from at most 2^16 (as `simulate::simulate`)
+            let rows = (opts.duration_s / opts.output_interval_s) as usize + 2;
+            let mut samples = Vec::with_capacity(rows.min(1 << 16));
+            let outcome = motodyn::simulate::simulate_streaming_until(vehicle, opts, |s| {
+                samples.push(*s);
+                !stop.load(Ordering::Relaxed)
+            });
+            (samples, outcome)
+        },
+        || Ok(()),
+    )?;
+    let (summary, error) = match outcome {
+        Ok(summary) => (summary, None),
         Err(f) => {
-            let f = *f;
-            (f.samples, f.summary, Some(f.error.to_string()))
+            let (error, summary) = *f;
+            (summary, Some(error.to_string()))
         }
     };
     let channels: Vec<&output::Channel> = output::channels(kind).collect();
@@ -400,9 +464,15 @@ fn advise(
         )));
     }
     let Some(text) = route_text else {
-        let advice = py
-            .detach(|| motodyn_studies::advise::advise(&sc.params, &sc.run, &sight_distances_m))
-            .map_err(|e| SimulationError::new_err(e.to_string()))?;
+        let advice = interruptible(
+            py,
+            |stop| {
+                motodyn_studies::advise::advise_until(&sc.params, &sc.run, &sight_distances_m, stop)
+            },
+            || Ok(()),
+        )?
+        .map_err(|e| SimulationError::new_err(e.to_string()))?
+        .expect("only an interrupt stops the advice, and it raised");
         return Ok(serde_json::to_string(&advice).expect("advice serialises"));
     };
     with_route(&mut sc, text, route_path, route_csv, &set)?;
@@ -414,9 +484,10 @@ fn advise(
     {
         return Err(ScenarioError::new_err(problem));
     }
-    let advice = py
-        .detach(|| {
-            motodyn_studies::advise::advise_route(
+    let advice = interruptible(
+        py,
+        |stop| {
+            motodyn_studies::advise::advise_route_until(
                 &sc.params,
                 &route,
                 &sight_distances_m,
@@ -424,9 +495,13 @@ fn advise(
                 to,
                 abs,
                 &sc.run,
+                stop,
             )
-        })
-        .map_err(|e| SimulationError::new_err(e.to_string()))?;
+        },
+        || Ok(()),
+    )?
+    .map_err(|e| SimulationError::new_err(e.to_string()))?
+    .expect("only an interrupt stops the advice, and it raised");
     Ok(serde_json::to_string(&advice).expect("the route advice serialises"))
 }
 
@@ -500,42 +575,31 @@ fn sweep_rows(
     })?;
     let indices = sweep.shard(shard, shards);
     let total = indices.len();
-    // the cases run on a thread of their own (and the pool); this thread, the interpreter's,
-    // looks at them every 50 ms: it checks the interpreter's signals (Ctrl-C stops the sweep:
-    // signals are handled on the main thread only) and calls `progress` with the rising count
+    // the cases run on a thread of their own (and the pool) while this thread, the
+    // interpreter's, checks its signals and reports the rising count (`interruptible`)
     let done = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
-    let results = std::thread::scope(|scope| -> PyResult<_> {
-        let worker = scope.spawn(|| {
+    let mut reported = 0;
+    let results = interruptible(
+        py,
+        |stop| {
             sweep.run_until(
                 &indices,
                 |n| {
                     done.fetch_max(n, Ordering::SeqCst);
                 },
-                &stop,
+                stop,
             )
-        });
-        let mut reported = 0;
-        loop {
-            let finished = worker.is_finished();
+        },
+        || {
             let n = done.load(Ordering::SeqCst);
-            let outcome = py.check_signals().and_then(|()| match &progress {
+            let called = match &progress {
                 Some(f) if n > reported => f.call1(py, (n, total)).map(drop),
                 _ => Ok(()),
-            });
+            };
             reported = reported.max(n);
-            if let Err(e) = outcome {
-                stop.store(true, Ordering::SeqCst);
-                // the cases under way finish; the others are skipped
-                let _ = py.detach(|| worker.join());
-                return Err(e);
-            }
-            if finished {
-                return Ok(worker.join().expect("a sweep's cases do not panic"));
-            }
-            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
-        }
-    })?;
+            called
+        },
+    )?;
     let results = results.expect("only an exception stops the sweep");
     let rows = results.iter().map(motodyn_studies::sweep::row).collect();
     Ok((sweep.header(), rows))

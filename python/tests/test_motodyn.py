@@ -359,6 +359,41 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
         motodyn.sweep(spec, progress=3)
 
 
+def test_a_long_run_and_a_long_route_advice_stop_on_ctrl_c():
+    # Ctrl-C half a second in: a KeyboardInterrupt within seconds, not when the work is done.
+    # Uninterrupted, the run of 40 000 s with a throttle-brake rhythm every 10 s took 51 s on
+    # the 2-core development machine and the advice every 5 m along 50 km of the route 273 s.
+    # Before, the interpreter saw the signal only once the call returned.
+    import os
+    import signal
+    import threading
+    import time
+    phases = [{"throttle": 1.0}]
+    for k in range(4000):
+        if k:
+            phases.append({"start_s": 10.0 * k, "throttle": 1.0})
+        phases.append({"start_s": 10.0 * k + 6, "throttle": 0.0, "brake_front": 0.6,
+                       "brake_rear": 0.3, "brake_ramp_s": 0.2})
+    rhythm = {"format": 2, "preset": "naked-650", "rider": {"phase": phases},
+              "run": {"duration_s": 40000.0, "output_interval_s": 1.0}}
+    long_calls = [
+        lambda: motodyn.run(scenario=rhythm),
+        lambda: motodyn.advise("naked-650", route=ROOT / "scenarios" / "route-bends.csv",
+                               step_m=5, to_m=50_000),
+    ]
+    for call in long_calls:
+        timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+        start = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        elapsed = time.perf_counter() - start
+        timer.join()
+        assert elapsed < 10, f"interrupted after {elapsed:.1f} s"
+    # an uninterrupted short run is not held back by the 50 ms poll
+    assert motodyn.run("paper-em").summary["complete"]
+
+
 def test_the_example_script_writes_its_figure(tmp_path):
     out = tmp_path / "fig.png"
     subprocess.run([sys.executable, str(ROOT / "examples" / "plot_run.py"), str(out)], check=True,

@@ -24,6 +24,7 @@ use motodyn::vehicle::{ModelParams, Vehicle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Speeds of the stopping-distance table, km/h.
 pub const TABLE_SPEEDS_KM_H: [f64; 3] = [50.0, 80.0, 100.0];
@@ -112,13 +113,17 @@ pub fn surfaces_for(p: &ModelParams) -> Vec<Surface> {
     v
 }
 
+/// One surface's advice; `None` if `stop` was set before it was done (checked between its
+/// stops and searches).
 fn advise_surface(
     base: &ModelParams,
     surface: &Surface,
     run: &RunOptions,
     sight: &[f64],
     accuracy: Accuracy,
-) -> Result<SurfaceAdvice, SimError> {
+    stop: &AtomicBool,
+) -> Result<Option<SurfaceAdvice>, SimError> {
+    let stopped = || stop.load(Ordering::Relaxed);
     let mut p = base.clone();
     p.surface = surface.clone();
     let vehicle = Vehicle::new(&p).map_err(|_| SimError::NonFinite { time_s: 0.0 })?;
@@ -130,6 +135,9 @@ fn advise_surface(
     let (peak_slip, peak_friction) = surface.coefficients.peak();
     let mut stops = Vec::new();
     for v in TABLE_SPEEDS_KM_H {
+        if stopped() {
+            return Ok(None);
+        }
         stops.push(StopPair {
             from_km_per_h: v,
             with_abs: simulate_stop(&p, v, true, accuracy)?,
@@ -138,6 +146,9 @@ fn advise_surface(
     }
     let mut safe = Vec::new();
     for &s in sight {
+        if stopped() {
+            return Ok(None);
+        }
         let with = safe_speed_km_per_h(&p, s, true, accuracy)?;
         let without = safe_speed_km_per_h(&p, s, false, accuracy)?;
         safe.push(SafeSpeed {
@@ -150,6 +161,9 @@ fn advise_surface(
     }
     let mut curve = Vec::new();
     for v in (10..=150).step_by(10) {
+        if stopped() {
+            return Ok(None);
+        }
         let v = v as f64;
         curve.push((
             v,
@@ -157,7 +171,7 @@ fn advise_surface(
             simulate_stop(&p, v, false, accuracy)?.total_distance_m,
         ));
     }
-    Ok(SurfaceAdvice {
+    Ok(Some(SurfaceAdvice {
         surface: surface.label(),
         peak_friction,
         peak_slip,
@@ -169,26 +183,39 @@ fn advise_surface(
         stops,
         safe,
         curve,
-    })
+    }))
 }
 
 /// Advise on `base` (its `manoeuvre.reaction_time_s` is the reaction time) for the sight
 /// distances given, on every surface of [`surfaces_for`], in parallel.
 pub fn advise(base: &ModelParams, run: &RunOptions, sight: &[f64]) -> Result<Advice, SimError> {
+    let never = AtomicBool::new(false);
+    advise_until(base, run, sight, &never).map(|a| a.expect("not stopped"))
+}
+
+/// [`advise`] that gives up once `stop` is set (from another thread: Python's Ctrl-C): `None`
+/// then, soon after (each surface looks at it between its stops and searches).
+pub fn advise_until(
+    base: &ModelParams,
+    run: &RunOptions,
+    sight: &[f64],
+    stop: &AtomicBool,
+) -> Result<Option<Advice>, SimError> {
     let surfaces = surfaces_for(base);
     // the stops are integrated with the run's tolerance and method
     let accuracy = Accuracy::from(run);
-    let results: Result<Vec<SurfaceAdvice>, SimError> = surfaces
+    let results: Result<Option<Vec<SurfaceAdvice>>, SimError> = surfaces
         .par_iter()
-        .map(|s| advise_surface(base, s, run, sight, accuracy))
-        .collect();
-    Ok(Advice {
+        .map(|s| advise_surface(base, s, run, sight, accuracy, stop))
+        .collect::<Result<Vec<_>, _>>()
+        .map(|v| v.into_iter().collect());
+    Ok(results?.map(|surfaces| Advice {
         search_limit_km_per_h: MAX_SEARCH_KM_H,
         max_braking_distance_m: MAX_BRAKING_DISTANCE_M,
         reaction_time_s: base.manoeuvre.reaction_time_s,
         run_duration_s: run.duration_s,
-        surfaces: results?,
-    })
+        surfaces,
+    }))
 }
 
 fn opt(t: Option<f64>) -> String {
@@ -393,6 +420,24 @@ pub fn advise_route(
     abs: bool,
     accuracy: impl Into<Accuracy>,
 ) -> Result<RouteAdvice, SimError> {
+    let never = AtomicBool::new(false);
+    advise_route_until(p, route, sight_m, step_m, to_m, abs, accuracy, &never)
+        .map(|a| a.expect("not stopped"))
+}
+
+/// [`advise_route`] that gives up once `stop` is set (from another thread: Python's Ctrl-C):
+/// `None` then, soon after (each point looks at it before its searches).
+#[allow(clippy::too_many_arguments)]
+pub fn advise_route_until(
+    p: &ModelParams,
+    route: &motodyn::road::Route,
+    sight_m: &[f64],
+    step_m: f64,
+    to_m: f64,
+    abs: bool,
+    accuracy: impl Into<Accuracy>,
+    stop: &AtomicBool,
+) -> Result<Option<RouteAdvice>, SimError> {
     let accuracy: Accuracy = accuracy.into();
     use motodyn::rider::look_ahead::curve_speed;
     use motodyn::units::m_s_to_km_h;
@@ -415,7 +460,10 @@ pub fn advise_route(
     let reaction = p.manoeuvre.reaction_time_s;
     let points = xs
         .par_iter()
-        .map(|&x| -> Result<RoutePoint, SimError> {
+        .map(|&x| -> Result<Option<RoutePoint>, SimError> {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
             let seg = route.segment(route.index_at(x));
             let mu = seg.road.mf.peak().1 * seg.road.friction_scale;
             let curved = seg.curvature_per_m != 0.0;
@@ -442,7 +490,7 @@ pub fn advise_route(
                 suitable.push(best.0);
                 set_by.push(best.1);
             }
-            Ok(RoutePoint {
+            Ok(Some(RoutePoint {
                 distance_m: x,
                 curve_km_per_h: curve,
                 curve_grip_limit_km_per_h: grip,
@@ -450,15 +498,18 @@ pub fn advise_route(
                 stop_km_per_h: stop,
                 suitable_km_per_h: suitable,
                 set_by,
-            })
+            }))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(RouteAdvice {
+    let Some(points) = points.into_iter().collect::<Option<Vec<_>>>() else {
+        return Ok(None);
+    };
+    Ok(Some(RouteAdvice {
         sight_distances_m: sight_m.to_vec(),
         curve_friction_use: use_,
         abs,
         points,
-    })
+    }))
 }
 
 impl RouteAdvice {
