@@ -43,8 +43,8 @@ enum Command {
         /// What the file is (default: told from its content: a CSV with a time_s column is a
         /// drive cycle, another CSV a route; TOML with [axes] or [base] a sweep, with only
         /// [[route.segment]] a route; anything else a scenario).
-        #[arg(long, value_enum, default_value_t = run::FileKind::Auto)]
-        kind: run::FileKind,
+        #[arg(long, value_enum)]
+        kind: Option<run::FileKind>,
     },
     /// List the built-in presets and surfaces.
     Presets,

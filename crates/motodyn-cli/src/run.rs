@@ -190,7 +190,7 @@ pub fn misplaced(path: &Path, text: &str) -> Option<CliError> {
         FileKind::Cycle => format!(
             "{shown} is a drive cycle: ride it with `motodyn cycle {shown} --preset NAME` (or a scenario file)"
         ),
-        FileKind::Scenario | FileKind::Auto => return None,
+        FileKind::Scenario => return None,
     };
     Some(CliError::Input(hint))
 }
@@ -283,11 +283,10 @@ fn is_csv(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
-/// What `motodyn validate` checks a file as.
+/// What `motodyn validate` checks a file as (`--kind`; `None`: told from its content by
+/// [`FileKind::of`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FileKind {
-    /// Told from the file's content.
-    Auto,
     /// A scenario (TOML).
     Scenario,
     /// A sweep file (TOML with [axes]).
@@ -301,7 +300,6 @@ pub enum FileKind {
 impl FileKind {
     fn name(self) -> &'static str {
         match self {
-            FileKind::Auto => "auto",
             FileKind::Scenario => "scenario",
             FileKind::Sweep => "sweep",
             FileKind::Route => "route",
@@ -340,13 +338,11 @@ fn problems(n: usize, lines: String) -> CliError {
     ))
 }
 
-pub fn validate(path: &Path, set: &[String], kind: FileKind) -> Result<(), CliError> {
+/// Check the file at `path` as a file of `kind` (`None`: told from its content).
+pub fn validate(path: &Path, set: &[String], kind: Option<FileKind>) -> Result<(), CliError> {
     let text = read_file(path)?;
     let shown = path.display().to_string();
-    let kind = match kind {
-        FileKind::Auto => FileKind::of(path, &text),
-        k => k,
-    };
+    let kind = kind.unwrap_or_else(|| FileKind::of(path, &text));
     if !set.is_empty() && kind != FileKind::Scenario {
         return Err(CliError::Input(format!(
             "--set {}: expected a scenario file to override ({shown} is a {} file)",
@@ -401,7 +397,7 @@ pub fn validate(path: &Path, set: &[String], kind: FileKind) -> Result<(), CliEr
                 }
             );
         }
-        FileKind::Scenario | FileKind::Auto => match scenario::parse(&text, set) {
+        FileKind::Scenario => match scenario::parse(&text, set) {
             Ok(s) => {
                 let road = s.road_name();
                 let rider = match &s.sections.rider {
