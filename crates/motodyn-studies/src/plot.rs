@@ -501,7 +501,8 @@ pub fn render<F: Figure>(
         fontdb: font_db(),
         ..Default::default()
     };
-    let tree = resvg::usvg::Tree::from_str(&paint_opacity(&text), &opt).map_err(draw_err(&png))?;
+    let tree = resvg::usvg::Tree::from_str(&crisp_lines(&paint_opacity(&text)), &opt)
+        .map_err(draw_err(&png))?;
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.0, size.1).ok_or_else(|| PlotError {
         path: png.display().to_string(),
         message: format!(
@@ -545,6 +546,36 @@ fn paint_opacity(svg: &str) -> String {
             out.push('"');
         }
         rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// For the raster copy: every horizontal or vertical `<line>` (the grid, the axes, the ticks:
+/// plotters draws them on whole pixels) with `shape-rendering="crispEdges"`, so that a 1-px
+/// line covers one row or column of pixels instead of two half-shaded ones, and is drawn
+/// without anti-aliasing, which is cheaper. Slanted lines and curves keep it.
+fn crisp_lines(svg: &str) -> String {
+    const KEY: &str = "<line ";
+    let mut out = String::with_capacity(svg.len() + svg.len() / 16);
+    let mut rest = svg;
+    while let Some(i) = rest.find(KEY) {
+        let start = i + KEY.len();
+        out.push_str(&rest[..start]);
+        rest = &rest[start..];
+        let element = &rest[..rest.find('>').unwrap_or(rest.len())];
+        let attr = |name: &str| {
+            let key = format!(" {name}=\"");
+            element
+                .find(&key)
+                .map(|j| &element[j + key.len()..])
+                .and_then(|v| v.split('"').next())
+        };
+        let straight = matches!((attr("x1"), attr("x2")), (Some(a), Some(b)) if a == b)
+            || matches!((attr("y1"), attr("y2")), (Some(a), Some(b)) if a == b);
+        if straight {
+            out.push_str("shape-rendering=\"crispEdges\" ");
+        }
     }
     out.push_str(rest);
     out
@@ -849,6 +880,23 @@ mod style_tests {
         // the same chart (grid, axes); the solid curve is one polyline, the dashed one many
         assert!(dashed >= solid + 20, "solid {solid}, dashed {dashed}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_raster_copy_draws_straight_lines_crisp_and_slanted_ones_smooth() {
+        let svg = concat!(
+            "<svg>\n",
+            "<line opacity=\"0.1\" stroke=\"#000000\" x1=\"254\" y1=\"719\" x2=\"254\" y2=\"52\"/>\n",
+            "<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"5\"/>\n",
+            "<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"50\"/>\n",
+            "<polyline points=\"0,0 1,1\"/>\n",
+            "</svg>\n"
+        );
+        let crisp = "shape-rendering=\"crispEdges\" ";
+        assert_eq!(
+            super::crisp_lines(svg),
+            svg.replacen("<line ", &format!("<line {crisp}"), 2)
+        );
     }
 
     #[test]
