@@ -586,15 +586,18 @@ fn crisp_lines(svg: &str) -> String {
 /// `encode_png` (RGBA, balanced compression) was 37 % of a whole `motodyn run` with its
 /// figures (docs/performance.md).
 fn encode_png(pixmap: &resvg::tiny_skia::Pixmap) -> Result<Vec<u8>, png::EncodingError> {
-    let mut rgb = Vec::with_capacity(pixmap.data().len() / 4 * 3);
-    for px in pixmap.data().chunks_exact(4) {
-        // premultiplied colour over white: c + (255 − α)
-        let cover = 255 - px[3];
-        rgb.extend_from_slice(&[
-            px[0].saturating_add(cover),
-            px[1].saturating_add(cover),
-            px[2].saturating_add(cover),
-        ]);
+    // written in place, the three colours in one addition (a push of three saturated bytes
+    // per pixel was 84 M instructions of a run's three figures, this 39 M)
+    let mut rgb = vec![0u8; pixmap.data().len() / 4 * 3];
+    let (pixels, _) = pixmap.data().as_chunks::<4>();
+    let (out, _) = rgb.as_chunks_mut::<3>();
+    for (o, px) in out.iter_mut().zip(pixels) {
+        // premultiplied colour over white: c + (255 − α) in each of the three low bytes at
+        // once, without a carry between them since c ≤ α
+        let v = u32::from_le_bytes(*px);
+        let cover = 255 - (v >> 24);
+        let [r, g, b, _] = (v + cover * 0x01_01_01).to_le_bytes();
+        *o = [r, g, b];
     }
     let mut out = Vec::new();
     {
@@ -897,6 +900,24 @@ mod style_tests {
             super::crisp_lines(svg),
             svg.replacen("<line ", &format!("<line {crisp}"), 2)
         );
+    }
+
+    #[test]
+    fn the_png_is_the_pixmap_over_white() {
+        // premultiplied RGBA pixels: transparent, half-covered, opaque
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(3, 1).unwrap();
+        pixmap
+            .data_mut()
+            .copy_from_slice(&[0, 0, 0, 0, 100, 50, 0, 128, 10, 20, 30, 255]);
+        let png = super::encode_png(&pixmap).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
+        let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut rgb).unwrap();
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        // c + (255 − α): white, 100 + 127, 50 + 127, 0 + 127, and the opaque pixel itself
+        assert_eq!(rgb, [255, 255, 255, 227, 177, 127, 10, 20, 30]);
     }
 
     #[test]
