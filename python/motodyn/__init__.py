@@ -34,6 +34,7 @@ __all__ = [
     "SimulationError",
     "advise",
     "cycle",
+    "fit",
     "parameters",
     "presets",
     "run",
@@ -283,6 +284,59 @@ def advise(preset: str | None = None,
         if table:
             raise _by_row(e, "route") from None
         raise
+    return json.loads(text)
+
+
+def fit(params: Mapping[str, Sequence[float]],
+        targets: Mapping[str, float] | None = None,
+        trace: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]] | None = None,
+        preset: str | None = None,
+        scenario: str | os.PathLike | Mapping[str, Any] | None = None,
+        set: Mapping[str, Any] | Sequence[str] | None = None,
+        duration: float | None = None,
+        surface: str | None = None) -> dict[str, Any]:
+    """Calibrate scenario parameters to targets, as ``motodyn fit`` does; returns what it
+    writes to ``fit.json``.
+
+    Args:
+        params: each parameter to fit and its bounds, ``{"body.mass_kg": (60, 200)}`` or with a
+            start, ``(60, 200, 100)``.
+        targets: summary values to meet, ``{"final_speed_km_per_h": 74.77}``.
+        trace: a measured speed trace to follow: a CSV file or a DataFrame (or a dict) with the
+            columns ``time_s`` and ``speed_km_per_h``.
+
+    The result's ``values`` are the fitted parameters, ``residuals`` each target's model and
+    target values, ``converged`` whether every target is met within ``tolerance_relative``;
+    ``failure`` says in words why not (``None`` when it converged). Ctrl-C stops it
+    (``KeyboardInterrupt``).
+    """
+    param_texts = []
+    for key, bounds in params.items():
+        try:
+            values = [float(b) for b in bounds]
+        except (TypeError, ValueError):
+            values = []
+        if len(values) not in (2, 3):
+            raise ScenarioError(f"params: {key} = {bounds!r}: expected (LO, HI) or "
+                                "(LO, HI, START), numbers")
+        param_texts.append(f"{key}=" + ":".join(repr(v) for v in values))
+    target_texts = []
+    for key, value in (targets or {}).items():
+        try:
+            target_texts.append(f"{key}={float(value)!r}")
+        except (TypeError, ValueError):
+            raise ScenarioError(f"targets: {key} = {value!r}: expected a number") from None
+    trace_kw: dict[str, Any] = {}
+    if isinstance(trace, (pd.DataFrame, Mapping)):
+        trace_kw = {"trace_csv": _table_csv("trace", trace, _TRACE_COLUMNS[:2],
+                                            _TRACE_COLUMNS[:2]), "trace_name": "trace"}
+    elif trace is not None:
+        trace_kw = {"trace_csv": _read(trace, "trace files are UTF-8 CSV with the columns "
+                                              "time_s and speed_km_per_h"),
+                    "trace_name": str(trace)}
+    text = _motodyn.fit(param_texts, targets=target_texts, preset=preset,
+                        set=_overrides(set, duration, surface), **trace_kw,
+                        **_scenario_args(scenario))
     return json.loads(text)
 
 

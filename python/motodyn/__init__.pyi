@@ -48,6 +48,16 @@ def advise(
     to_m: float | None = None,
     abs: bool = False,
 ) -> dict[str, Any]: ...
+def fit(
+    params: Mapping[str, Sequence[float]],
+    targets: Mapping[str, float] | None = None,
+    trace: str | os.PathLike[str] | _Table | None = None,
+    preset: str | None = None,
+    scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    set: Mapping[str, Any] | Sequence[str] | None = None,
+    duration: float | None = None,
+    surface: str | None = None,
+) -> dict[str, Any]: ...
 def parameters(
     preset: str | None = None,
     scenario: str | os.PathLike[str] | Mapping[str, Any] | None = None,

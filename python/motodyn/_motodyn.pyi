@@ -45,6 +45,17 @@ def advise(
     to_m: float | None = None,
     abs: bool = False,
 ) -> str: ...
+def fit(
+    params: Sequence[str],
+    targets: Sequence[str] = ...,
+    trace_csv: str | None = None,
+    trace_name: str | None = None,
+    preset: str | None = None,
+    toml_text: str | None = None,
+    table: Mapping[str, Any] | None = None,
+    toml_path: str | None = None,
+    set: Sequence[str] = ...,
+) -> str: ...
 def presets() -> list[tuple[str, str, list[str]]]: ...
 def schema() -> str: ...
 def parameters(

@@ -505,6 +505,94 @@ fn advise(
     Ok(serde_json::to_string(&advice).expect("the route advice serialises"))
 }
 
+/// Calibrate parameters as `motodyn fit` does: `params` as `--param` (`KEY=LO:HI[:START]`),
+/// `targets` as `--target` (`FIELD=VALUE`), a measured trace (`trace_csv`, the CSV text of the
+/// file named `trace_name`); returns `fit.json` as JSON text. Ctrl-C stops it.
+#[pyfunction]
+#[pyo3(signature = (params, targets=Vec::new(), trace_csv=None, trace_name=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new()))]
+#[allow(clippy::too_many_arguments)]
+fn fit(
+    py: Python<'_>,
+    params: Vec<String>,
+    targets: Vec<String>,
+    trace_csv: Option<&str>,
+    trace_name: Option<&str>,
+    preset: Option<&str>,
+    toml_text: Option<&str>,
+    table: Option<Bound<'_, PyAny>>,
+    toml_path: Option<&str>,
+    set: Vec<String>,
+) -> PyResult<String> {
+    use motodyn_studies::fit::{FitParam, FitProblem, Target};
+    // the scenario's own problems as `run` reports them, before the fit's
+    load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    let scenario = match (toml_text, &table, preset) {
+        (Some(text), _, _) => text.to_string(),
+        (None, Some(dict), _) => {
+            let t = dict_table(dict).map_err(ScenarioError::new_err)?;
+            toml::to_string(&t).map_err(|e| ScenarioError::new_err(format!("{DICT}: {e}")))?
+        }
+        (None, None, name) => format!(
+            "format = {}\npreset = {}\n",
+            scenario::FORMAT_VERSION,
+            toml::Value::String(name.unwrap_or_default().to_string())
+        ),
+    };
+    // the problems named after the Python arguments, not the command line's flags
+    let named = |mut e: motodyn::error::ParamError| {
+        for (flag, name) in [
+            ("--param", "params"),
+            ("--target", "targets"),
+            ("--trace", "trace"),
+        ] {
+            if let Some(rest) = e.key.strip_prefix(flag) {
+                e.key = format!("{name}{rest}");
+            }
+        }
+        e.expected = e.expected.replace(
+            "--target FIELD=VALUE or a --trace FILE",
+            "targets= or a trace=",
+        );
+        e.to_string()
+    };
+    let mut errors = Vec::new();
+    let params = params
+        .iter()
+        .filter_map(|p| FitParam::parse(p).map_err(|e| errors.push(named(e))).ok())
+        .collect();
+    let mut targets: Vec<Target> = targets
+        .iter()
+        .filter_map(|t| {
+            Target::parse_scalar(t)
+                .map_err(|e| errors.push(named(e)))
+                .ok()
+        })
+        .collect();
+    if let Some(text) = trace_csv {
+        let name = motodyn::error::printable(trace_name.unwrap_or("trace"));
+        match Target::parse_trace(text, &name) {
+            Ok(t) => targets.push(t),
+            Err(e) => errors.push(format!("{}: expected {}", e.key, e.expected)),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(ScenarioError::new_err(errors.join("\n")));
+    }
+    let problem = FitProblem {
+        scenario,
+        overrides: set,
+        params,
+        targets,
+    };
+    let result = interruptible(py, |stop| problem.solve_until(stop), || Ok(()))?
+        .map_err(|e| {
+            let lines: Vec<String> = e.0.into_iter().map(named).collect();
+            ScenarioError::new_err(lines.join("\n"))
+        })?
+        .expect("only an interrupt stops the fit, and it raised");
+    Ok(serde_json::to_string(&result.report()).expect("the fit serialises"))
+}
+
 /// The built-in presets: `(name, description, sources)`, the sources being the citation
 /// lines of each preset file's header (`motodyn presets`).
 #[pyfunction]
@@ -628,6 +716,7 @@ fn _motodyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(cycle, m)?)?;
     m.add_function(wrap_pyfunction!(advise, m)?)?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(schema, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;

@@ -359,7 +359,7 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
         motodyn.sweep(spec, progress=3)
 
 
-def test_a_long_run_and_a_long_route_advice_stop_on_ctrl_c():
+def test_a_long_run_a_fit_and_a_long_route_advice_stop_on_ctrl_c():
     # Ctrl-C half a second in: a KeyboardInterrupt within seconds, not when the work is done.
     # Uninterrupted, the run of 40 000 s with a throttle-brake rhythm every 10 s took 51 s on
     # the 2-core development machine and the advice every 5 m along 50 km of the route 273 s.
@@ -378,6 +378,9 @@ def test_a_long_run_and_a_long_route_advice_stop_on_ctrl_c():
               "run": {"duration_s": 40000.0, "output_interval_s": 1.0}}
     long_calls = [
         lambda: motodyn.run(scenario=rhythm),
+        # a fit whose every simulation is the rhythm (interrupted inside one)
+        lambda: motodyn.fit({"body.mass_kg": (200, 300)},
+                            targets={"final_speed_km_per_h": 50.0}, scenario=rhythm),
         lambda: motodyn.advise("naked-650", route=ROOT / "scenarios" / "route-bends.csv",
                                step_m=5, to_m=50_000),
     ]
@@ -392,6 +395,40 @@ def test_a_long_run_and_a_long_route_advice_stop_on_ctrl_c():
         assert elapsed < 10, f"interrupted after {elapsed:.1f} s"
     # an uninterrupted short run is not held back by the 50 ms poll
     assert motodyn.run("paper-em").summary["complete"]
+
+
+def test_a_fit_recovers_the_mass_that_made_a_run_and_is_the_clis(tmp_path):
+    # the truth: paper-icem at 120 kg (the preset has 165); its time to 50 km/h is the target
+    truth = motodyn.run("paper-icem", set={"body.mass_kg": 120})
+    t50 = truth.summary["time_to_50_km_per_h_s"]
+    f = motodyn.fit({"body.mass_kg": (60, 250)}, targets={"time_to_50_km_per_h_s": t50},
+                    preset="paper-icem")
+    assert f["converged"] and f["failure"] is None
+    # the time to 50 km/h is about proportional to the mass: a residual within the fit's
+    # 1e-3 is a mass within about 0.12 kg
+    assert abs(f["values"]["body.mass_kg"] - 120) < 0.5, f["values"]
+    assert abs(f["residuals"][0]["relative"]) <= f["tolerance_relative"]
+    subprocess.run([cli(), "fit", "--preset", "paper-icem", "--param", "body.mass_kg=60:250",
+                    "--target", f"time_to_50_km_per_h_s={t50!r}", "--out", str(tmp_path / "f")],
+                   check=True, capture_output=True)
+    assert f == json.loads((tmp_path / "f" / "fit.json").read_text())
+    # the measured trace: the true run's speed every half second, as a DataFrame
+    rows = truth.timeseries.iloc[::50]
+    trace = pd.DataFrame({"time_s": rows["time_s"], "speed_km_per_h": rows["speed_km_per_h"]})
+    g = motodyn.fit({"body.mass_kg": (60, 250)}, trace=trace, preset="paper-icem")
+    assert g["converged"] and abs(g["values"]["body.mass_kg"] - 120) < 0.5, g["values"]
+    # problems are named after the arguments
+    for kw, message in [
+        ({"params": {"body.mass_kg": (200,)}},
+         "params: body.mass_kg = (200,): expected (LO, HI) or (LO, HI, START), numbers"),
+        ({"params": {"body.mass_kg": (200, 60)}, "targets": {"final_speed_km_per_h": 3}},
+         "params body.mass_kg = 200:60: expected finite bounds with LO < HI"),
+        ({"params": {"body.mass_kg": (60, 200)}},
+         "targets = none: expected at least one targets= or a trace="),
+    ]:
+        with pytest.raises(motodyn.ScenarioError) as e:
+            motodyn.fit(preset="paper-em", **kw)
+        assert str(e.value) == message
 
 
 def test_the_example_script_writes_its_figure(tmp_path):

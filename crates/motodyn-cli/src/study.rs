@@ -5,7 +5,7 @@ use crate::run::read_file;
 use crate::CliError;
 use clap::Args;
 use motodyn::scenario::FORMAT_VERSION;
-use motodyn_studies::fit::{FitParam, FitProblem, Target};
+use motodyn_studies::fit::{fixed, FitParam, FitProblem, Target};
 use motodyn_studies::reproduce::reproduce;
 use std::path::PathBuf;
 
@@ -192,57 +192,12 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
             res.relative
         );
     }
-    let worst = r
-        .residuals
-        .iter()
-        .max_by(|a, b| a.relative.abs().total_cmp(&b.relative.abs()));
-    let failure = if !r.no_effect.is_empty() {
-        Some(format!(
-            "{} {} no effect on the targets between {} bounds: the fit cannot use {}",
-            r.no_effect.join(", "),
-            if r.no_effect.len() == 1 {
-                "has"
-            } else {
-                "have"
-            },
-            if r.no_effect.len() == 1 {
-                "its"
-            } else {
-                "their"
-            },
-            if r.no_effect.len() == 1 { "it" } else { "them" },
-        ))
-    } else if !r.converged {
-        worst.map(|w| {
-            format!(
-                "the fit did not reach its targets: {} is {} against {} ({:+.1} %), beyond the tolerance of {} (relative); the values above are the closest found",
-                w.name,
-                fixed(w.model, 5),
-                fixed(w.target, 5),
-                100.0 * w.relative,
-                motodyn_studies::fit::FIT_TOLERANCE
-            )
-        })
-    } else {
-        None
-    };
+    let failure = r.failure();
     if let Some(staging) = staging {
         let result = (|| -> Result<(), CliError> {
-            let json = serde_json::json!({
-                "converged": r.converged,
-                "tolerance_relative": motodyn_studies::fit::FIT_TOLERANCE,
-                "values": r.values.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-                "residuals": r.residuals.iter().map(|x| serde_json::json!({
-                    "name": x.name, "model": x.model, "target": x.target, "relative": x.relative
-                })).collect::<Vec<_>>(),
-                "no_effect": r.no_effect,
-                "simulations": r.simulations,
-                "iterations": r.iterations,
-                "failure": failure,
-            });
             staging.write(
                 "fit.json",
-                (serde_json::to_string_pretty(&json).expect("JSON") + "\n").as_bytes(),
+                (serde_json::to_string_pretty(&r.report()).expect("JSON") + "\n").as_bytes(),
             )?;
             let x: Vec<f64> = r.values.iter().map(|v| v.1).collect();
             if let Ok(sc) = problem.scenario_at(&x) {
@@ -437,15 +392,5 @@ fn advise_route_cmd(
             advice.plot(dir)
         }),
         None => Ok(()),
-    }
-}
-
-/// `v` with `decimals` decimals, or in exponent form when that would print more than a dozen
-/// digits before the point (`1e300` is not written out in full).
-fn fixed(v: f64, decimals: usize) -> String {
-    if v.is_finite() && v.abs() >= 1e12 {
-        format!("{v:.decimals$e}")
-    } else {
-        format!("{v:.decimals$}")
     }
 }

@@ -8,9 +8,10 @@ use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use motodyn::error::{ParamError, ParamErrors};
 use motodyn::scenario::{self, Scenario};
-use motodyn::simulate::{simulate_streaming, SCALAR_FIELDS};
+use motodyn::simulate::{simulate_streaming_until, SCALAR_FIELDS};
 use motodyn::units::m_s_to_km_h;
 use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A parameter to fit: a numeric scenario key and its bounds.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,6 +205,65 @@ pub struct FitResult {
     pub no_effect: Vec<String>,
 }
 
+impl FitResult {
+    /// Why the fit is no calibration, in words (`None` when it converged): parameters that
+    /// change no target between their bounds, or the worst target missed beyond
+    /// [`FIT_TOLERANCE`]. `motodyn fit` prints it and exits 3; `fit.json` holds it as `failure`.
+    pub fn failure(&self) -> Option<String> {
+        let one = self.no_effect.len() == 1;
+        if !self.no_effect.is_empty() {
+            return Some(format!(
+                "{} {} no effect on the targets between {} bounds: the fit cannot use {}",
+                self.no_effect.join(", "),
+                if one { "has" } else { "have" },
+                if one { "its" } else { "their" },
+                if one { "it" } else { "them" },
+            ));
+        }
+        if self.converged {
+            return None;
+        }
+        let worst = self
+            .residuals
+            .iter()
+            .max_by(|a, b| a.relative.abs().total_cmp(&b.relative.abs()))?;
+        Some(format!(
+            "the fit did not reach its targets: {} is {} against {} ({:+.1} %), beyond the tolerance of {} (relative); the values found are the closest",
+            worst.name,
+            fixed(worst.model, 5),
+            fixed(worst.target, 5),
+            100.0 * worst.relative,
+            FIT_TOLERANCE
+        ))
+    }
+
+    /// The fit as `fit.json` holds it (and Python's `motodyn.fit` returns it).
+    pub fn report(&self) -> serde_json::Value {
+        serde_json::json!({
+            "converged": self.converged,
+            "tolerance_relative": FIT_TOLERANCE,
+            "values": self.values.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+            "residuals": self.residuals.iter().map(|x| serde_json::json!({
+                "name": x.name, "model": x.model, "target": x.target, "relative": x.relative
+            })).collect::<Vec<_>>(),
+            "no_effect": self.no_effect,
+            "simulations": self.simulations,
+            "iterations": self.iterations,
+            "failure": self.failure(),
+        })
+    }
+}
+
+/// `v` with `decimals` decimals, or in exponent form when that would print more than a dozen
+/// digits before the point (`1e300` is not written out in full).
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() >= 1e12 {
+        format!("{v:.decimals$e}")
+    } else {
+        format!("{v:.decimals$}")
+    }
+}
+
 /// A fit has converged when every target is met to this relative residual.
 pub const FIT_TOLERANCE: f64 = 1e-3;
 
@@ -326,6 +386,11 @@ impl FitProblem {
 
     /// Residuals of the model at `x` (`None` if the run fails).
     pub fn residuals(&self, x: &[f64]) -> Option<Vec<Residual>> {
+        self.residuals_until(x, &AtomicBool::new(false))
+    }
+
+    /// [`FitProblem::residuals`], `None` too once `stop` is set (the run ends at its next row).
+    fn residuals_until(&self, x: &[f64], stop: &AtomicBool) -> Option<Vec<Residual>> {
         let sc = self.scenario_at(x).ok()?;
         let mut run = sc.run;
         if let Some(t_end) = self.targets.iter().find_map(|t| match t {
@@ -345,12 +410,16 @@ impl FitProblem {
                 _ => None,
             })
             .collect();
-        let summary = simulate_streaming(&v, &run, |s| {
+        let summary = simulate_streaming_until(&v, &run, |s| {
             for tr in &mut traces {
                 tr.push(s);
             }
+            !stop.load(Ordering::Relaxed)
         })
         .ok()?;
+        if !summary.complete {
+            return None;
+        }
         let mut traces = traces.into_iter();
         let mut out = Vec::new();
         for t in &self.targets {
@@ -391,7 +460,7 @@ impl FitProblem {
 
     /// The parameters that change no residual between their bounds (the others at their
     /// start values): the fit cannot move the targets with them.
-    fn without_effect(&self, sims: &Cell<usize>) -> Vec<String> {
+    fn without_effect(&self, sims: &Cell<usize>, stop: &AtomicBool) -> Vec<String> {
         let start: Vec<f64> = self
             .params
             .iter()
@@ -403,7 +472,7 @@ impl FitProblem {
                 let mut x = start.clone();
                 x[i] = v;
                 sims.set(sims.get() + 1);
-                self.residuals(&x)
+                self.residuals_until(&x, stop)
             };
             if let (Some(a), Some(b)) = (at(p.lo), at(p.hi)) {
                 let same = a
@@ -420,12 +489,23 @@ impl FitProblem {
 
     /// Run the fit.
     pub fn solve(&self) -> Result<FitResult, ParamErrors> {
+        let never = AtomicBool::new(false);
+        self.solve_until(&never).map(|r| r.expect("not stopped"))
+    }
+
+    /// [`FitProblem::solve`] that gives up once `stop` is set (from another thread: Python's
+    /// Ctrl-C): `Ok(None)` then, at the next simulation.
+    pub fn solve_until(&self, stop: &AtomicBool) -> Result<Option<FitResult>, ParamErrors> {
         self.check()?;
         let sims = Cell::new(0usize);
-        let no_effect = self.without_effect(&sims);
+        let no_effect = self.without_effect(&sims, stop);
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
         let cost = Cost {
             problem: self,
             sims: &sims,
+            stop,
         };
         let z0: Vec<f64> = self
             .params
@@ -443,14 +523,17 @@ impl FitProblem {
             .map_err(|e| ParamErrors(vec![ParamError::new("fit", "", e.to_string())]))?;
         let res = Executor::new(cost, solver)
             .configure(|s| s.max_iters(400))
-            .run()
-            .map_err(|e| {
-                ParamErrors(vec![ParamError::new(
-                    "fit",
-                    "",
-                    format!("a converging search: {e}"),
-                )])
-            })?;
+            .run();
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
+        let res = res.map_err(|e| {
+            ParamErrors(vec![ParamError::new(
+                "fit",
+                "",
+                format!("a converging search: {e}"),
+            )])
+        })?;
         let state = res.state();
         let zb = state.get_best_param().cloned().ok_or_else(|| {
             ParamErrors(vec![ParamError::new(
@@ -472,7 +555,7 @@ impl FitProblem {
                 "parameters at which the model runs",
             )])
         })?;
-        Ok(FitResult {
+        Ok(Some(FitResult {
             values: self.params.iter().map(|p| p.key.clone()).zip(x).collect(),
             cost: residuals.iter().map(|r| r.relative * r.relative).sum(),
             converged: residuals.iter().all(|r| r.relative.abs() <= FIT_TOLERANCE),
@@ -480,7 +563,7 @@ impl FitProblem {
             simulations: sims.get() + 1,
             iterations: state.get_iter(),
             no_effect,
-        })
+        }))
     }
 }
 
@@ -558,6 +641,8 @@ fn between(a: &motodyn::simulate::Sample, b: &motodyn::simulate::Sample, t: f64)
 struct Cost<'a> {
     problem: &'a FitProblem,
     sims: &'a Cell<usize>,
+    /// Set from another thread: every further evaluation fails, which ends the search.
+    stop: &'a AtomicBool,
 }
 
 impl CostFunction for Cost<'_> {
@@ -565,6 +650,9 @@ impl CostFunction for Cost<'_> {
     type Output = f64;
 
     fn cost(&self, z: &Self::Param) -> Result<f64, ArgminError> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(ArgminError::msg("stopped"));
+        }
         self.sims.set(self.sims.get() + 1);
         let x: Vec<f64> = self
             .problem
@@ -573,7 +661,7 @@ impl CostFunction for Cost<'_> {
             .zip(z)
             .map(|(p, z)| p.value(*z))
             .collect();
-        Ok(match self.problem.residuals(&x) {
+        Ok(match self.problem.residuals_until(&x, self.stop) {
             Some(r) => r
                 .iter()
                 .map(|r| r.relative * r.relative)
@@ -587,6 +675,45 @@ impl CostFunction for Cost<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fits_failure_says_why_in_words() {
+        let residual = |relative: f64| Residual {
+            name: "final_speed_km_per_h".into(),
+            model: 80.0 * (1.0 + relative),
+            target: 80.0,
+            relative,
+        };
+        let mut r = FitResult {
+            values: vec![("body.mass_kg".into(), 100.0)],
+            residuals: vec![residual(1e-4)],
+            cost: 1e-8,
+            simulations: 10,
+            iterations: 4,
+            converged: true,
+            no_effect: vec![],
+        };
+        assert_eq!(r.failure(), None);
+        assert_eq!(r.report()["failure"], serde_json::Value::Null);
+        // missed by 2.5 %: 82 against 80
+        r.residuals = vec![residual(1e-4), residual(0.025)];
+        r.converged = false;
+        assert_eq!(
+            r.failure().unwrap(),
+            "the fit did not reach its targets: final_speed_km_per_h is 82.00000 against 80.00000 (+2.5 %), beyond the tolerance of 0.001 (relative); the values found are the closest"
+        );
+        r.no_effect = vec!["tire.b".into()];
+        assert_eq!(
+            r.failure().unwrap(),
+            "tire.b has no effect on the targets between its bounds: the fit cannot use it"
+        );
+        r.no_effect.push("tire.c".into());
+        assert_eq!(
+            r.failure().unwrap(),
+            "tire.b, tire.c have no effect on the targets between their bounds: the fit cannot use them"
+        );
+        assert_eq!(r.report()["values"]["body.mass_kg"], 100.0);
+    }
 
     #[test]
     fn the_streamed_trace_equals_interpolating_the_stored_run() {
