@@ -217,6 +217,77 @@ fn a_stop_that_runs_from_dry_onto_wet_is_between_the_dry_and_the_wet_stop() {
 }
 
 #[test]
+fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
+    use motodyn::chassis::cornering::curve_brake_deceleration;
+    use motodyn::stopping::{simulate_stop_from, stop_vehicle_on};
+    let mut p = motodyn::presets::preset("naked-650", "dry").unwrap();
+    let bend = || route(&[(0.0, "dry", 80.0, f64::INFINITY)]);
+    let straight = || route(&[(0.0, "dry", f64::INFINITY, f64::INFINITY)]);
+    let stop = |p: &ModelParams, rt: Route| {
+        let veh = stop_vehicle_on(p, false, Some(rt)).unwrap();
+        simulate_stop_from(&veh, 60.0, 0.0, 1e-8, 2000.0, 0.0).unwrap()
+    };
+    // full braking in the 80 m bend at 60 km/h: the load braking takes from the rear leaves
+    // it less grip than its share of the turn's lateral force, and it slides
+    assert!(!stop(&p, bend()).stopped);
+    p.manoeuvre.curve_grip_use = 0.9;
+    let eased = stop(&p, bend());
+    let full_straight = stop(&p, straight());
+    eprintln!(
+        "60 km/h, 80 m bend, grip use 0.9: braking {:.2} m, peak {:.2} m/s² (straight: {:.2} m, {:.2} m/s²)",
+        eased.braking_distance_m,
+        eased.peak_deceleration_m_s2,
+        full_straight.braking_distance_m,
+        full_straight.peak_deceleration_m_s2
+    );
+    assert!(eased.stopped);
+    // it brakes less hard than on a straight, so it stops later
+    assert!(eased.braking_distance_m > full_straight.braking_distance_m);
+    // on a straight the margin changes nothing
+    p.manoeuvre.curve_grip_use = 0.0;
+    assert_eq!(stop(&p, straight()), full_straight);
+    // along the eased stop, at every step above 1 m/s: the rear's lateral force within 0.9 of
+    // its grip and the deceleration within the law's limit (a bound with room for the brakes'
+    // 0.03 s lag; measured: a use of at most 0.67 and a deceleration at least 0.98 m/s²
+    // below the limit, as the wheels' inertia and the rear's longitudinal share, cut by the
+    // friction ellipse, keep it from the force asked)
+    p.manoeuvre.curve_grip_use = 0.9;
+    let veh = stop_vehicle_on(&p, false, Some(bend())).unwrap();
+    let mu = road("dry").mf.peak().1;
+    let (mut worst_use, mut worst_excess) = (0.0f64, f64::NEG_INFINITY);
+    motodyn::simulate::drive(
+        &veh,
+        0.0,
+        &veh.cruise_state(60.0 / 3.6),
+        30.0,
+        motodyn::solver::SolverOptions {
+            rtol: 1e-8,
+            ..Default::default()
+        },
+        |step, mode| {
+            let o = veh.evaluate(step.t1(), step.end_state(), mode, None);
+            let limit = curve_brake_deceleration(
+                o.lateral_accel_m_s2,
+                mu,
+                0.9,
+                p.body.gravity_m_s2,
+                p.body.cg_to_front_axle_m,
+                p.body.cg_height_m,
+            );
+            if o.vx_m_s > 1.0 {
+                worst_use = worst_use.max(o.lateral_use_rear);
+                worst_excess = worst_excess.max(-o.accel_m_s2 - limit);
+            }
+            true
+        },
+    )
+    .unwrap();
+    eprintln!("rear lateral use at most {worst_use:.4}, deceleration beyond the limit at most {worst_excess:.4} m/s²");
+    assert!(worst_use <= 0.91, "{worst_use}");
+    assert!(worst_excess <= 0.1, "{worst_excess}");
+}
+
+#[test]
 fn a_hill_from_50_m_slows_the_full_throttle_run_by_its_potential_energy() {
     use motodyn::vehicle::Entry;
     let p = motodyn::presets::preset("paper-icem", "dry").unwrap();

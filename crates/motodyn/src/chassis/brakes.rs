@@ -96,6 +96,10 @@ pub struct ManoeuvreParams {
     pub lever_ramp_s: f64,
     /// Lever level held, fraction of the full brake torque.
     pub brake_level: f64,
+    /// In a curve, brake no harder than leaves the rear tire this share of its grip for the
+    /// turn (0: the full `brake_level` whatever the curve, and a slide if the rear cannot hold
+    /// its share; `docs/model.md` §10).
+    pub curve_grip_use: f64,
 }
 
 impl Default for ManoeuvreParams {
@@ -104,6 +108,7 @@ impl Default for ManoeuvreParams {
             reaction_time_s: 1.0,
             lever_ramp_s: 0.2,
             brake_level: 1.0,
+            curve_grip_use: 0.0,
         }
     }
 }
@@ -115,6 +120,7 @@ impl ManoeuvreParams {
         c.within("reaction_time_s", self.reaction_time_s, 0.0, 10.0);
         c.within("lever_ramp_s", self.lever_ramp_s, 0.0, 5.0);
         c.within("brake_level", self.brake_level, 0.0, 1.0);
+        c.within("curve_grip_use", self.curve_grip_use, 0.0, 1.0);
         c
     }
 }

@@ -66,9 +66,63 @@ pub fn ellipse<S: Real>(fx0: (S, S), peak: (S, S), fy: S) -> (S, S) {
     (fx0.0 * r, fx0.1 * r + fx0.0 * dr)
 }
 
+/// The largest deceleration in a steady turn at which the rear tire's lateral force stays
+/// within `grip_use` of its grip, m/s²: braking moves load to the front,
+/// `Zr = m·(g·cos β·a − h·ax)/(a + b)`, while the rear's share of the turn's lateral force stays
+/// `m·ay·a/(a + b)` ([`lateral_forces`]), so `|Fyr| ≤ grip_use·μ·Zr` holds while
+/// `ax ≤ a·(g·cos β − |ay|/(grip_use·μ))/h` (0 when the turn alone asks for more; `μ` the rear
+/// tire's peak friction coefficient, `a` the centre of gravity's distance to the front axle,
+/// `h` its height). The emergency stop's brake limit in a curve (`docs/model.md` §10).
+#[inline]
+pub fn curve_brake_deceleration<S: Real>(
+    ay: S,
+    mu: f64,
+    grip_use: f64,
+    g_normal_m_s2: f64,
+    a_m: f64,
+    h_m: f64,
+) -> S {
+    let turn = ay.abs() / (grip_use * mu);
+    let ax = turn.sub_from(g_normal_m_s2) * (a_m / h_m);
+    if ax.re() > 0.0 {
+        ax
+    } else {
+        S::cst(0.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn braking_in_a_curve_stops_where_the_rear_keeps_its_share_of_the_turn() {
+        // naked-650-like: a = 0.70 m, h = 0.65 m, μ = 1.1, grip use 0.9, 36 km/h in an 80 m
+        // bend: ay = 10²/80 = 1.25 m/s²; ax = 0.70·(9.81 − 1.25/0.99)/0.65 = 9.2049 m/s²
+        let ax = curve_brake_deceleration(1.25, 1.1, 0.9, 9.81, 0.70, 0.65);
+        assert!((ax - 0.70 * (9.81 - 1.25 / 0.99) / 0.65).abs() < 1e-12);
+        assert!((ax - 9.2049).abs() < 1e-4, "{ax}");
+        // at that deceleration the rear's lateral force uses exactly 0.9 of its grip
+        let (m, a, b, h, g) = (257.0, 0.70, 0.70, 0.65, 9.81);
+        let zr = m * (g * a - h * ax) / (a + b);
+        let (_, fyr) = lateral_forces(m, a, b, 1.0, 1.25);
+        assert!((fyr / (1.1 * zr) - 0.9).abs() < 1e-12);
+        // a left turn is the same; a turn that alone needs more than the margin (|ay| beyond
+        // 0.9·1.1·9.81 = 9.71 m/s²): no braking
+        assert_eq!(
+            curve_brake_deceleration(-1.25, 1.1, 0.9, 9.81, 0.70, 0.65),
+            ax
+        );
+        assert_eq!(
+            curve_brake_deceleration(10.0, 1.1, 0.9, 9.81, 0.70, 0.65),
+            0.0
+        );
+        // on a straight: the stoppie limit g·a/h
+        assert!(
+            (curve_brake_deceleration(0.0, 1.1, 0.9, 9.81, 0.70, 0.65) - 9.81 * 0.7 / 0.65).abs()
+                < 1e-12
+        );
+    }
 
     #[test]
     fn hand_values() {

@@ -147,6 +147,10 @@ pub struct Rider {
     /// schedule's own engagement; 1 pulled: none), [`Rider::set_clutch`]. 0 for every other
     /// rider.
     clutch_pulled: f64,
+    /// In a curve, the schedule's brakes are eased so that the rear tire keeps this share of
+    /// its grip for the turn (`docs/model.md` §10; 0: the levels as scheduled, whatever the
+    /// curve). Set for the emergency stop from `manoeuvre.curve_grip_use`.
+    pub curve_grip_use: f64,
 }
 
 /// An obstacle on the road that the look-ahead rider sees at his sight distance
@@ -184,6 +188,7 @@ impl Rider {
             surprise: None,
             commanded: false,
             clutch_pulled: 0.0,
+            curve_grip_use: 0.0,
         }
     }
 
@@ -202,6 +207,7 @@ impl Rider {
             surprise: None,
             commanded: false,
             clutch_pulled: 0.0,
+            curve_grip_use: 0.0,
         }
     }
 
@@ -222,6 +228,7 @@ impl Rider {
             surprise: None,
             commanded: false,
             clutch_pulled: 0.0,
+            curve_grip_use: 0.0,
         }
     }
 
@@ -269,6 +276,7 @@ impl Rider {
             surprise: None,
             commanded: false,
             clutch_pulled: 0.0,
+            curve_grip_use: 0.0,
         }
     }
 
@@ -416,6 +424,7 @@ impl Rider {
             surprise: None,
             commanded: false,
             clutch_pulled: 0.0,
+            curve_grip_use: 0.0,
         })
     }
 
