@@ -732,11 +732,14 @@ pub fn drive_from(
     let mut stats = SolverStats::default();
     let mut h = options.initial_step_s;
     let mut stalled = 0usize;
-    // a start already past the grip of a turn is a slide at once (its event function would
-    // never cross zero)
-    let mut g0 = [0.0; crate::solver::MAX_EVENTS];
-    vehicle.events(t0, &y[..n], &mode, &mut g0);
-    if g0[crate::vehicle::event::SLIDE] > 0.0 {
+    // a start, or a new mode (the centre of gravity entering a curve), already past the grip
+    // of a turn is a slide at once: its event function would never cross zero
+    let slides_now = |t: f64, y: &[f64], mode: &Mode| {
+        let mut g = [0.0; crate::solver::MAX_EVENTS];
+        vehicle.events(t, y, mode, &mut g);
+        g[crate::vehicle::event::SLIDE] > 0.0
+    };
+    if slides_now(t0, &y[..n], &mode) {
         return Ok(DriveEnd {
             stats,
             t: t0,
@@ -825,6 +828,9 @@ pub fn drive_from(
                     Transition::Terminate => return Ok(end(stats, y, mode, Some(index))),
                 }
             }
+        }
+        if slides_now(t, &y[..n], &mode) {
+            return Ok(end(stats, y, mode, Some(crate::vehicle::event::SLIDE)));
         }
     }
 }

@@ -288,6 +288,33 @@ fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
 }
 
 #[test]
+fn a_stop_that_enters_a_curve_past_the_rears_grip_is_a_slide() {
+    use motodyn::stopping::{simulate_stop_from, stop_vehicle_on};
+    // the first bend of scenarios/route-bends.csv: an 80 m curve from 300 to 420 m
+    let bend_ahead = route(&[
+        (0.0, "dry", f64::INFINITY, f64::INFINITY),
+        (300.0, "dry", 80.0, f64::INFINITY),
+        (420.0, "dry", f64::INFINITY, f64::INFINITY),
+    ]);
+    let p = motodyn::presets::preset("naked-650", "dry").unwrap();
+    let veh = stop_vehicle_on(&p, false, Some(bend_ahead)).unwrap();
+    // seen at 200 m from 130 km/h, the full stop ends 6 m into the bend, which it enters at
+    // 38 km/h with the rear's lateral use at 0.79 (measured)
+    let slow = simulate_stop_from(&veh, 130.0, 1.0, 1e-6, 2000.0, 200.0).unwrap();
+    assert!(
+        slow.stopped && 200.0 + slow.total_distance_m < 310.0,
+        "{slow:?}"
+    );
+    // from 155 km/h it enters the bend at about 27 m/s braking fully: the turn asks
+    // 27²/80 = 9.1 m/s² of lateral acceleration, and the rear, unloaded by the braking, has
+    // far less grip than its share (its lateral use is 1.9 there). Its slide event was
+    // already past zero where the curve began and never crossed it: the stop counted as
+    // stopping 148.8 m on, in the bend
+    let fast = simulate_stop_from(&veh, 155.0, 1.0, 1e-6, 2000.0, 200.0).unwrap();
+    assert!(!fast.stopped, "{fast:?}");
+}
+
+#[test]
 fn a_hill_from_50_m_slows_the_full_throttle_run_by_its_potential_energy() {
     use motodyn::vehicle::Entry;
     let p = motodyn::presets::preset("paper-icem", "dry").unwrap();
