@@ -523,7 +523,7 @@ fn fit(
     toml_path: Option<&str>,
     set: Vec<String>,
 ) -> PyResult<String> {
-    use motodyn_studies::fit::{FitParam, FitProblem, Target};
+    use motodyn_studies::fit::{problem_line, FitProblem};
     // the scenario's own problems as `run` reports them, before the fit's
     load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     let scenario = match (toml_text, &table, preset) {
@@ -553,37 +553,20 @@ fn fit(
             "--target FIELD=VALUE or a --trace FILE",
             "targets= or a trace=",
         );
-        e.to_string()
+        problem_line(&e)
     };
-    let mut errors = Vec::new();
-    let params = params
-        .iter()
-        .filter_map(|p| FitParam::parse(p).map_err(|e| errors.push(named(e))).ok())
-        .collect();
-    let mut targets: Vec<Target> = targets
-        .iter()
-        .filter_map(|t| {
-            Target::parse_scalar(t)
-                .map_err(|e| errors.push(named(e)))
-                .ok()
-        })
-        .collect();
-    if let Some(text) = trace_csv {
-        let name = motodyn::error::printable(trace_name.unwrap_or("trace"));
-        match Target::parse_trace(text, &name) {
-            Ok(t) => targets.push(t),
-            Err(e) => errors.push(format!("{}: expected {}", e.key, e.expected)),
-        }
-    }
-    if !errors.is_empty() {
-        return Err(ScenarioError::new_err(errors.join("\n")));
-    }
-    let problem = FitProblem {
+    let trace_name = motodyn::error::printable(trace_name.unwrap_or("trace"));
+    let problem = FitProblem::read(
         scenario,
-        overrides: set,
-        params,
-        targets,
-    };
+        set,
+        &params,
+        &targets,
+        trace_csv.map(|text| (text, trace_name.as_str())),
+    )
+    .map_err(|errors| {
+        let lines: Vec<String> = errors.into_iter().map(named).collect();
+        ScenarioError::new_err(lines.join("\n"))
+    })?;
     let result = interruptible(py, |stop| problem.solve_until(stop), || Ok(()))?
         .map_err(|e| {
             let lines: Vec<String> = e.0.into_iter().map(named).collect();

@@ -5,7 +5,7 @@ use crate::run::read_file;
 use crate::CliError;
 use clap::Args;
 use motodyn::scenario::FORMAT_VERSION;
-use motodyn_studies::fit::{fixed, FitParam, FitProblem, Target};
+use motodyn_studies::fit::{fixed, problem_line, FitProblem};
 use motodyn_studies::reproduce::reproduce;
 use std::path::PathBuf;
 
@@ -119,48 +119,34 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
             unreachable!("load_scenario refuses a missing scenario")
         }
     };
-    let mut errors = Vec::new();
-    let params: Vec<FitParam> = a
-        .params
-        .iter()
-        .filter_map(|p| {
-            FitParam::parse(p)
-                .map_err(|e| errors.push(e.to_string()))
-                .ok()
-        })
-        .collect();
-    let mut targets: Vec<Target> = a
-        .targets
-        .iter()
-        .filter_map(|t| {
-            Target::parse_scalar(t)
-                .map_err(|e| errors.push(e.to_string()))
-                .ok()
-        })
-        .collect();
-    if let Some(path) = &a.trace {
-        let text = crate::run::read_text(
-            path,
-            "trace files are UTF-8 CSV with the columns time_s and speed_km_per_h",
-        )?;
-        match Target::parse_trace(&text, &path.display().to_string()) {
-            Ok(t) => targets.push(t),
-            Err(e) => errors.push(format!("{}: expected {}", e.key, e.expected)),
-        }
-    }
-    if !errors.is_empty() {
-        return Err(CliError::Input(errors.join("\n")));
-    }
-    let problem = FitProblem {
-        scenario,
-        overrides: {
-            let (mut o, _) = a.shorthands.overrides();
-            o.extend(a.set.iter().cloned());
-            o
-        },
-        params,
-        targets,
+    let trace = match &a.trace {
+        Some(path) => Some((
+            crate::run::read_text(
+                path,
+                "trace files are UTF-8 CSV with the columns time_s and speed_km_per_h",
+            )?,
+            path.display().to_string(),
+        )),
+        None => None,
     };
+    let overrides = {
+        let (mut o, _) = a.shorthands.overrides();
+        o.extend(a.set.iter().cloned());
+        o
+    };
+    let problem = FitProblem::read(
+        scenario,
+        overrides,
+        &a.params,
+        &a.targets,
+        trace
+            .as_ref()
+            .map(|(text, name)| (text.as_str(), name.as_str())),
+    )
+    .map_err(|errors| {
+        let lines: Vec<String> = errors.iter().map(problem_line).collect();
+        CliError::Input(lines.join("\n"))
+    })?;
     // the output directory is checked before the (long) fit
     let staging = match &a.out {
         Some(dir) => Some(Staging::new(dir, a.force)?),

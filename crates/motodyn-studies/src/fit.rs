@@ -254,6 +254,16 @@ impl FitResult {
     }
 }
 
+/// A problem of [`FitProblem::read`] as one line: `KEY = VALUE: expected …`, or `NAME:
+/// expected …` for a trace's (which have no value to echo).
+pub fn problem_line(e: &ParamError) -> String {
+    if e.value.is_empty() {
+        format!("{}: expected {}", e.key, e.expected)
+    } else {
+        e.to_string()
+    }
+}
+
 /// `v` with `decimals` decimals, or in exponent form when that would print more than a dozen
 /// digits before the point (`1e300` is not written out in full).
 pub fn fixed(v: f64, decimals: usize) -> String {
@@ -292,6 +302,43 @@ fn overrides_with(base: &[String], params: &[FitParam], x: &[f64]) -> Vec<String
 }
 
 impl FitProblem {
+    /// The problem as the command line gives it: `params` as `--param` texts
+    /// (`KEY=LO:HI[:START]`), `targets` as `--target` texts (`FIELD=VALUE`) and a measured
+    /// trace (its CSV text and the name its problems give). Every unreadable one is a problem
+    /// (keyed by its flag: `--param`, `--target`, the trace's name); all are returned at once.
+    pub fn read(
+        scenario: String,
+        overrides: Vec<String>,
+        params: &[String],
+        targets: &[String],
+        trace: Option<(&str, &str)>,
+    ) -> Result<Self, Vec<ParamError>> {
+        let mut errors = Vec::new();
+        let params = params
+            .iter()
+            .filter_map(|p| FitParam::parse(p).map_err(|e| errors.push(e)).ok())
+            .collect();
+        let mut targets: Vec<Target> = targets
+            .iter()
+            .filter_map(|t| Target::parse_scalar(t).map_err(|e| errors.push(e)).ok())
+            .collect();
+        if let Some((text, name)) = trace {
+            match Target::parse_trace(text, name) {
+                Ok(t) => targets.push(t),
+                Err(e) => errors.push(e),
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        Ok(Self {
+            scenario,
+            overrides,
+            params,
+            targets,
+        })
+    }
+
     /// Check parameters (numeric keys, bounds inside their admissible range) and targets.
     pub fn check(&self) -> Result<(), ParamErrors> {
         let mut errors = Vec::new();
