@@ -653,7 +653,7 @@ pub fn route_limits(
         if x1 <= x0 {
             continue;
         }
-        let mu = s.road.mf.peak().1 * s.road.friction_scale;
+        let mu = s.peak_friction;
         let vc = motodyn::rider::look_ahead::curve_speed(
             s.curvature_per_m,
             1.0,

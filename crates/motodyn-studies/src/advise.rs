@@ -465,7 +465,7 @@ pub fn advise_route_until(
                 return Ok(None);
             }
             let seg = route.segment(route.index_at(x));
-            let mu = seg.road.mf.peak().1 * seg.road.friction_scale;
+            let mu = seg.peak_friction;
             let curved = seg.curvature_per_m != 0.0;
             let curve = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, use_, mu, g)));
             let grip = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, 1.0, mu, g)));

@@ -298,7 +298,7 @@ impl RoutePlan {
             start_speed_m_s,
             &|x: f64| {
                 let seg = route.segment(route.index_at(x));
-                let mu = seg.road.mf.peak().1 * seg.road.friction_scale;
+                let mu = seg.peak_friction;
                 stop_within(
                     p.sight_distance_m,
                     p.reaction_time_s,
@@ -347,7 +347,7 @@ impl RoutePlan {
         let stretches: Vec<Stretch> = (0..route.len())
             .map(|i| {
                 let seg = route.segment(i);
-                let mu = seg.road.mf.peak().1 * seg.road.friction_scale;
+                let mu = seg.peak_friction;
                 let mut best = (cruise, Limit::Cruise);
                 let mut lower = |v: f64, why: Limit| {
                     if v < best.0 {
@@ -385,7 +385,7 @@ impl RoutePlan {
             .map(|(i, s)| {
                 let own = if s.limit == Limit::Sight {
                     let seg = route.segment(i);
-                    let mu = seg.road.mf.peak().1 * seg.road.friction_scale;
+                    let mu = seg.peak_friction;
                     cruise.min(seg.speed_limit_m_s).min(curve_speed(
                         seg.curvature_per_m,
                         p.curve_friction_use,

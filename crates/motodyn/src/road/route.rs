@@ -19,6 +19,9 @@ pub struct Segment {
     pub road: RoadCondition,
     /// Peak-friction slip κ* of the condition's μ(κ) (for the ABS target), found once.
     pub peak_slip: f64,
+    /// Peak friction coefficient of the condition, its μ(κ*) times its friction scale (the
+    /// curve speeds and the brake limit in a curve read it), found once with `peak_slip`.
+    pub peak_friction: f64,
     /// Curvature of the path 1/R, 1/m (0 on a straight; the sign, the side of the bend,
     /// does not matter to the longitudinal model).
     pub curvature_per_m: f64,
@@ -123,11 +126,13 @@ impl Route {
                     "segment {i}: grade = {grade} rad: expected a grade within ±45°"
                 )));
             }
+            let (peak_slip, peak_mu) = road.mf.peak();
             segments.push(Segment {
                 start_m: start,
                 grade: Grade::from(grade),
                 road,
-                peak_slip: road.mf.peak().0,
+                peak_slip,
+                peak_friction: peak_mu * road.friction_scale,
                 curvature_per_m: 1.0 / radius,
                 speed_limit_m_s: limit,
             });

@@ -874,11 +874,14 @@ impl Vehicle {
                 })
             }
             _ => {
-                let share = self.curve_brake_share(&c, &inputs, mode);
+                let (front, rear) = match self.curve_brake_share(&c, &inputs, mode) {
+                    Some(share) => (share * inputs.brake_front, share * inputs.brake_rear),
+                    None => (S::cst(inputs.brake_front), S::cst(inputs.brake_rear)),
+                };
                 Commands {
                     throttle: S::cst(inputs.throttle),
-                    brake_front: share * inputs.brake_front,
-                    brake_rear: share * inputs.brake_rear,
+                    brake_front: front,
+                    brake_rear: rear,
                     integral_rate: S::cst(0.0),
                 }
             }
@@ -1339,36 +1342,39 @@ impl Vehicle {
     /// The share of the schedule's brake levels a rider with a grip margin in curves keeps
     /// (`docs/model.md` §10, `rider.curve_grip_use` g_c): on a curved segment, the brake force
     /// of the deceleration at which the rear tire keeps g_c of its grip for its share of the
-    /// turn ([`cornering::curve_brake_deceleration`]), less what the drag and the rolling
-    /// resistance already give, over the force the levels ask; 1 elsewhere.
+    /// turn ([`cornering::curve_brake_deceleration`], with the peak friction of the road under
+    /// the rear wheel), less what the drag and the rolling resistance already give, over the
+    /// force the levels ask. `None` (the levels as they are) without a margin, without braking,
+    /// on a straight, or when the levels ask no more than that.
     #[inline(always)]
-    fn curve_brake_share<S: Real>(&self, c: &Contact<S>, inputs: &Inputs, mode: &Mode) -> S {
+    fn curve_brake_share<S: Real>(
+        &self,
+        c: &Contact<S>,
+        inputs: &Inputs,
+        mode: &Mode,
+    ) -> Option<S> {
         let grip_use = self.rider.curve_grip_use;
+        if grip_use == 0.0 || self.route.segment(mode.seg[1]).curvature_per_m == 0.0 {
+            return None;
+        }
         let asked = self.body.n
             * (inputs.brake_front * self.brakes.front_max_n_m
                 + inputs.brake_rear * self.brakes.rear_max_n_m)
             / self.tire.radius_m;
-        if grip_use == 0.0 || asked == 0.0 || self.route.segment(mode.seg[1]).curvature_per_m == 0.0
-        {
-            return S::cst(1.0);
+        if asked == 0.0 {
+            return None;
         }
-        let road = &self.route.segment(mode.seg[2]).road;
-        let mu = road.mf.peak().1 * road.friction_scale;
         let body = &self.body;
         let ax = cornering::curve_brake_deceleration(
             c.lateral_accel,
-            mu,
+            self.route.segment(mode.seg[2]).peak_friction,
             grip_use,
             body.g_m_s2 * self.grade(mode).cos,
             body.a_m,
             body.h_m,
         );
         let allowed = ax * body.mass_kg - c.drag_n - self.tire.crr * body.mass_kg * body.g_m_s2;
-        if allowed.re() < asked {
-            (allowed / asked).clamp(0.0, 1.0)
-        } else {
-            S::cst(1.0)
-        }
+        (allowed.re() < asked).then(|| (allowed / asked).clamp(0.0, 1.0))
     }
 
     /// Peak longitudinal force of one tire at normal load `fz` on route segment `segment`, N:
