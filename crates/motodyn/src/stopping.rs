@@ -162,16 +162,10 @@ pub fn stop_vehicle_on(
     abs: bool,
     route: Option<crate::road::Route>,
 ) -> Result<Vehicle, SimError> {
-    let mut rider = Rider::emergency_stop(
-        p.manoeuvre.brake_level,
-        p.manoeuvre.lever_ramp_s,
-        STOP_SPEED_M_S,
-    );
-    rider.curve_grip_use = p.manoeuvre.curve_grip_use;
     Vehicle::build(
         p,
         Setup {
-            rider,
+            rider: Rider::emergency_stop(&p.manoeuvre, STOP_SPEED_M_S),
             route,
             abs,
             tire_law: TireLaw::Surface,

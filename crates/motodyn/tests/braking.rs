@@ -169,7 +169,14 @@ fn brakes_hold_a_stopped_motorcycle_on_a_slope_without_chattering() {
     let veh = Vehicle::build(
         &p,
         Setup {
-            rider: Rider::emergency_stop(1.0, 0.0, -1.0),
+            rider: Rider::emergency_stop(
+                &motodyn::chassis::brakes::ManoeuvreParams {
+                    brake_level: 1.0,
+                    lever_ramp_s: 0.0,
+                    ..Default::default()
+                },
+                -1.0,
+            ),
             route: None,
             abs: false,
             tire_law: motodyn::chassis::tire::TireLaw::Surface,

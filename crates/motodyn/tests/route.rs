@@ -288,6 +288,34 @@ fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
 }
 
 #[test]
+fn the_emergency_stop_and_the_surprised_rider_brake_as_the_manoeuvre_says() {
+    // both stops take the manoeuvre whole: its level, its lever ramp and its grip margin in
+    // curves (the look-ahead plan's stops are the first; the surprise stop it rides, the
+    // second)
+    let m = motodyn::chassis::brakes::ManoeuvreParams {
+        brake_level: 0.8,
+        lever_ramp_s: 0.3,
+        curve_grip_use: 0.9,
+        ..Default::default()
+    };
+    let stop = Rider::emergency_stop(&m, 0.05);
+    let surprise = motodyn::rider::Surprise {
+        obstacle_m: 300.0,
+        seen_at_m: 200.0,
+        reaction_s: 1.0,
+    };
+    let surprised = Rider::full_throttle(1.0).surprised(surprise, &m, 0.05);
+    for r in [&stop, &surprised] {
+        let brake = r.phases().last().unwrap();
+        assert_eq!(
+            (brake.brake_front, brake.brake_rear, brake.brake_ramp_s),
+            (0.8, 0.8, 0.3)
+        );
+        assert_eq!((r.curve_grip_use, r.stop_below_m_s), (0.9, Some(0.05)));
+    }
+}
+
+#[test]
 fn a_stop_that_enters_a_curve_past_the_rears_grip_is_a_slide() {
     use motodyn::stopping::{simulate_stop_from, stop_vehicle_on};
     // the first bend of scenarios/route-bends.csv: an 80 m curve from 300 to 420 m

@@ -138,8 +138,7 @@ pub fn rider_for(
                 seen_at_m: la.obstacle_at_m - la.sight_distance_m,
                 reaction_s: la.reaction_time_s,
             },
-            p.manoeuvre.brake_level,
-            p.manoeuvre.lever_ramp_s,
+            &p.manoeuvre,
             crate::stopping::STOP_SPEED_M_S,
         );
     }

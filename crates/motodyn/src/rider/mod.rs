@@ -11,6 +11,7 @@
 pub mod cycle;
 pub mod look_ahead;
 
+use crate::chassis::brakes::ManoeuvreParams;
 pub use cycle::{Axis, Follower, FollowerParams, SpeedTrace};
 pub use look_ahead::{LookAheadParams, RoutePlan};
 
@@ -149,7 +150,7 @@ pub struct Rider {
     clutch_pulled: f64,
     /// In a curve, the schedule's brakes are eased so that the rear tire keeps this share of
     /// its grip for the turn (`docs/model.md` §10; 0: the levels as scheduled, whatever the
-    /// curve). Set for the emergency stop from `manoeuvre.curve_grip_use`.
+    /// curve). The emergency stop's and a surprised rider's, from `manoeuvre.curve_grip_use`.
     pub curve_grip_use: f64,
 }
 
@@ -179,8 +180,14 @@ impl std::fmt::Display for RiderError {
 impl Rider {
     /// The study's rider: throttle `u` from t = 0, for the whole run.
     pub fn full_throttle(u: f64) -> Self {
+        Self::with_phases(vec![Phase::throttle(Trigger::Time(0.0), u)])
+    }
+
+    /// A rider who holds `phases` (checked by the caller), with nothing else: no follower,
+    /// no terminal speed or distance, no surprise, no grip margin in curves.
+    fn with_phases(phases: Vec<Phase>) -> Self {
         Self {
-            phases: vec![Phase::throttle(Trigger::Time(0.0), u)],
+            phases,
             stop_below_m_s: None,
             follower: None,
             end_at_m: None,
@@ -195,19 +202,12 @@ impl Rider {
     /// A rider who follows `trace` with the tuning `params` (`docs/model.md` §10.1).
     pub fn follow(trace: SpeedTrace, params: FollowerParams) -> Self {
         Self {
-            phases: vec![Phase::throttle(Trigger::Time(0.0), 0.0)],
-            stop_below_m_s: None,
             follower: Some(Follower {
                 trace,
                 params,
                 max_decel_m_s2: None,
             }),
-            end_at_m: None,
-            follow_phases: usize::MAX,
-            surprise: None,
-            commanded: false,
-            clutch_pulled: 0.0,
-            curve_grip_use: 0.0,
+            ..Self::with_phases(vec![Phase::throttle(Trigger::Time(0.0), 0.0)])
         }
     }
 
@@ -216,44 +216,36 @@ impl Rider {
     /// deceleration `comfort_decel_m_s2`.
     pub fn look_ahead(plan: &RoutePlan, params: FollowerParams, comfort_decel_m_s2: f64) -> Self {
         Self {
-            phases: vec![Phase::throttle(Trigger::Time(0.0), 0.0)],
-            stop_below_m_s: None,
             follower: Some(Follower {
                 trace: plan.target.clone(),
                 params,
                 max_decel_m_s2: Some(comfort_decel_m_s2),
             }),
-            end_at_m: None,
-            follow_phases: usize::MAX,
-            surprise: None,
-            commanded: false,
-            clutch_pulled: 0.0,
-            curve_grip_use: 0.0,
+            ..Self::with_phases(vec![Phase::throttle(Trigger::Time(0.0), 0.0)])
         }
     }
 
     /// [`Rider::look_ahead`], surprised by `surprise`: he follows the plan until his centre of
     /// gravity reaches `surprise.seen_at_m` and for the reaction time after it (the follower
     /// still riding), then closes the throttle, disconnects the drive and brakes both wheels
-    /// to `brake_level` over `ramp_s` (the emergency stop of §10); the run ends when the speed
-    /// falls below `stop_m_s`.
-    pub fn surprised(
-        mut self,
-        surprise: Surprise,
-        brake_level: f64,
-        ramp_s: f64,
-        stop_m_s: f64,
-    ) -> Self {
+    /// as the manoeuvre `m` says (the emergency stop of §10: its level, lever ramp and grip
+    /// margin in curves); the run ends when the speed falls below `stop_m_s`.
+    pub fn surprised(mut self, surprise: Surprise, m: &ManoeuvreParams, stop_m_s: f64) -> Self {
         let mut seen = Phase::throttle(Trigger::Distance(surprise.seen_at_m), 0.0);
         seen.gear = None;
         self.phases = vec![
             self.phases[0],
             seen,
-            Phase::brake(Trigger::After(surprise.reaction_s), brake_level, ramp_s),
+            Phase::brake(
+                Trigger::After(surprise.reaction_s),
+                m.brake_level,
+                m.lever_ramp_s,
+            ),
         ];
         self.follow_phases = 2;
         self.stop_below_m_s = Some(stop_m_s);
         self.surprise = Some(surprise);
+        self.curve_grip_use = m.curve_grip_use;
         self
     }
 
@@ -263,20 +255,19 @@ impl Rider {
         self.follower.is_some() && i < self.follow_phases
     }
 
-    /// The emergency stop from brake onset (t = 0 here; the reaction time is covered at
-    /// constant speed before it): throttle closed, drive disconnected, both brakes to
-    /// `level` over `ramp_s`, the run ending when the speed falls below `stop_m_s`.
-    pub fn emergency_stop(level: f64, ramp_s: f64, stop_m_s: f64) -> Self {
+    /// The emergency stop of the manoeuvre `m` from brake onset (t = 0 here; the reaction time
+    /// is covered at constant speed before it): throttle closed, drive disconnected, both
+    /// brakes to `m.brake_level` over `m.lever_ramp_s`, eased in curves by
+    /// `m.curve_grip_use`, the run ending when the speed falls below `stop_m_s`.
+    pub fn emergency_stop(m: &ManoeuvreParams, stop_m_s: f64) -> Self {
         Self {
-            phases: vec![Phase::brake(Trigger::Time(0.0), level, ramp_s)],
             stop_below_m_s: Some(stop_m_s),
-            follower: None,
-            end_at_m: None,
-            follow_phases: usize::MAX,
-            surprise: None,
-            commanded: false,
-            clutch_pulled: 0.0,
-            curve_grip_use: 0.0,
+            curve_grip_use: m.curve_grip_use,
+            ..Self::with_phases(vec![Phase::brake(
+                Trigger::Time(0.0),
+                m.brake_level,
+                m.lever_ramp_s,
+            )])
         }
     }
 
@@ -415,17 +406,7 @@ impl Rider {
                 }
             }
         }
-        Ok(Self {
-            phases,
-            stop_below_m_s: None,
-            follower: None,
-            end_at_m: None,
-            follow_phases: usize::MAX,
-            surprise: None,
-            commanded: false,
-            clutch_pulled: 0.0,
-            curve_grip_use: 0.0,
-        })
+        Ok(Self::with_phases(phases))
     }
 
     /// The phases.
