@@ -281,26 +281,17 @@ fn simulate(
     report: impl FnOnce(&[motodyn::simulate::Sample], &motodyn::simulate::Summary) -> Option<String>,
 ) -> PyResult<RunOutput> {
     let kind = sc.params.powertrain;
-    // every row is kept; the run looks at the stop flag at each (Ctrl-C: `interruptible`)
-    let (samples, outcome) = interruptible(
+    // the run looks at the stop flag at every row (Ctrl-C: `interruptible`)
+    let outcome = interruptible(
         py,
-        |stop| {
-            // grown as rows come, from at most 2^16 (as `simulate::simulate`)
-            let rows = (opts.duration_s / opts.output_interval_s) as usize + 2;
-            let mut samples = Vec::with_capacity(rows.min(1 << 16));
-            let outcome = motodyn::simulate::simulate_streaming_until(vehicle, opts, |s| {
-                samples.push(*s);
-                !stop.load(Ordering::Relaxed)
-            });
-            (samples, outcome)
-        },
+        |stop| motodyn::simulate::simulate_until(vehicle, opts, || !stop.load(Ordering::Relaxed)),
         || Ok(()),
     )?;
-    let (summary, error) = match outcome {
-        Ok(summary) => (summary, None),
+    let (samples, summary, error) = match outcome {
+        Ok(r) => (r.samples, r.summary, None),
         Err(f) => {
-            let (error, summary) = *f;
-            (summary, Some(error.to_string()))
+            let f = *f;
+            (f.samples, f.summary, Some(f.error.to_string()))
         }
     };
     let channels: Vec<&output::Channel> = output::channels(kind).collect();
@@ -646,8 +637,8 @@ fn sweep_rows(
     })?;
     let indices = sweep.shard(shard, shards);
     let total = indices.len();
-    // the cases run on a thread of their own (and the pool) while this thread, the
-    // interpreter's, checks its signals and reports the rising count (`interruptible`)
+    // the cases run on rayon's pool while this thread, the interpreter's, checks its signals
+    // and reports the rising count (`interruptible`)
     let done = AtomicUsize::new(0);
     let mut reported = 0;
     let results = interruptible(

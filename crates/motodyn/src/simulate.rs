@@ -1048,11 +1048,24 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
 
 /// Run `vehicle` and keep every row in memory.
 pub fn simulate(vehicle: &Vehicle, opts: &RunOptions) -> Result<RunResult, Box<RunFailure>> {
+    simulate_until(vehicle, opts, || true)
+}
+
+/// [`simulate`] that `go_on` may stop (asked at every row; `false` ends the run there, as
+/// Python's Ctrl-C does): the rows so far are kept and the summary says `complete = false`.
+pub fn simulate_until(
+    vehicle: &Vehicle,
+    opts: &RunOptions,
+    mut go_on: impl FnMut() -> bool,
+) -> Result<RunResult, Box<RunFailure>> {
     // grown as rows come (a capacity from the duration alone could ask for more memory than
     // the machine has before the first step)
     let rows = (opts.duration_s / opts.output_interval_s) as usize + 2;
     let mut samples = Vec::with_capacity(rows.min(1 << 16));
-    match simulate_streaming(vehicle, opts, |s| samples.push(*s)) {
+    match simulate_streaming_until(vehicle, opts, |s| {
+        samples.push(*s);
+        go_on()
+    }) {
         Ok(summary) => Ok(RunResult { samples, summary }),
         Err(b) => {
             let (error, summary) = *b;
