@@ -334,9 +334,14 @@ def fit(params: Mapping[str, Sequence[float]],
         trace_kw = {"trace_csv": _read(trace, "trace files are UTF-8 CSV with the columns "
                                               "time_s and speed_km_per_h"),
                     "trace_name": str(trace)}
-    text = _motodyn.fit(param_texts, targets=target_texts, preset=preset,
-                        set=_overrides(set, duration, surface), **trace_kw,
-                        **_scenario_args(scenario))
+    try:
+        text = _motodyn.fit(param_texts, targets=target_texts, preset=preset,
+                            set=_overrides(set, duration, surface), **trace_kw,
+                            **_scenario_args(scenario))
+    except ScenarioError as e:
+        if isinstance(trace, (pd.DataFrame, Mapping)):
+            raise _by_row(e, "trace") from None
+        raise
     return json.loads(text)
 
 

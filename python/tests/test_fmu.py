@@ -129,19 +129,23 @@ def test_a_parameter_set_through_fmi_matches_the_cli_set(paper_fmu, tmp_path):
     assert r["speed_km_per_h"][200] < base["speed_km_per_h"][200] - 0.2
 
 
-def test_bad_values_are_fmi_errors_with_the_message_logged(paper_fmu):
+def test_bad_values_are_fmi_errors_with_the_message_logged(paper_fmu, tmp_path):
     logged = []
+    # fmpy removes the directory it unzips an FMU into only when the simulation returns; for
+    # one that raises, unzip it here (simulate_fmu takes the directory)
+    from fmpy import extract
+    unzipped = extract(str(paper_fmu), unzipdir=str(tmp_path / "unzipped"))
 
     def logger(env, instance, status, category, message):
         logged.append((status, category.decode(), message.decode()))
 
     with pytest.raises(Exception):
-        fmpy.simulate_fmu(str(paper_fmu), stop_time=1.0, start_values={"body.mass_kg": -5.0},
+        fmpy.simulate_fmu(unzipped, stop_time=1.0, start_values={"body.mass_kg": -5.0},
                           logger=logger)
     assert any(s == 3 and "body.mass_kg" in m and "-5" in m for s, _, m in logged), logged
     logged.clear()
     with pytest.raises(Exception):
-        fmpy.simulate_fmu(str(paper_fmu), stop_time=1.0, input=signal(
+        fmpy.simulate_fmu(unzipped, stop_time=1.0, input=signal(
             [(0, 1.5, 0, 0, 0, 1), (1, 1.5, 0, 0, 0, 1)]), logger=logger)
     assert any("throttle_command = 1.5: expected a number in [0, 1]" in m
                for _, _, m in logged), logged
@@ -250,7 +254,9 @@ def test_an_importer_rolls_the_fmu_back_and_carries_its_state_to_another_instanc
     fmu = export(tmp_path, "--preset", "naked-650")
     md = fmpy.read_model_description(str(fmu))
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-    where = extract(str(fmu))
+    # into the test's own directory: fmpy's default is a temporary directory that nobody
+    # removes (37 MB of a debug build's library per run)
+    where = extract(str(fmu), unzipdir=str(tmp_path / "unzipped"))
     vr = {v.name: v.valueReference for v in md.modelVariables}
 
     def instance(name):

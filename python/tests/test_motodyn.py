@@ -429,6 +429,20 @@ def test_a_fit_recovers_the_mass_that_made_a_run_and_is_the_clis(tmp_path):
         with pytest.raises(motodyn.ScenarioError) as e:
             motodyn.fit(preset="paper-em", **kw)
         assert str(e.value) == message
+    # a trace's problem is placed as a cycle's: FILE:LINE:COLUMN in a file, the row from 0 in
+    # a table
+    bad = tmp_path / "measured.csv"
+    bad.write_text("time_s,speed_km_per_h\n0,0\n0.5,abc\n")
+    for trace, message in [
+        (bad, f"{bad}:3:5: speed_km_per_h = `abc`: expected a finite number"),
+        ({"time_s": [0, 1, 1], "speed_km_per_h": [0, 10, 20]},
+         "trace row 2: time_s = 1: expected a time after the previous row's 1"),
+        ({"time_s": [0.0], "speed_km_per_h": [0.0]},
+         "trace: expected at least 2 data rows (found 1)"),
+    ]:
+        with pytest.raises(motodyn.ScenarioError) as e:
+            motodyn.fit({"body.mass_kg": (60, 250)}, trace=trace, preset="paper-icem")
+        assert str(e.value) == message
 
 
 def test_the_example_script_writes_its_figure(tmp_path):

@@ -809,7 +809,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 63, "rows of docs/errors.md");
+    assert_eq!(n, 64, "rows of docs/errors.md");
 }
 
 #[test]

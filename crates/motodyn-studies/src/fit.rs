@@ -112,54 +112,91 @@ impl Target {
         Ok(Target::Scalar { field, value })
     }
 
-    /// Read a trace from CSV text with the columns `time_s` and `speed_km_per_h`.
+    /// Read a measured trace from CSV text with the columns `time_s` and `speed_km_per_h`
+    /// (others, such as the rest of a `motodyn run` CSV, are ignored): times rising and
+    /// non-negative, numbers finite, two rows at least. A problem is placed
+    /// `SOURCE:LINE:COLUMN` as a drive cycle's ([`motodyn::rider::SpeedTrace::from_csv`]),
+    /// e.g. `m.csv:3:5: speed_km_per_h = `abc`: expected a finite number`.
     pub fn parse_trace(csv_text: &str, source: &str) -> Result<Self, ParamError> {
-        let bad = |why: String| ParamError::new(source, "", why);
-        let mut r = csv::Reader::from_reader(csv_text.as_bytes());
+        use motodyn::error::printable;
+        use motodyn::scenario::spans::{csv_cell_columns, csv_row_start};
+        let source = printable(source);
+        // a problem of the file as a whole or of a row: the place is the "key"
+        let at = |line: usize, column: usize, why: String| ParamError {
+            key: format!("{source}:{line}:{column}"),
+            value: String::new(),
+            expected: why,
+            at: None,
+        };
+        let mut r = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(csv_text.as_bytes());
         let headers = r
             .headers()
-            .map_err(|e| bad(format!("a CSV file: {e}")))?
+            .map_err(|e| at(1, 1, format!("a CSV header row ({e})")))?
             .clone();
         let col = |name: &str| {
-            headers
-                .iter()
-                .position(|h| h.trim() == name)
-                .ok_or_else(|| {
-                    bad(format!(
-                        "a header with the column {name} (found: {})",
-                        headers.iter().collect::<Vec<_>>().join(", ")
-                    ))
-                })
+            headers.iter().position(|h| h == name).ok_or_else(|| {
+                at(
+                    1,
+                    1,
+                    format!(
+                        "a header with the columns time_s and speed_km_per_h (found: {})",
+                        printable(&headers.iter().collect::<Vec<_>>().join(", "))
+                    ),
+                )
+            })
         };
         let (it, iv) = (col("time_s")?, col("speed_km_per_h")?);
         let (mut times_s, mut speeds_km_per_h) = (Vec::new(), Vec::new());
-        for (n, rec) in r.records().enumerate() {
-            let rec = rec.map_err(|e| bad(format!("valid CSV: {e}")))?;
-            let num = |i: usize, what: &str| -> Result<f64, ParamError> {
+        for rec in r.records() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map_or(1, |p| p.line() as usize);
+                at(line, 1, format!("valid CSV ({e})"))
+            })?;
+            let (line, byte) = csv_row_start(csv_text, rec.position());
+            // cell i of this row: `SOURCE:LINE:COLUMN: NAME = VALUE: expected …`
+            let bad = |i: usize, name: &str, value: &str, why: &str| {
+                let column = csv_cell_columns(csv_text.get(byte..).unwrap_or_default())
+                    .get(i)
+                    .copied()
+                    .unwrap_or(1);
+                ParamError {
+                    key: format!("{source}:{line}:{column}: {name}"),
+                    ..ParamError::new("", value, why)
+                }
+            };
+            let num = |i: usize, name: &str| -> Result<f64, ParamError> {
                 let s = rec.get(i).unwrap_or("");
-                s.trim()
-                    .parse::<f64>()
+                s.parse::<f64>()
                     .ok()
                     .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        bad(format!(
-                            "a finite number for {what} on data row {} (got {s:?})",
-                            n + 1
-                        ))
-                    })
+                    .ok_or_else(|| bad(i, name, &format!("`{s}`"), "a finite number"))
             };
             let t = num(it, "time_s")?;
-            if times_s.last().is_some_and(|&p| t <= p) || t < 0.0 {
-                return Err(bad(format!(
-                    "increasing, non-negative time_s (row {})",
-                    n + 1
-                )));
+            if t < 0.0 {
+                return Err(bad(it, "time_s", &t.to_string(), "a time >= 0"));
+            }
+            if let Some(&last) = times_s.last() {
+                if t <= last {
+                    return Err(bad(
+                        it,
+                        "time_s",
+                        &t.to_string(),
+                        &format!("a time after the previous row's {last}"),
+                    ));
+                }
             }
             times_s.push(t);
             speeds_km_per_h.push(num(iv, "speed_km_per_h")?);
         }
         if times_s.len() < 2 {
-            return Err(bad("at least 2 data rows".to_string()));
+            return Err(ParamError {
+                key: source.clone(),
+                value: String::new(),
+                expected: format!("at least 2 data rows (found {})", times_s.len()),
+                at: None,
+            });
         }
         Ok(Target::Trace {
             times_s,

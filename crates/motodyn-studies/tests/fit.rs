@@ -202,3 +202,49 @@ fn recovers_an_item_of_a_list_the_riders_throttle_in_a_phase() {
         assert!(e.contains(why) && e.contains(key), "{key}: {e}");
     }
 }
+
+#[test]
+fn a_traces_problems_are_placed_by_line_and_column_as_a_cycles() {
+    use motodyn_studies::fit::problem_line;
+    let problem = |csv: &str| problem_line(&Target::parse_trace(csv, "m.csv").unwrap_err());
+    for (csv, message) in [
+        // the cell's column counts the characters before it, from 1
+        (
+            "time_s,speed_km_per_h\n0,0\n0.5,abc\n",
+            "m.csv:3:5: speed_km_per_h = `abc`: expected a finite number",
+        ),
+        // blank lines count as lines; the other columns of a run's CSV are ignored
+        (
+            "time_s,gear,speed_km_per_h\n0,1,0\n\n1,1,inf\n",
+            "m.csv:4:5: speed_km_per_h = `inf`: expected a finite number",
+        ),
+        (
+            "time_s,speed_km_per_h\n0,0\n1,2\n0.5,3\n",
+            "m.csv:4:1: time_s = 0.5: expected a time after the previous row's 1",
+        ),
+        (
+            "time_s,speed_km_per_h\n-1,0\n1,2\n",
+            "m.csv:2:1: time_s = -1: expected a time >= 0",
+        ),
+        (
+            "t,v\n0,0\n",
+            "m.csv:1:1: expected a header with the columns time_s and speed_km_per_h (found: t, v)",
+        ),
+        (
+            "time_s,speed_km_per_h\n0,0\n",
+            "m.csv: expected at least 2 data rows (found 1)",
+        ),
+    ] {
+        assert_eq!(problem(csv), message, "{csv:?}");
+    }
+    // a row of the wrong length is the CSV reader's own message, placed on its line
+    assert!(problem("time_s,speed_km_per_h\n0,0\n1,2,3\n")
+        .starts_with("m.csv:3:1: expected valid CSV ("));
+    // a trace that starts later than 0 s is a measurement, and accepted
+    let Target::Trace { times_s, .. } =
+        Target::parse_trace("speed_km_per_h,time_s\n 10 , 0.5 \n12,1.0\n", "m.csv").unwrap()
+    else {
+        panic!("a trace")
+    };
+    assert_eq!(times_s, [0.5, 1.0]);
+}
