@@ -478,15 +478,14 @@ fn advise(
     let advice = interruptible(
         py,
         |stop| {
-            motodyn_studies::advise::advise_route_until(
-                &sc.params,
-                &route,
-                &sight_distances_m,
+            let question = motodyn_studies::advise::RouteQuestion {
+                sight_m: &sight_distances_m,
                 step_m,
-                to,
+                to_m: to,
                 abs,
-                &sc.run,
-                stop,
+            };
+            motodyn_studies::advise::advise_route_until(
+                &sc.params, &route, &question, &sc.run, stop,
             )
         },
         || Ok(()),

@@ -18,6 +18,17 @@ import motodyn
 from _common import ROOT, cli
 
 
+@pytest.fixture
+def ctrl_c():
+    """Python's own Ctrl-C handler (KeyboardInterrupt) for the test's length, whatever the
+    process was started with: a shell starts a background job (`.ci/run &`, nohup) with SIGINT
+    ignored, and Python then installs no handler, so SIGINT would do nothing at all."""
+    import signal
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
 
 def test_run_gives_the_cli_summary_and_rows(tmp_path):
     r = motodyn.run(preset="paper-icem", surface="wet")
@@ -317,7 +328,7 @@ def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
     assert str(e.value).startswith("sweep dict: axes.surface = None: expected a dict, a list")
 
 
-def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys):
+def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys, ctrl_c):
     import os
     import signal
     spec = {"format": 1, "base": {"preset": "paper-em", "set": ["run.duration_s=5"]},
@@ -359,7 +370,7 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
         motodyn.sweep(spec, progress=3)
 
 
-def test_a_long_run_a_fit_and_a_long_route_advice_stop_on_ctrl_c():
+def test_a_long_run_a_fit_and_a_long_route_advice_stop_on_ctrl_c(ctrl_c):
     # Ctrl-C half a second in: a KeyboardInterrupt within seconds, not when the work is done.
     # Uninterrupted, the run of 40 000 s with a throttle-brake rhythm every 10 s took 51 s on
     # the 2-core development machine and the advice every 5 m along 50 km of the route 273 s.

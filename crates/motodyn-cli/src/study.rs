@@ -355,15 +355,14 @@ fn advise_route_cmd(
         path.display(),
         a.step
     );
-    let advice = match motodyn_studies::advise::advise_route(
-        &sc.params,
-        &route,
-        &a.sight_distance,
-        a.step,
-        to,
-        a.abs,
-        &sc.run,
-    ) {
+    let question = motodyn_studies::advise::RouteQuestion {
+        sight_m: &a.sight_distance,
+        step_m: a.step,
+        to_m: to,
+        abs: a.abs,
+    };
+    let advice = match motodyn_studies::advise::advise_route(&sc.params, &route, &question, &sc.run)
+    {
         Ok(x) => x,
         Err(e) => {
             if let Some(s) = staging {

@@ -405,39 +405,51 @@ pub fn route_span_problem(step_m: f64, to_m: f64, step: &str, to: &str) -> Optio
     None
 }
 
+/// What a route advice asks ([`advise_route`]): the sight distances, where along the route
+/// and with which brakes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RouteQuestion<'a> {
+    /// Sight distances, m: one suitable speed per point and distance.
+    pub sight_m: &'a [f64],
+    /// Spacing of the points from 0, m (at least 1; [`route_span_problem`] checks it).
+    pub step_m: f64,
+    /// The last point, m.
+    pub to_m: f64,
+    /// Whether the emergency stops brake with ABS.
+    pub abs: bool,
+}
+
 /// The suitable speed as a profile along `route` for the motorcycle `p` (docs/model.md §17.1):
-/// at every `step_m` from 0 to `to_m`, and just after each segment start, the lowest of the
-/// curve's speed with the margin `p.look_ahead.curve_friction_use`, the speed from which an
-/// emergency stop (reaction `p.manoeuvre.reaction_time_s`, then the brakes, with or without
+/// at every `q.step_m` from 0 to `q.to_m`, and just after each segment start, the lowest of
+/// the curve's speed with the margin `p.look_ahead.curve_friction_use`, the speed from which
+/// an emergency stop (reaction `p.manoeuvre.reaction_time_s`, then the brakes, with or without
 /// ABS) ends within each sight distance, simulated on the road ahead of the point (a stop that
 /// starts on dry and runs onto wet is longer), and the speed limit. Points in parallel.
 pub fn advise_route(
     p: &ModelParams,
     route: &motodyn::road::Route,
-    sight_m: &[f64],
-    step_m: f64,
-    to_m: f64,
-    abs: bool,
+    q: &RouteQuestion,
     accuracy: impl Into<Accuracy>,
 ) -> Result<RouteAdvice, SimError> {
     let never = AtomicBool::new(false);
-    advise_route_until(p, route, sight_m, step_m, to_m, abs, accuracy, &never)
-        .map(|a| a.expect("not stopped"))
+    advise_route_until(p, route, q, accuracy, &never).map(|a| a.expect("not stopped"))
 }
 
 /// [`advise_route`] that gives up once `stop` is set (from another thread: Python's Ctrl-C):
 /// `None` then, soon after (each point looks at it before its searches).
-#[allow(clippy::too_many_arguments)]
 pub fn advise_route_until(
     p: &ModelParams,
     route: &motodyn::road::Route,
-    sight_m: &[f64],
-    step_m: f64,
-    to_m: f64,
-    abs: bool,
+    q: &RouteQuestion,
     accuracy: impl Into<Accuracy>,
     stop: &AtomicBool,
 ) -> Result<Option<RouteAdvice>, SimError> {
+    let RouteQuestion {
+        sight_m,
+        step_m,
+        to_m,
+        abs,
+    } = *q;
     let accuracy: Accuracy = accuracy.into();
     use motodyn::rider::look_ahead::curve_speed;
     use motodyn::units::m_s_to_km_h;
@@ -458,9 +470,8 @@ pub fn advise_route_until(
     let use_ = p.look_ahead.curve_friction_use;
     let g = p.body.gravity_m_s2;
     let reaction = p.manoeuvre.reaction_time_s;
-    let points = xs
-        .par_iter()
-        .map(|&x| -> Result<Option<RoutePoint>, SimError> {
+    let route_point =
+        |x: f64, guesses: &mut [Option<u32>]| -> Result<Option<RoutePoint>, SimError> {
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
             }
@@ -476,8 +487,10 @@ pub fn advise_route_until(
             let mut stop = Vec::new();
             let mut suitable = Vec::new();
             let mut set_by = Vec::new();
-            for &d in sight_m {
-                let v = motodyn::stopping::safe_speed_from(&veh, x, d, reaction, accuracy)? as f64;
+            for (&d, guess) in sight_m.iter().zip(guesses.iter_mut()) {
+                let v = motodyn::stopping::safe_speed_near(&veh, x, d, reaction, accuracy, *guess)?;
+                *guess = Some(v);
+                let v = v as f64;
                 let mut best = (v, "sight distance");
                 for (c, why) in [(curve, "curve"), (limit, "speed limit")] {
                     if let Some(c) = c {
@@ -499,9 +512,27 @@ pub fn advise_route_until(
                 suitable_km_per_h: suitable,
                 set_by,
             }))
+        };
+    // The points in runs of neighbours, each run in order. A run's first search starts from
+    // 1 km/h upwards, and each next one at its predecessor's answer (`safe_speed_near`; 2–3
+    // simulated stops where the road ahead does not change, against bisection's 10). On a
+    // route the stop that fits is not always monotone in the speed: in and before a bend,
+    // stops from middling speeds slide while those from speeds whose reaction distance carries
+    // the braking past the bend do not, and bisection over 1…300 km/h could land on that upper
+    // region (at 400 m of scenarios/route-bends.csv: 79 km/h, every speed from 36 to about 70
+    // sliding). Searched from below, the answer is the lower boundary (docs/model.md §17.1).
+    let run_len = xs
+        .len()
+        .div_ceil(4 * rayon::current_num_threads())
+        .clamp(1, 32);
+    let points = xs
+        .par_chunks(run_len)
+        .map(|run| -> Result<Vec<Option<RoutePoint>>, SimError> {
+            let mut guesses: Vec<Option<u32>> = vec![Some(1); sight_m.len()];
+            run.iter().map(|&x| route_point(x, &mut guesses)).collect()
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let Some(points) = points.into_iter().collect::<Option<Vec<_>>>() else {
+    let Some(points) = points.into_iter().flatten().collect::<Option<Vec<_>>>() else {
         return Ok(None);
     };
     Ok(Some(RouteAdvice {

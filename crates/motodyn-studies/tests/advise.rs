@@ -1,7 +1,7 @@
 //! The advisor stopped from another thread (Python's Ctrl-C sets the flag).
 
 use motodyn::simulate::RunOptions;
-use motodyn_studies::advise::{advise_route_until, advise_until};
+use motodyn_studies::advise::{advise_route_until, advise_until, RouteQuestion};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 #[test]
@@ -28,16 +28,92 @@ fn the_advice_stopped_from_another_thread_gives_up_with_none() {
             std::thread::sleep(std::time::Duration::from_millis(100));
             stop.store(true, Ordering::SeqCst);
         });
-        advise_route_until(
-            &p,
-            &route,
-            &[50.0, 100.0, 150.0],
-            25.0,
-            2000.0,
-            false,
-            &RunOptions::default(),
-            &stop,
-        )
+        let question = RouteQuestion {
+            sight_m: &[50.0, 100.0, 150.0],
+            step_m: 25.0,
+            to_m: 2000.0,
+            abs: false,
+        };
+        advise_route_until(&p, &route, &question, &RunOptions::default(), &stop)
     });
     assert!(along.unwrap().is_none());
+}
+
+#[test]
+fn the_route_stop_speed_is_the_lower_boundary_of_the_speeds_that_stop() {
+    // in and before the 80 m bend of route-bends.csv (300–420 m) the naked-650's stops from
+    // middling speeds slide while faster ones brake past the bend: the advised stop speed is
+    // the speed up to which every whole km/h stops within the sight distance (checked here one
+    // by one), and the next one does not
+    let p = motodyn::presets::preset("naked-650", "dry").unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/route-bends.csv"
+    ))
+    .unwrap();
+    let mut sc = motodyn::scenario::parse("format = 2\npreset = \"naked-650\"", &[]).unwrap();
+    sc.sections.route =
+        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
+    let route = sc.setup().route.unwrap();
+    let run = RunOptions::default();
+    let sight = [50.0, 100.0, 150.0];
+    let question = RouteQuestion {
+        sight_m: &sight,
+        step_m: 10.0,
+        to_m: 450.0,
+        abs: false,
+    };
+    let advice = motodyn_studies::advise::advise_route(&p, &route, &question, &run).unwrap();
+    let veh = motodyn::stopping::stop_vehicle_on(&p, false, Some(route.clone())).unwrap();
+    let reaction = p.manoeuvre.reaction_time_s;
+    let fits = |x: f64, d: f64, v: u32| {
+        let room = d - v as f64 / 3.6 * reaction;
+        room > 0.0 && {
+            let r = motodyn::stopping::simulate_stop_from(
+                &veh,
+                v as f64,
+                reaction,
+                &run,
+                room + 1.0,
+                x,
+            )
+            .unwrap();
+            r.stopped && r.total_distance_m <= d
+        }
+    };
+    let mut checked = 0;
+    for point in advice
+        .points
+        .iter()
+        .filter(|q| [280.0, 370.0, 380.0, 390.0, 400.0, 410.0].contains(&q.distance_m))
+    {
+        for (&d, &v) in sight.iter().zip(&point.stop_km_per_h) {
+            let v = v as u32;
+            assert!(v >= 1, "{} m, sight {d} m", point.distance_m);
+            if let Some(bad) = (1..=v).find(|&u| !fits(point.distance_m, d, u)) {
+                panic!(
+                    "{} m, sight {d} m: advised {v} km/h, but the stop from {bad} km/h does not fit",
+                    point.distance_m
+                );
+            }
+            assert!(
+                !fits(point.distance_m, d, v + 1),
+                "{} m, sight {d} m",
+                point.distance_m
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 18);
+    // bisection answered 79, 124 and 162 km/h at 400 m, above a band of speeds that slide
+    let at_400 = advice
+        .points
+        .iter()
+        .find(|q| q.distance_m == 400.0)
+        .unwrap();
+    assert!(
+        at_400.stop_km_per_h.iter().all(|&v| v < 71.0),
+        "{:?}",
+        at_400.stop_km_per_h
+    );
 }

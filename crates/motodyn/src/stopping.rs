@@ -333,6 +333,24 @@ pub fn safe_speed_from(
     reaction: f64,
     accuracy: impl Into<Accuracy>,
 ) -> Result<u32, SimError> {
+    safe_speed_near(veh, seen_at_m, sight_m, reaction, accuracy, None)
+}
+
+/// [`safe_speed_from`], the search started at `guess` km/h when one is given (a neighbouring
+/// point's answer along a route): from it the bracket is widened by 1, 1, 2, 4 … km/h until a
+/// stop that fits and one that does not enclose the answer, then bisected. The right guess
+/// costs 2 simulated stops, one 1 km/h off 3, instead of bisection's 10 on 1…300 km/h; any
+/// guess gives
+/// the same answer as bisection wherever a stop that fits from a speed also fits from every
+/// lower one (test `a_guessed_search_finds_what_bisection_finds`).
+pub fn safe_speed_near(
+    veh: &Vehicle,
+    seen_at_m: f64,
+    sight_m: f64,
+    reaction: f64,
+    accuracy: impl Into<Accuracy>,
+    guess: Option<u32>,
+) -> Result<u32, SimError> {
     let accuracy: Accuracy = accuracy.into();
     let fits = |v: u32| -> Result<bool, SimError> {
         // a stop that has not ended within the sight distance is abandoned there
@@ -350,13 +368,60 @@ pub fn safe_speed_from(
         )?;
         Ok(r.stopped && r.total_distance_m <= sight_m)
     };
-    if !fits(1)? {
-        return Ok(0);
-    }
-    if fits(MAX_SEARCH_KM_H)? {
-        return Ok(MAX_SEARCH_KM_H);
-    }
-    let (mut lo, mut hi) = (1u32, MAX_SEARCH_KM_H); // fits(lo), !fits(hi)
+    search_largest(fits, guess)
+}
+
+/// The largest whole speed in 1…[`MAX_SEARCH_KM_H`] for which `fits` holds (0 when it holds
+/// for none), for a `fits` that holds up to a speed and not above it: by bisection, or from
+/// `guess` outwards, widening the bracket by 1, 1, 2, 4 … before bisecting it.
+fn search_largest(
+    mut fits: impl FnMut(u32) -> Result<bool, SimError>,
+    guess: Option<u32>,
+) -> Result<u32, SimError> {
+    // fits(lo) and !fits(hi)
+    let (mut lo, mut hi) = match guess {
+        None => {
+            if !fits(1)? {
+                return Ok(0);
+            }
+            if fits(MAX_SEARCH_KM_H)? {
+                return Ok(MAX_SEARCH_KM_H);
+            }
+            (1u32, MAX_SEARCH_KM_H)
+        }
+        Some(g) => {
+            let g = g.clamp(1, MAX_SEARCH_KM_H);
+            // steps of 1, 1, 2, 4 …: a guess one off is bracketed by its two neighbours
+            let (mut step, mut next) = (1, 1);
+            if fits(g)? {
+                let mut lo = g;
+                loop {
+                    if lo == MAX_SEARCH_KM_H {
+                        return Ok(lo);
+                    }
+                    let c = (lo + step).min(MAX_SEARCH_KM_H);
+                    if !fits(c)? {
+                        break (lo, c);
+                    }
+                    lo = c;
+                    (step, next) = (next, next * 2);
+                }
+            } else {
+                let mut hi = g;
+                loop {
+                    if hi == 1 {
+                        return Ok(0);
+                    }
+                    let c = hi.saturating_sub(step).max(1);
+                    if fits(c)? {
+                        break (c, hi);
+                    }
+                    hi = c;
+                    (step, next) = (next, next * 2);
+                }
+            }
+        }
+    };
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
         if fits(mid)? {
@@ -366,4 +431,57 @@ pub fn safe_speed_from(
         }
     }
     Ok(lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{search_largest, MAX_SEARCH_KM_H};
+
+    #[test]
+    fn a_guessed_search_finds_what_bisection_finds() {
+        // every answer from 0 (not even 1 km/h fits) to the top of the search, from no guess
+        // and from guesses at, next to, far from and beyond it: the same answer, and the
+        // stops it costs counted
+        for answer in 0..=MAX_SEARCH_KM_H {
+            for guess in [
+                None,
+                Some(0),
+                Some(1),
+                Some(answer.saturating_sub(1)),
+                Some(answer),
+                Some(answer + 1),
+                Some(answer + 7),
+                Some(answer.saturating_sub(40)),
+                Some(MAX_SEARCH_KM_H),
+                Some(10 * MAX_SEARCH_KM_H),
+            ] {
+                let mut calls = 0;
+                let found = search_largest(
+                    |v| {
+                        assert!((1..=MAX_SEARCH_KM_H).contains(&v), "searched {v} km/h");
+                        calls += 1;
+                        Ok(v <= answer)
+                    },
+                    guess,
+                )
+                .unwrap();
+                assert_eq!(found, answer, "guess {guess:?}");
+                let most = match guess {
+                    // bisection on 1…300: the two ends and ⌈log2 299⌉ = 9 more
+                    None => 11,
+                    // the answer itself (when it has a neighbour above to refute): 2; one off
+                    // (and inside the search): 3
+                    Some(g) if g == answer && (1..MAX_SEARCH_KM_H).contains(&g) => 2,
+                    Some(g) if g.abs_diff(answer) <= 1 && (1..MAX_SEARCH_KM_H).contains(&g) => 3,
+                    // far off: the widening (9 steps of 1, 1, 2 … 128 span 1…300), then the
+                    // bisection of its last bracket (7 halvings of 128 at most)
+                    Some(_) => 18,
+                };
+                assert!(
+                    calls <= most,
+                    "guess {guess:?}, answer {answer}: {calls} stops"
+                );
+            }
+        }
+    }
 }
