@@ -373,7 +373,8 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
 def test_a_long_run_a_fit_and_a_long_route_advice_stop_on_ctrl_c(ctrl_c):
     # Ctrl-C half a second in: a KeyboardInterrupt within seconds, not when the work is done.
     # Uninterrupted, the run of 40 000 s with a throttle-brake rhythm every 10 s took 51 s on
-    # the 2-core development machine and the advice every 5 m along 50 km of the route 273 s.
+    # the 2-core development machine and the advice every 5 m along 50 km of the route 273 s
+    # (79 s since its searches start at the neighbouring point's answer, measured with the CLI).
     # Before, the interpreter saw the signal only once the call returned.
     import os
     import signal

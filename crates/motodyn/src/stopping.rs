@@ -337,10 +337,11 @@ pub fn safe_speed_from(
 }
 
 /// [`safe_speed_from`], the search started at `guess` km/h when one is given (a neighbouring
-/// point's answer along a route): from it the bracket is widened by 1, 1, 2, 4 … km/h until a
-/// stop that fits and one that does not enclose the answer, then bisected. The right guess
-/// costs 2 simulated stops, one 1 km/h off 3, instead of bisection's 10 on 1…300 km/h; any
-/// guess gives
+/// point's answer along a route): from the guess if its stop fits, from the speed below it if
+/// that one's does (then that is the answer), and else from 1 km/h, the bracket is widened
+/// upwards by 1, 1, 2, 4 … km/h until a stop that fits and one that does not enclose the
+/// answer, then bisected. The right guess costs 2 simulated stops, one 1 km/h off 2 or 3,
+/// instead of bisection's 10 on 1…300 km/h; any guess gives
 /// the same answer as bisection wherever a stop that fits from a speed also fits from every
 /// lower one (test `a_guessed_search_finds_what_bisection_finds`).
 pub fn safe_speed_near(
@@ -372,8 +373,9 @@ pub fn safe_speed_near(
 }
 
 /// The largest whole speed in 1…[`MAX_SEARCH_KM_H`] for which `fits` holds (0 when it holds
-/// for none), for a `fits` that holds up to a speed and not above it: by bisection, or from
-/// `guess` outwards, widening the bracket by 1, 1, 2, 4 … before bisecting it.
+/// for none), for a `fits` that holds up to a speed and not above it: by bisection, or upwards
+/// from `guess` (or from 1 when neither it nor the speed below it fits), widening the bracket
+/// by 1, 1, 2, 4 … before bisecting it.
 fn search_largest(
     mut fits: impl FnMut(u32) -> Result<bool, SimError>,
     guess: Option<u32>,
@@ -391,34 +393,32 @@ fn search_largest(
         }
         Some(g) => {
             let g = g.clamp(1, MAX_SEARCH_KM_H);
-            // steps of 1, 1, 2, 4 …: a guess one off is bracketed by its two neighbours
-            let (mut step, mut next) = (1, 1);
-            if fits(g)? {
-                let mut lo = g;
-                loop {
-                    if lo == MAX_SEARCH_KM_H {
-                        return Ok(lo);
-                    }
-                    let c = (lo + step).min(MAX_SEARCH_KM_H);
-                    if !fits(c)? {
-                        break (lo, c);
-                    }
-                    lo = c;
-                    (step, next) = (next, next * 2);
-                }
+            // upwards from a speed that fits: the guess, the speed below it, or else 1 km/h
+            // (not downwards from the guess: on a route a band of speeds that slide can lie
+            // below one that fits, and a downward search would stop at the top of that island)
+            let mut lo = if fits(g)? {
+                g
+            } else if g == 1 {
+                return Ok(0);
+            } else if fits(g - 1)? {
+                return Ok(g - 1);
+            } else if g - 1 > 1 && fits(1)? {
+                1
             } else {
-                let mut hi = g;
-                loop {
-                    if hi == 1 {
-                        return Ok(0);
-                    }
-                    let c = hi.saturating_sub(step).max(1);
-                    if fits(c)? {
-                        break (c, hi);
-                    }
-                    hi = c;
-                    (step, next) = (next, next * 2);
+                return Ok(0);
+            };
+            // steps of 1, 1, 2, 4 …: a guess one below the answer is bracketed at once
+            let (mut step, mut next) = (1, 1);
+            loop {
+                if lo == MAX_SEARCH_KM_H {
+                    return Ok(lo);
                 }
+                let c = (lo + step).min(MAX_SEARCH_KM_H);
+                if !fits(c)? {
+                    break (lo, c);
+                }
+                lo = c;
+                (step, next) = (next, next * 2);
             }
         }
     };
@@ -473,15 +473,27 @@ mod tests {
                     // (and inside the search): 3
                     Some(g) if g == answer && (1..MAX_SEARCH_KM_H).contains(&g) => 2,
                     Some(g) if g.abs_diff(answer) <= 1 && (1..MAX_SEARCH_KM_H).contains(&g) => 3,
-                    // far off: the widening (9 steps of 1, 1, 2 … 128 span 1…300), then the
-                    // bisection of its last bracket (7 halvings of 128 at most)
-                    Some(_) => 18,
+                    // far off: the guess and the speed below it, the widening from 1 (10
+                    // steps of 1, 1, 2 … 128, then 300), then the bisection of its last bracket
+                    // (7 halvings of 128 at most)
+                    Some(_) => 20,
                 };
                 assert!(
                     calls <= most,
                     "guess {guess:?}, answer {answer}: {calls} stops"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_search_from_below_stops_under_a_band_that_slides() {
+        // a route's stop in a bend: up to 35 km/h it stops, from 36 to 78 it slides, from 79 to
+        // 120 its braking begins past the bend and it stops again. From 1 km/h, from a guess
+        // above the island and from one just above 35 the answer is the lower boundary
+        let fits = |v: u32| Ok(v <= 35 || (79..=120).contains(&v));
+        for guess in [Some(1), Some(36), Some(60), Some(130), Some(300)] {
+            assert_eq!(search_largest(fits, guess).unwrap(), 35, "guess {guess:?}");
         }
     }
 }

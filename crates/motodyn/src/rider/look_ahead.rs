@@ -114,11 +114,25 @@ pub fn rider_for(
     // simulated emergency stop seen there ends within the sight distance, on the road ahead
     // (the lever ramp, the brakes' lag, a wheel that locks, a stop that runs onto a wetter
     // segment or into a curve all count)
+    // (read in order along the route: each search starts at the previous reading's answer,
+    // the first from 1 km/h upwards, as the route advice's, so that in a bend the speed is the
+    // one below which every stop fits, docs/model.md §17.1)
     let stop_veh = crate::stopping::stop_vehicle_on(p, false, Some(route.clone())).ok();
+    let guess = std::cell::Cell::new(Some(1));
     let sight = |x: f64| -> f64 {
         let Some(veh) = &stop_veh else { return 0.0 };
-        crate::stopping::safe_speed_from(veh, x, la.sight_distance_m, la.reaction_time_s, accuracy)
-            .map_or(0.0, |k| k as f64 / 3.6)
+        let found = crate::stopping::safe_speed_near(
+            veh,
+            x,
+            la.sight_distance_m,
+            la.reaction_time_s,
+            accuracy,
+            guess.get(),
+        );
+        if let Ok(k) = found {
+            guess.set(Some(k));
+        }
+        found.map_or(0.0, |k| k as f64 / 3.6)
     };
     let plan = RoutePlan::with_sight_speeds(
         route,
