@@ -1,8 +1,22 @@
-//! The advisor stopped from another thread (Python's Ctrl-C sets the flag).
+//! The advisor stopped from another thread (Python's Ctrl-C sets the flag), and the route
+//! advice's stop speed checked speed by speed.
 
 use motodyn::simulate::RunOptions;
 use motodyn_studies::advise::{advise_route_until, advise_until, RouteQuestion};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `scenarios/route-bends.csv` under the naked-650 of `p`.
+fn bends_route(p: &motodyn::vehicle::ModelParams) -> motodyn::road::Route {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/route-bends.csv"
+    ))
+    .unwrap();
+    let mut sc = motodyn::scenario::parse("format = 2\npreset = \"naked-650\"", &[]).unwrap();
+    sc.sections.route =
+        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
+    sc.setup().route.unwrap()
+}
 
 #[test]
 fn the_advice_stopped_from_another_thread_gives_up_with_none() {
@@ -13,15 +27,7 @@ fn the_advice_stopped_from_another_thread_gives_up_with_none() {
     assert!(advice.is_none());
     // stopped 0.1 s into the advice along a route (81 points, about 3 s in release and
     // several times that in a debug build, whole): the points not begun are skipped
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/route-bends.csv"
-    ))
-    .unwrap();
-    let mut sc = motodyn::scenario::parse("format = 2\npreset = \"naked-650\"", &[]).unwrap();
-    sc.sections.route =
-        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
-    let route = sc.setup().route.unwrap();
+    let route = bends_route(&p);
     let stop = AtomicBool::new(false);
     let along = std::thread::scope(|s| {
         s.spawn(|| {
@@ -46,15 +52,7 @@ fn the_route_stop_speed_is_the_lower_boundary_of_the_speeds_that_stop() {
     // the speed up to which every whole km/h stops within the sight distance (checked here one
     // by one), and the next one does not
     let p = motodyn::presets::preset("naked-650", "dry").unwrap();
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/route-bends.csv"
-    ))
-    .unwrap();
-    let mut sc = motodyn::scenario::parse("format = 2\npreset = \"naked-650\"", &[]).unwrap();
-    sc.sections.route =
-        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
-    let route = sc.setup().route.unwrap();
+    let route = bends_route(&p);
     let run = RunOptions::default();
     let sight = [50.0, 100.0, 150.0];
     let question = RouteQuestion {
