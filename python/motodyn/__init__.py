@@ -262,7 +262,7 @@ def advise(preset: str | None = None,
            sight_distances_m: Sequence[float] = (50.0, 100.0, 150.0),
            surface: str | None = None,
            route: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[Any]] | None = None,
-           step_m: float = 25.0,
+           step_m: float | None = None,
            to_m: float | None = None,
            abs: bool = False) -> dict[str, Any]:
     """The suitable-speed advice of ``motodyn advise`` (as ``advice.json``): per surface the
@@ -271,14 +271,16 @@ def advise(preset: str | None = None,
 
     With ``route`` (a file or its columns as a DataFrame, as :func:`run` takes it), the advice
     along the route, as ``advise --route`` gives it (``route_advice.json``): at every ``step_m``
-    up to ``to_m`` (default: 100 m past the last segment's start) and just after each segment
-    start, the suitable speed and what sets it; ``abs`` brakes with ABS. Ctrl-C stops it
-    (``KeyboardInterrupt``, seen between its simulated stops)."""
+    (default 25 m) up to ``to_m`` (default: 100 m past the last segment's start) and just after each segment
+    start, the suitable speed and what sets it; ``abs`` brakes with ABS. A scenario with
+    ``[[route.segment]]`` tables is advised along its own route without ``route``. Ctrl-C stops
+    it (``KeyboardInterrupt``, seen between its simulated stops)."""
     kw, table = _route_args(route)
     try:
         text = _motodyn.advise(preset=preset, set=_overrides(set, None, surface),
                                sight_distances_m=[float(d) for d in sight_distances_m],
-                               step_m=float(step_m), to_m=None if to_m is None else float(to_m),
+                               step_m=None if step_m is None else float(step_m),
+                               to_m=None if to_m is None else float(to_m),
                                abs=bool(abs), **kw, **_scenario_args(scenario))
     except ScenarioError as e:
         if table:

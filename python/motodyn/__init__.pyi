@@ -44,7 +44,7 @@ def advise(
     sight_distances_m: Sequence[float] = ...,
     surface: str | None = None,
     route: str | os.PathLike[str] | _Table | None = None,
-    step_m: float = 25.0,
+    step_m: float | None = None,
     to_m: float | None = None,
     abs: bool = False,
 ) -> dict[str, Any]: ...

@@ -41,7 +41,7 @@ def advise(
     route_text: str | None = None,
     route_path: str | None = None,
     route_csv: bool = False,
-    step_m: float = 25.0,
+    step_m: float | None = None,
     to_m: float | None = None,
     abs: bool = False,
 ) -> str: ...

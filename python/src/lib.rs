@@ -428,7 +428,7 @@ fn cycle(
 /// every `step_m` up to `to_m` (default: 100 m past the last segment's start), braking with ABS
 /// when `abs`.
 #[pyfunction]
-#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0], route_text=None, route_path=None, route_csv=false, step_m=25.0, to_m=None, abs=false))]
+#[pyo3(signature = (preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), sight_distances_m=vec![50.0, 100.0, 150.0], route_text=None, route_path=None, route_csv=false, step_m=None, to_m=None, abs=false))]
 #[allow(clippy::too_many_arguments)]
 fn advise(
     py: Python<'_>,
@@ -441,7 +441,7 @@ fn advise(
     route_text: Option<&str>,
     route_path: Option<&str>,
     route_csv: bool,
-    step_m: f64,
+    step_m: Option<f64>,
     to_m: Option<f64>,
     abs: bool,
 ) -> PyResult<String> {
@@ -454,7 +454,21 @@ fn advise(
             "sight_distances_m: {d}: expected distances in (0, 10000] m"
         )));
     }
-    let Some(text) = route_text else {
+    // without a route argument, a scenario with [[route.segment]] is advised along its route
+    if route_text.is_none() && sc.sections.route.is_none() {
+        // the options of a route advice, without a route
+        if let Some(name) = [
+            (step_m.is_some(), "step_m"),
+            (to_m.is_some(), "to_m"),
+            (abs, "abs"),
+        ]
+        .iter()
+        .find_map(|(given, name)| given.then_some(*name))
+        {
+            return Err(ScenarioError::new_err(format!(
+                "{name}: expected a route to advise along: give route=, or a scenario with [[route.segment]] tables"
+            )));
+        }
         let advice = interruptible(
             py,
             |stop| {
@@ -465,11 +479,14 @@ fn advise(
         .map_err(|e| SimulationError::new_err(e.to_string()))?
         .expect("only an interrupt stops the advice, and it raised");
         return Ok(serde_json::to_string(&advice).expect("advice serialises"));
-    };
-    with_route(&mut sc, text, route_path, route_csv, &set)?;
-    let route = sc.setup().route.expect("a route was just set");
+    }
+    if let Some(text) = route_text {
+        with_route(&mut sc, text, route_path, route_csv, &set)?;
+    }
+    let route = sc.setup().route.expect("a route was set");
     let last = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
     let to = to_m.unwrap_or(last + 100.0);
+    let step_m = step_m.unwrap_or(25.0);
     if let Some(problem) =
         motodyn_studies::advise::route_span_problem(step_m, to, "step_m =", "to_m =")
     {

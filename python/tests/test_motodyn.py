@@ -178,6 +178,19 @@ def test_advice_along_a_route_is_the_clis(tmp_path):
         motodyn.advise(preset="naked-650", route=route, step_m=0.5)
     assert str(e.value) == ("step_m = 0.5: expected a step of at least 1 m and at most 20 000 "
                             "points up to to_m = 1600 m")
+    # a scenario with its own [[route.segment]] road is advised along it, as by the CLI
+    own = ROOT / "scenarios" / "route-dry-then-wet.toml"
+    b = motodyn.advise(scenario=own, step_m=50)
+    subprocess.run([cli(), "advise", str(own), "--step", "50", "--out", str(tmp_path / "b")],
+                   check=True, capture_output=True)
+    assert b == json.loads((tmp_path / "b" / "route_advice.json").read_text())
+    assert [p["distance_m"] for p in b["points"]] == [0, 50, 100, 150, 200]
+    # a route advice's options without a route
+    for kw in [{"abs": True}, {"step_m": 10}, {"to_m": 300}]:
+        with pytest.raises(motodyn.ScenarioError) as e:
+            motodyn.advise(preset="naked-650", **kw)
+        assert str(e.value) == (f"{next(iter(kw))}: expected a route to advise along: give "
+                                "route=, or a scenario with [[route.segment]] tables")
 
 
 def test_the_parameters_are_the_runs_without_running_it():

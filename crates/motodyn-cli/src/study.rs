@@ -213,6 +213,9 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     }
 }
 
+/// Spacing of a route advice's points when `--step` is not given, m.
+const DEFAULT_ROUTE_STEP_M: f64 = 25.0;
+
 #[derive(Args)]
 pub struct AdviseArgs {
     /// Scenario file (TOML); without it, --preset is used.
@@ -240,17 +243,18 @@ pub struct AdviseArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Advise along a route instead (CSV or TOML, as `run --route`): the suitable speed as a
-    /// profile over the distance (route_advice.json, route_advice.png).
+    /// profile over the distance (route_advice.json, route_advice.png). A scenario with
+    /// [[route.segment]] tables is advised along its own route without it.
     #[arg(long, value_name = "FILE")]
     route: Option<PathBuf>,
-    /// With --route: distance between the points of the profile, m.
-    #[arg(long, default_value_t = 25.0, requires = "route")]
-    step: f64,
-    /// With --route: the last point, m (default: 100 m past the last segment's start).
-    #[arg(long, requires = "route", allow_negative_numbers = true)]
+    /// Along a route: distance between the points of the profile, m (default 25).
+    #[arg(long, allow_negative_numbers = true)]
+    step: Option<f64>,
+    /// Along a route: the last point, m (default: 100 m past the last segment's start).
+    #[arg(long, allow_negative_numbers = true)]
     to: Option<f64>,
-    /// With --route: brake with ABS.
-    #[arg(long, requires = "route")]
+    /// Along a route: brake with ABS.
+    #[arg(long)]
     abs: bool,
     /// Overwrite the files motodyn writes in an existing, non-empty output directory.
     #[arg(long)]
@@ -283,8 +287,21 @@ pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
     if !bad.is_empty() {
         return Err(CliError::Input(bad.join("\n")));
     }
-    if let Some(path) = &a.route {
-        return advise_route_cmd(a, sc, path, &overrides);
+    if a.route.is_some() || sc.sections.route.is_some() {
+        return advise_route_cmd(a, sc, &overrides);
+    }
+    // the options of a route advice, without a route
+    if let Some(flag) = [
+        (a.step.is_some(), "--step"),
+        (a.to.is_some(), "--to"),
+        (a.abs, "--abs"),
+    ]
+    .iter()
+    .find_map(|(given, flag)| given.then_some(*flag))
+    {
+        return Err(CliError::Input(format!(
+            "{flag}: expected a route to advise along: give --route FILE, or a scenario with [[route.segment]] tables"
+        )));
     }
     let staging = match &a.out {
         Some(dir) => Some(Staging::new(dir, a.force)?),
@@ -332,18 +349,25 @@ fn write_advice<E: std::fmt::Display>(
     crate::run::finish_staged(st, res, &dest)
 }
 
+/// `advise` along `--route FILE`, or else along the scenario's own `[[route.segment]]` road.
 fn advise_route_cmd(
     a: &AdviseArgs,
     mut sc: motodyn::scenario::Scenario,
-    path: &std::path::Path,
     overrides: &[String],
 ) -> Result<(), CliError> {
-    crate::run::apply_route(&mut sc, path, overrides)?;
-    let route = sc.setup().route.expect("a route was just set");
+    let along = match (&a.route, &a.scenario) {
+        (Some(path), _) => {
+            crate::run::apply_route(&mut sc, path, overrides)?;
+            path.display().to_string()
+        }
+        (None, Some(path)) => format!("the route of {}", path.display()),
+        (None, None) => "the route".to_string(),
+    };
+    let route = sc.setup().route.expect("a route was set");
     let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
     let to = a.to.unwrap_or(last_start + 100.0);
-    if let Some(problem) = motodyn_studies::advise::route_span_problem(a.step, to, "--step", "--to")
-    {
+    let step = a.step.unwrap_or(DEFAULT_ROUTE_STEP_M);
+    if let Some(problem) = motodyn_studies::advise::route_span_problem(step, to, "--step", "--to") {
         return Err(CliError::Input(problem));
     }
     let staging = match &a.out {
@@ -351,13 +375,11 @@ fn advise_route_cmd(
         None => None,
     };
     eprintln!(
-        "advising along {} to {to:.0} m every {:.0} m (simulated stops per point and sight distance) ...",
-        path.display(),
-        a.step
+        "advising along {along} to {to:.0} m every {step:.0} m (simulated stops per point and sight distance) ..."
     );
     let question = motodyn_studies::advise::RouteQuestion {
         sight_m: &a.sight_distance,
-        step_m: a.step,
+        step_m: step,
         to_m: to,
         abs: a.abs,
     };

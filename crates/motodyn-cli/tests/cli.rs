@@ -809,7 +809,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 64, "rows of docs/errors.md");
+    assert_eq!(n, 65, "rows of docs/errors.md");
 }
 
 #[test]
@@ -2424,4 +2424,59 @@ fn validate_tells_a_sweep_a_route_and_a_drive_cycle_from_a_scenario_and_checks_e
         "{}",
         text(&o)
     );
+}
+
+#[test]
+fn a_scenario_with_a_route_is_advised_along_it() {
+    // route-dry-then-wet.toml (paper-em, dry, then wet and 5 % uphill from 100 m) advised
+    // without --route: its own road, the advice of the same segments given as a route file
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("road.toml"),
+        "[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n\n[[route.segment]]\nstart_m = 100.0\nsurface = \"wet\"\ngrade_percent = 5.0\n",
+    )
+    .unwrap();
+    let scenario = scenarios_dir().join("route-dry-then-wet.toml");
+    let own = motodyn(
+        &[
+            "advise",
+            scenario.to_str().unwrap(),
+            "--step",
+            "50",
+            "--out",
+            "own",
+        ],
+        dir.path(),
+    );
+    assert!(own.status.success(), "{}", text(&own));
+    assert!(
+        text(&own).contains("advising along the route of"),
+        "{}",
+        text(&own)
+    );
+    let given = motodyn(
+        &[
+            "advise",
+            "--preset",
+            "paper-em",
+            "--route",
+            "road.toml",
+            "--step",
+            "50",
+            "--out",
+            "given",
+        ],
+        dir.path(),
+    );
+    assert!(given.status.success(), "{}", text(&given));
+    let read =
+        |d: &str| std::fs::read_to_string(dir.path().join(d).join("route_advice.json")).unwrap();
+    assert_eq!(read("own"), read("given"));
+    // 0, 50, …, 200 m (the point just after the wet segment's start is the one at 100 m);
+    // lower on the wet
+    let a: serde_json::Value = serde_json::from_str(&read("own")).unwrap();
+    let points = a["points"].as_array().unwrap();
+    assert_eq!(points.len(), 5);
+    let stop = |i: usize| points[i]["stop_km_per_h"][0].as_f64().unwrap();
+    assert!(stop(4) < stop(0), "{} against {}", stop(4), stop(0));
 }
