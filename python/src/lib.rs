@@ -331,15 +331,16 @@ fn run(
     let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
     if let Some(text) = route_text {
         with_route(&mut sc, text, route_path, route_csv, &set)?;
-    } else if look_ahead {
-        return Err(ScenarioError::new_err(
-            "look_ahead=True: expected a route (route=) for the look-ahead rider to ride",
-        ));
     }
     let mut setup = sc.setup();
     let mut plan = None;
     if look_ahead {
-        let route = setup.route.clone().expect("a route was given");
+        // the route given, or the scenario's own [[route.segment]] road
+        let Some(route) = setup.route.clone() else {
+            return Err(ScenarioError::new_err(
+                "look_ahead=True: expected a route for the look-ahead rider to ride: give route=, or a scenario with [[route.segment]] tables",
+            ));
+        };
         let last = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
         let to = to_m.unwrap_or(last + 100.0);
         if !(to.is_finite() && to > 0.0) {

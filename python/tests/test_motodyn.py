@@ -498,8 +498,22 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
     assert r.summary["distance_m"] == s["distance_m"]
     assert abs(r.summary["distance_m"] - 1600.0) < 1e-6
     assert r.timeseries["position_m"].iloc[-1] <= r.summary["distance_m"]
-    with pytest.raises(motodyn.ScenarioError, match="route"):
+    with pytest.raises(motodyn.ScenarioError) as e:
         motodyn.run(preset="paper-icem", look_ahead=True)
+    assert str(e.value) == ("look_ahead=True: expected a route for the look-ahead rider to ride: "
+                            "give route=, or a scenario with [[route.segment]] tables")
+    # a scenario's own [[route.segment]] road is ridden without route=, as by the CLI
+    own = tmp_path / "own.toml"
+    own.write_text('format = 2\npreset = "naked-650"\n[[route.segment]]\nstart_m = 0.0\n'
+                   'surface = "dry"\n[[route.segment]]\nstart_m = 100.0\nsurface = "wet"\n'
+                   'grade_percent = 5.0\n[run]\nduration_s = 60.0\n')
+    o = motodyn.run(scenario=own, look_ahead=True)
+    subprocess.run([cli(), "run", str(own), "--look-ahead", "--no-plots", "--out",
+                    str(tmp_path / "o")], check=True, capture_output=True)
+    clis = json.loads((tmp_path / "o" / "summary.json").read_text())
+    for key, value in o.summary.items():
+        assert clis[key] == value, key
+    assert len(o.report) == 2 and abs(o.summary["distance_m"] - 200.0) < 1e-6
     # a route file's problem is placed as the CLI places it: the file, its line and column
     bad_route = tmp_path / "bad-route.csv"
     bad_route.write_text("distance_m,surface\n0,dry\n50,lava\n")

@@ -28,9 +28,10 @@ pub struct RunArgs {
     /// replaces the scenario's surface, grade and route.
     #[arg(long, value_name = "FILE")]
     route: Option<PathBuf>,
-    /// The look-ahead rider rides the route: cruising, slowing for curves, speed limits and
-    /// the sight distance at a comfortable deceleration ([look_ahead] keys).
-    #[arg(long, requires = "route")]
+    /// The look-ahead rider rides the route (--route FILE, or the scenario's own
+    /// [[route.segment]] road): cruising, slowing for curves, speed limits and the sight
+    /// distance at a comfortable deceleration ([look_ahead] keys).
+    #[arg(long)]
     look_ahead: bool,
     /// With --look-ahead: end the ride when the centre of gravity reaches this distance, m
     /// (default: 100 m past the last segment's start).
@@ -443,7 +444,11 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     let mut setup = sc.setup();
     let mut plan = None;
     if a.look_ahead {
-        let route = setup.route.clone().expect("--look-ahead requires --route");
+        let Some(route) = setup.route.clone() else {
+            return Err(CliError::Input(
+                "--look-ahead: expected a route for the look-ahead rider to ride: give --route FILE, or a scenario with [[route.segment]] tables".into(),
+            ));
+        };
         let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
         let to = a.to.unwrap_or(last_start + 100.0);
         if !(to.is_finite() && to > 0.0) {

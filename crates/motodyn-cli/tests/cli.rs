@@ -809,7 +809,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 65, "rows of docs/errors.md");
+    assert_eq!(n, 66, "rows of docs/errors.md");
 }
 
 #[test]
@@ -2427,7 +2427,7 @@ fn validate_tells_a_sweep_a_route_and_a_drive_cycle_from_a_scenario_and_checks_e
 }
 
 #[test]
-fn a_scenario_with_a_route_is_advised_along_it() {
+fn a_scenario_with_a_route_is_advised_and_ridden_along_it() {
     // route-dry-then-wet.toml (paper-em, dry, then wet and 5 % uphill from 100 m) advised
     // without --route: its own road, the advice of the same segments given as a route file
     let dir = tempfile::tempdir().unwrap();
@@ -2479,4 +2479,29 @@ fn a_scenario_with_a_route_is_advised_along_it() {
     assert_eq!(points.len(), 5);
     let stop = |i: usize| points[i]["stop_km_per_h"][0].as_f64().unwrap();
     assert!(stop(4) < stop(0), "{} against {}", stop(4), stop(0));
+    // and the look-ahead rider rides a scenario's road without --route (the naked-650's: the
+    // paper EM's DC motor takes no speed-following rider), to 100 m past the last segment start
+    std::fs::write(
+        dir.path().join("ride.toml"),
+        "format = 2\npreset = \"naked-650\"\n\n[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n\n[[route.segment]]\nstart_m = 100.0\nsurface = \"wet\"\ngrade_percent = 5.0\n\n[run]\nduration_s = 60.0\n",
+    )
+    .unwrap();
+    let ride = motodyn(
+        &[
+            "run",
+            "ride.toml",
+            "--look-ahead",
+            "--no-plots",
+            "--out",
+            "ride",
+        ],
+        dir.path(),
+    );
+    assert!(ride.status.success(), "{}", text(&ride));
+    let s = summary(&dir.path().join("ride"));
+    assert_eq!(s["route_plan"].as_array().unwrap().len(), 2, "{s}");
+    assert!(
+        (s["distance_m"].as_f64().unwrap() - 200.0).abs() < 1e-6,
+        "{s}"
+    );
 }
