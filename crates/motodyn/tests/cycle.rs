@@ -676,3 +676,50 @@ fn a_trace_files_problems_are_placed_at_their_line_and_cell() {
         assert_eq!(problem(text), message, "{text}");
     }
 }
+
+#[test]
+fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
+    // 30 km/h up a 5 % climb, a stop of 15 s on it, and away again: stopped, the rider holds
+    // the brakes (before, he coasted and the naked-650 rolled back 28 m at up to 14 km/h); the
+    // brakes' regularised friction (hold speed 0.05 rad/s) lets it creep by millimetres
+    let trace = SpeedTrace::from_csv(
+        "hill",
+        "time_s,speed_km_per_h,grade_percent\n0,0,5\n10,30,5\n20,30,5\n30,0,5\n45,0,5\n55,30,5\n60,30,5\n",
+    )
+    .unwrap();
+    for name in ["naked-650", "e-scooter-31kw", "scooter-125"] {
+        let p = preset(name, "dry").unwrap();
+        let road = trace.route(motodyn::road::RoadCondition::of(&p.surface));
+        let (v, r) = ride_trace(&p, trace.clone(), road, 1e-6);
+        let at = |t: f64| r.samples.iter().find(|s| s.t >= t - 1e-9).unwrap();
+        let stopped: Vec<_> = r
+            .samples
+            .iter()
+            .filter(|s| (31.0..44.0).contains(&s.t))
+            .collect();
+        let back = at(31.0).obs.x_m - stopped.iter().map(|s| s.obs.x_m).fold(f64::MAX, f64::min);
+        let slowest = stopped
+            .iter()
+            .map(|s| s.obs.vx_m_s)
+            .fold(f64::MAX, f64::min);
+        eprintln!(
+            "{name}: rolled back {back:.4} m, at {:.4} km/h at most",
+            -slowest * 3.6
+        );
+        assert!(back < 0.05, "{name}: rolled back {back} m while stopped");
+        assert!(slowest > -0.01, "{name}: {slowest} m/s while stopped");
+        // held by the brakes, not by the throttle
+        assert!(
+            stopped.iter().all(|s| s.obs.inputs.throttle == 0.0),
+            "{name}"
+        );
+        assert!(at(40.0).obs.inputs.brake_front > 0.0, "{name}");
+        // and every excursion of the ride is tolerated (the hill start's roll back is short)
+        let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
+        assert_eq!(
+            rep.excursions_not_tolerated, 0,
+            "{name}: {:?}",
+            rep.excursions
+        );
+    }
+}

@@ -420,6 +420,13 @@ impl SpeedTrace {
     }
 }
 
+/// Speed below which a rider stopped at a stop of the trace holds the machine on the brakes
+/// against a climb, m/s (in full from 0 down, fading out linearly to this speed).
+pub const HOLD_FADE_M_S: f64 = 0.5;
+
+/// How many times the climb's pull a stopped rider's brakes are squeezed to hold.
+pub const HOLD_MARGIN: f64 = 4.0;
+
 /// The follower's tuning, as written in scenario files (`[follower]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -594,7 +601,25 @@ impl Follower {
         let at_most = |x: S, cap: S| if x.re() >= cap.re() { cap } else { x };
         let grip = self.params.grip_use;
         let (closed, full) = s.drive_n;
-        if force.re() > closed.re() {
+        // stopped at a stop of the trace, the rider holds the machine on the brakes against
+        // what the closed throttle leaves of the road load (a climb's pull backwards), squeezed
+        // HOLD_MARGIN times as hard (the brakes' regularised friction, §9, holds with a creep
+        // that shrinks as their torque exceeds the load; proportional, so the braking is
+        // continuous where the load and the closed throttle balance); the brakes resist turning
+        // either way, so the force is asked for as braking, in full from 0 m/s down (rolling
+        // back) and fading out linearly to HOLD_FADE_M_S (braking to the halt, where the climb
+        // alone decelerates). Before, he coasted and rolled back down the climb.
+        let hold = if stop && force.re() > closed.re() && s.v.re() < HOLD_FADE_M_S {
+            let w = if s.v.re() <= 0.0 {
+                S::cst(1.0)
+            } else {
+                (s.v * (1.0 / HOLD_FADE_M_S)).sub_from(1.0)
+            };
+            Some((force - closed) * (w * HOLD_MARGIN))
+        } else {
+            None
+        };
+        if force.re() > closed.re() && hold.is_none() {
             // the throttle sets the drive force between its closed- and its full-throttle
             // values; within the driven tire's grip: past the slip of `grip_use` of its peak
             // force the rider eases the throttle off, closed at the peak slip (he does not
@@ -618,7 +643,7 @@ impl Follower {
             // what the closed throttle does not brake already (engine braking, coast
             // regeneration); the machine's regeneration takes the rear brake's request first,
             // each wheel's braking within its tire's grip (the rider does not lock a wheel)
-            let need = closed - force;
+            let need = hold.unwrap_or(closed - force);
             let (fmax, rmax) = s.max_brake_n;
             // (the closed-throttle braking takes its share of the rear tire's grip first)
             let (grip_f, grip_r) = (s.grip_n.0 * grip, s.grip_n.1 * grip + closed);
