@@ -458,17 +458,15 @@ fn advise(
     // without a route argument, a scenario with [[route.segment]] is advised along its route
     if route_text.is_none() && sc.sections.route.is_none() {
         // the options of a route advice, without a route
-        if let Some(name) = [
-            (step_m.is_some(), "step_m"),
-            (to_m.is_some(), "to_m"),
-            (abs, "abs"),
-        ]
-        .iter()
-        .find_map(|(given, name)| given.then_some(*name))
-        {
-            return Err(ScenarioError::new_err(format!(
-                "{name}: expected a route to advise along: give route=, or a scenario with [[route.segment]] tables"
-            )));
+        if let Some(problem) = motodyn_studies::advise::route_options_problem(
+            &[
+                (step_m.is_some(), "step_m"),
+                (to_m.is_some(), "to_m"),
+                (abs, "abs"),
+            ],
+            "route=",
+        ) {
+            return Err(ScenarioError::new_err(problem));
         }
         let advice = interruptible(
             py,

@@ -291,17 +291,15 @@ pub fn advise_cmd(a: &AdviseArgs) -> Result<(), CliError> {
         return advise_route_cmd(a, sc, &overrides);
     }
     // the options of a route advice, without a route
-    if let Some(flag) = [
-        (a.step.is_some(), "--step"),
-        (a.to.is_some(), "--to"),
-        (a.abs, "--abs"),
-    ]
-    .iter()
-    .find_map(|(given, flag)| given.then_some(*flag))
-    {
-        return Err(CliError::Input(format!(
-            "{flag}: expected a route to advise along: give --route FILE, or a scenario with [[route.segment]] tables"
-        )));
+    if let Some(problem) = motodyn_studies::advise::route_options_problem(
+        &[
+            (a.step.is_some(), "--step"),
+            (a.to.is_some(), "--to"),
+            (a.abs, "--abs"),
+        ],
+        "--route FILE",
+    ) {
+        return Err(CliError::Input(problem));
     }
     let staging = match &a.out {
         Some(dir) => Some(Staging::new(dir, a.force)?),

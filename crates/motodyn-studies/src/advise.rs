@@ -405,6 +405,16 @@ pub fn route_span_problem(step_m: f64, to_m: f64, step: &str, to: &str) -> Optio
     None
 }
 
+/// The first of a route advice's `options` (whether given, and its name: `--abs`, `abs`)
+/// given without a route to advise along, as a problem naming it and how a route is given
+/// (`give`: `--route FILE`, `route=`). The CLI and Python ask it alike.
+pub fn route_options_problem(options: &[(bool, &str)], give: &str) -> Option<String> {
+    let (_, name) = options.iter().find(|(given, _)| *given)?;
+    Some(format!(
+        "{name}: expected a route to advise along: give {give}, or a scenario with [[route.segment]] tables"
+    ))
+}
+
 /// What a route advice asks ([`advise_route`]): the sight distances, where along the route
 /// and with which brakes.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -119,7 +119,7 @@ impl Target {
     /// e.g. `m.csv:3:5: speed_km_per_h = `abc`: expected a finite number`.
     pub fn parse_trace(csv_text: &str, source: &str) -> Result<Self, ParamError> {
         use motodyn::error::printable;
-        use motodyn::scenario::spans::{csv_cell_columns, csv_row_start};
+        use motodyn::scenario::spans::{csv_cell_column, csv_row_start};
         let source = printable(source);
         // a problem of the file as a whole or of a row: the place is the "key"
         let at = |line: usize, column: usize, why: String| ParamError {
@@ -157,10 +157,7 @@ impl Target {
             let (line, byte) = csv_row_start(csv_text, rec.position());
             // cell i of this row: `SOURCE:LINE:COLUMN: NAME = VALUE: expected …`
             let bad = |i: usize, name: &str, value: &str, why: &str| {
-                let column = csv_cell_columns(csv_text.get(byte..).unwrap_or_default())
-                    .get(i)
-                    .copied()
-                    .unwrap_or(1);
+                let column = csv_cell_column(csv_text, byte, i);
                 ParamError {
                     key: format!("{source}:{line}:{column}: {name}"),
                     ..ParamError::new("", value, why)

@@ -13,7 +13,8 @@ use serde::Serialize;
 
 /// A row counts as outside the band when it misses it by more than this, m/s: a vehicle held
 /// on its brakes at a stop on a climb creeps backwards at a few mm/s, the brakes' regularised
-/// hold (docs/model.md §9; 1.8 mm/s for the naked-650 on 5 %), which is no excursion.
+/// hold (docs/model.md §10.1; measured 2.2 mm/s for the naked-650 on 5 %), which is no
+/// excursion.
 pub const BAND_SLACK_M_S: f64 = 0.01;
 
 /// A throttle at or above this fraction of the powertrain's largest wheel force is

@@ -17,7 +17,7 @@
 
 use crate::real::Real;
 use crate::road::{RoadCondition, Route};
-use crate::scenario::spans::{csv_cell_columns, csv_row_start};
+use crate::scenario::spans::{csv_cell_column, csv_row_start};
 use serde::{Deserialize, Serialize};
 
 /// The built-in drive cycles: name, description, CSV text (`data/cycles/`, attribution in its
@@ -111,7 +111,7 @@ impl SpeedTrace {
             .enumerate()
             .find(|(_, h)| !["time_s", "speed_km_per_h", "grade_percent"].contains(h))
         {
-            let column = csv_cell_columns(text).get(i).copied().unwrap_or(1);
+            let column = csv_cell_column(text, 0, i);
             return Err(TraceError(format!(
                 "{name}:1:{column}: unknown column `{}`: expected time_s, speed_km_per_h and optionally grade_percent",
                 crate::error::printable(other)
@@ -126,13 +126,7 @@ impl SpeedTrace {
             })?;
             let (line, byte) = csv_row_start(text, rec.position());
             // `FILE:LINE:COLUMN` of cell i of this row, as a scenario file's problems are placed
-            let at = |i: usize| {
-                let column = csv_cell_columns(text.get(byte..).unwrap_or_default())
-                    .get(i)
-                    .copied()
-                    .unwrap_or(1);
-                format!("{name}:{line}:{column}")
-            };
+            let at = |i: usize| format!("{name}:{line}:{}", csv_cell_column(text, byte, i));
             let num = |i: usize, what: &str| -> Result<f64, TraceError> {
                 let s = rec.get(i).unwrap_or("");
                 s.parse::<f64>().map_err(|_| {

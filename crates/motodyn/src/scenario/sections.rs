@@ -753,12 +753,7 @@ impl CsvPlaces {
             .header
             .iter()
             .position(|h| h == column)
-            .and_then(|i| {
-                super::spans::csv_cell_columns(text.get(byte..).unwrap_or_default())
-                    .get(i)
-                    .copied()
-            })
-            .unwrap_or(1);
+            .map_or(1, |i| super::spans::csv_cell_column(text, byte, i));
         e.at = Some((line, col));
         e.key = match (field.as_str(), column) {
             ("", _) => "row".into(),
@@ -844,12 +839,7 @@ fn route_csv(text: &str) -> Result<(Value, CsvPlaces), ParamError> {
             at(problem, line, 1)
         })?;
         let (line, byte) = super::spans::csv_row_start(text, rec.position());
-        let cell_col = |i: usize| {
-            super::spans::csv_cell_columns(text.get(byte..).unwrap_or_default())
-                .get(i)
-                .copied()
-                .unwrap_or(1)
-        };
+        let cell_col = |i: usize| super::spans::csv_cell_column(text, byte, i);
         let mut t = Table::new();
         let mut elevation = None;
         for (i, h) in headers.iter().enumerate() {

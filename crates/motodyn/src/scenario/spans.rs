@@ -74,6 +74,15 @@ pub fn csv_cell_columns(row: &str) -> Vec<usize> {
     cols
 }
 
+/// The column (from 1, in characters) where cell `cell` of the CSV row starting at byte
+/// `row_start` of `text` begins; 1 for a cell the row does not have.
+pub fn csv_cell_column(text: &str, row_start: usize, cell: usize) -> usize {
+    csv_cell_columns(text.get(row_start..).unwrap_or_default())
+        .get(cell)
+        .copied()
+        .unwrap_or(1)
+}
+
 /// Line starts of a text, to turn byte offsets into (line, character column).
 struct LineStarts<'t> {
     text: &'t str,

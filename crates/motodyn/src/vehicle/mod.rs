@@ -857,10 +857,7 @@ impl Vehicle {
                     z: y[iz],
                     road_load_n: drag
                         + self.body.grade_force(self.grade(mode))
-                        // rolling resistance as Crr·m·g, not the contact's torques: their
-                        // sign regularisation (over 1 mm/s) would make the commands jump at
-                        // standstill
-                        + tire.crr * self.body.mass_kg * self.env.gravity_m_s2
+                        + self.rolling_load_n()
                         + c.contaminant_force(&self.body, tire),
                     drive_n: self.drive_range(y, dl, omega_p, connected),
                     regen_rear_n: self.regen_rear_force(dl, omega_p, connected),
@@ -1339,6 +1336,14 @@ impl Vehicle {
         )
     }
 
+    /// The rolling resistance a rider reckons with, `Crr·m·g`, N: not the contact's torques
+    /// (§8), whose sign regularisation (over 1 mm/s) would make the commands jump at
+    /// standstill. The follower's road load and the brake limit in a curve.
+    #[inline(always)]
+    fn rolling_load_n(&self) -> f64 {
+        self.tire.crr * self.body.mass_kg * self.env.gravity_m_s2
+    }
+
     /// The share of the schedule's brake levels a rider with a grip margin in curves keeps
     /// (`docs/model.md` §10, `rider.curve_grip_use` g_c): on a curved segment, the brake force
     /// of the deceleration at which the rear tire keeps g_c of its grip for its share of the
@@ -1373,7 +1378,7 @@ impl Vehicle {
             body.a_m,
             body.h_m,
         );
-        let allowed = ax * body.mass_kg - c.drag_n - self.tire.crr * body.mass_kg * body.g_m_s2;
+        let allowed = ax * body.mass_kg - c.drag_n - self.rolling_load_n();
         (allowed.re() < asked).then(|| (allowed / asked).clamp(0.0, 1.0))
     }
 
