@@ -723,3 +723,51 @@ fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
         );
     }
 }
+
+#[test]
+fn a_hill_start_keeps_the_rear_brake_until_the_drive_pulls() {
+    // away from a stop on a 5 % climb (the trace of the test above, 45 s on): the rider keeps
+    // the rear brake on until the clutch or the converter pulls the machine up the climb, as a
+    // rider does; before, he let go when the trace left the stop and the naked-650 rolled back
+    let trace = SpeedTrace::from_csv(
+        "hill",
+        "time_s,speed_km_per_h,grade_percent\n0,0,5\n10,30,5\n20,30,5\n30,0,5\n45,0,5\n55,30,5\n60,30,5\n",
+    )
+    .unwrap();
+    for name in ["naked-650", "scooter-125", "e-scooter-31kw"] {
+        let p = preset(name, "dry").unwrap();
+        let road = trace.route(motodyn::road::RoadCondition::of(&p.surface));
+        let (_, r) = ride_trace(&p, trace.clone(), road, 1e-6);
+        let launch: Vec<_> = r
+            .samples
+            .iter()
+            .filter(|s| (44.0..50.0).contains(&s.t))
+            .collect();
+        let x0 = launch[0].obs.x_m;
+        let back = x0 - launch.iter().map(|s| s.obs.x_m).fold(f64::MAX, f64::min);
+        let slowest = launch.iter().map(|s| s.obs.vx_m_s).fold(f64::MAX, f64::min);
+        let braked = launch
+            .iter()
+            .filter(|s| s.t > 45.0 && s.obs.inputs.brake_rear > 0.0 && s.obs.inputs.throttle > 0.0)
+            .count();
+        eprintln!(
+            "{name}: rolled back {back:.4} m, at {:.4} km/h at most, {braked} rows braked with throttle",
+            -slowest * 3.6
+        );
+        // the brakes' regularised hold creeps at ≈ 4 mm/s (the stop test's bound): a few
+        // millimetres over the second or two the clutch takes to bite; before, 0.24 m at
+        // 1.1 km/h (naked-650)
+        assert!(
+            back < 0.02,
+            "{name}: rolled back {back} m on the hill start"
+        );
+        assert!(slowest > -0.01, "{name}: {slowest} m/s on the hill start");
+        if name == "naked-650" {
+            // held by the rear brake while the throttle revs the engine to the clutch's bite
+            assert!(
+                braked > 0,
+                "{name}: no rear brake with the throttle on the hill start"
+            );
+        }
+    }
+}

@@ -492,9 +492,15 @@ pub struct Situation<S> {
     pub z: S,
     /// Road load: drag + rolling resistance + grade force, N.
     pub road_load_n: S,
+    /// The grade's pull backwards, `m·g·sin β`, N (part of `road_load_n`; < 0 downhill).
+    pub grade_n: f64,
     /// Drive force at the wheels at closed and at full throttle now, N (closed ≤ 0: engine
     /// friction or coast regeneration; full > closed).
     pub drive_n: (S, S),
+    /// Drive force an engine's clutch or converter passes to the wheels now, whatever the
+    /// throttle, N: `None` for an electric drive (its torque follows the command at once) and
+    /// at speeds from `HOLD_FADE_M_S` up, where it is not read.
+    pub coupling_n: Option<S>,
     /// Regenerative braking force the brakes can ask for at the rear wheel beyond the coast
     /// share, N (0 without).
     pub regen_rear_n: S,
@@ -603,15 +609,28 @@ impl Follower {
         // either way, so the force is asked for as braking, in full from 0 m/s down (rolling
         // back) and fading out linearly to HOLD_FADE_M_S (braking to the halt, where the climb
         // alone decelerates). Before, he coasted and rolled back down the climb.
-        let hold = if stop && force.re() > closed.re() && s.v.re() < HOLD_FADE_M_S {
-            let w = if s.v.re() <= 0.0 {
+        let fade_out = || {
+            if s.v.re() <= 0.0 {
                 S::cst(1.0)
             } else {
                 (s.v * (1.0 / HOLD_FADE_M_S)).sub_from(1.0)
-            };
-            Some((force - closed) * (w * HOLD_MARGIN))
+            }
+        };
+        let hold = if stop && force.re() > closed.re() && s.v.re() < HOLD_FADE_M_S {
+            Some((force - closed) * (fade_out() * HOLD_MARGIN))
         } else {
             None
+        };
+        // away from a stop on a climb (a hill start), he keeps the rear brake on while the
+        // clutch or the converter passes less than the climb's pull, squeezed as at the stop
+        // and fading out with the speed the same way: released as the drive takes the machine
+        // (continuous where the two balance). Before, he let go of the brakes as the trace
+        // left the stop, and the machine rolled back until the clutch bit.
+        let launch_hold = match s.coupling_n {
+            Some(pull) if !stop && s.v.re() < HOLD_FADE_M_S && s.grade_n > pull.re() => {
+                Some(pull.sub_from(s.grade_n) * (fade_out() * HOLD_MARGIN))
+            }
+            _ => None,
         };
         if force.re() > closed.re() && hold.is_none() {
             // the throttle sets the drive force between its closed- and its full-throttle
@@ -632,6 +651,12 @@ impl Follower {
             } else if fade.re() > 0.0 {
                 throttle *= fade.sub_from(1.0);
                 saturated = 1.0;
+            }
+            if let Some(h) = launch_hold {
+                // the rear brake (the right foot; the right hand works the throttle), within
+                // the rear tire's grip
+                let grip_r = s.grip_n.1 * grip;
+                br = at_most(at_most(h, grip_r) / s.max_brake_n.1.max(1e-9), S::cst(1.0));
             }
         } else {
             // what the closed throttle does not brake already (engine braking, coast

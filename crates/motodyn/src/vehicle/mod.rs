@@ -850,16 +850,24 @@ impl Vehicle {
                     (true, false) => ff,
                     _ => fr,
                 };
+                let grade_n = self.body.grade_force(self.grade(mode));
                 f.commands(&Situation {
                     t,
                     x: y[ix.x],
                     v: vx,
                     z: y[iz],
                     road_load_n: drag
-                        + self.body.grade_force(self.grade(mode))
+                        + grade_n
                         + self.rolling_load_n()
                         + c.contaminant_force(&self.body, tire),
+                    grade_n,
                     drive_n: self.drive_range(y, dl, omega_p, connected),
+                    // only read near a standstill (the hill start): not computed elsewhere
+                    coupling_n: if vx.re() < crate::rider::cycle::HOLD_FADE_M_S {
+                        self.coupling_force(y, dl, omega_p, connected, inputs.clutch_lever)
+                    } else {
+                        None
+                    },
                     regen_rear_n: self.regen_rear_force(dl, omega_p, connected),
                     max_brake_n: (
                         n * self.brakes.front_max_n_m / tire.radius_m,
@@ -1293,12 +1301,7 @@ impl Vehicle {
     /// engine below its speed window still gets a throttle).
     #[inline(always)]
     fn drive_range<S: Real>(&self, y: &[S], dl: &Driveline, omega_p: S, connected: bool) -> (S, S) {
-        let FinalDrive { cf, cr, .. } = dl.final_drive;
-        let ratio = match (&self.cvt, self.idx.cvt) {
-            (Some(_), Some(i)) => y[i],
-            _ => S::cst(dl.gear.ratio),
-        };
-        let per_torque = ratio * ((cf + cr) / self.tire.radius_m);
+        let per_torque = self.wheel_force_per_torque(y, dl);
         let (closed, full) = match &self.powertrain {
             // the engine's closed-throttle braking reaches the wheels only through an engaged
             // clutch (a follower's lever clutch slips open towards idle): not counted, the
@@ -1324,6 +1327,49 @@ impl Vehicle {
         let f = full * per_torque;
         let floor = closed + 0.05 * self.body.mass_kg * self.env.gravity_m_s2;
         (closed, if f.re() > floor.re() { f } else { floor })
+    }
+
+    /// Force at the wheels per newton-metre after the coupling, 1/m: the gear's (or the CVT's
+    /// present) ratio times the final drives' over the tire radius.
+    #[inline(always)]
+    fn wheel_force_per_torque<S: Real>(&self, y: &[S], dl: &Driveline) -> S {
+        let FinalDrive { cf, cr, .. } = dl.final_drive;
+        let ratio = match (&self.cvt, self.idx.cvt) {
+            (Some(_), Some(i)) => y[i],
+            _ => S::cst(dl.gear.ratio),
+        };
+        ratio * ((cf + cr) / self.tire.radius_m)
+    }
+
+    /// The drive force an engine's coupling passes to the wheels now, N: the clutch's
+    /// friction torque (§5) or the converter's turbine torque (§3) at the present shaft
+    /// speeds, through the gear and the final drive — what pulls the machine whatever the
+    /// throttle asks (the speed follower's hill start, §10.1). 0 with the drive open; `None`
+    /// for an electric drive, whose torque follows the command at once.
+    #[inline(always)]
+    fn coupling_force<S: Real>(
+        &self,
+        y: &[S],
+        dl: &Driveline,
+        omega_p: S,
+        connected: bool,
+        lever: f64,
+    ) -> Option<S> {
+        let Powertrain::Icem {
+            converter, clutch, ..
+        } = &self.powertrain
+        else {
+            return None;
+        };
+        if !connected {
+            return Some(S::cst(0.0));
+        }
+        let we = y[self.idx.engine.unwrap()];
+        let torque = match clutch {
+            Some(c) => c.torque(c.engagement(we, lever), we, omega_p),
+            None => converter.torques(we, omega_p).turbine_n_m,
+        };
+        Some(torque * self.wheel_force_per_torque(y, dl))
     }
 
     /// Peak longitudinal force of the front and the rear tires now (all `n` wheels of each),
