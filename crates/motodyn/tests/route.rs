@@ -248,13 +248,14 @@ fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
     assert_eq!(stop(&p, straight()), full_straight);
     // along the eased stop, at every step above 1 m/s: the rear's lateral force within 0.9 of
     // its grip and the deceleration within the law's limit (a bound with room for the brakes'
-    // 0.03 s lag; measured: a use of at most 0.67 and a deceleration at least 0.98 m/s²
+    // 0.03 s lag; measured: a use of at most 0.70 and a deceleration at least 0.78 m/s²
     // below the limit, as the wheels' inertia and the rear's longitudinal share, cut by the
     // friction ellipse, keep it from the force asked)
     p.manoeuvre.curve_grip_use = 0.9;
     let veh = stop_vehicle_on(&p, false, Some(bend())).unwrap();
     let mu = road("dry").mf.peak().1;
     let (mut worst_use, mut worst_excess) = (0.0f64, f64::NEG_INFINITY);
+    let (mut eased_steps, mut worst_gap) = (0, 0.0f64);
     motodyn::simulate::drive(
         &veh,
         0.0,
@@ -278,11 +279,37 @@ fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
                 worst_use = worst_use.max(o.lateral_use_rear);
                 worst_excess = worst_excess.max(-o.accel_m_s2 - limit);
             }
+            // the law itself: the brake force the eased levels ask is at most the tires'
+            // bound m·ax_max less the rolling resistance (which the tires carry; the drag and
+            // the grade they do not), and equal to it wherever the levels are eased
+            let w = p.body.wheels_per_axle as f64;
+            let asked = w
+                * (o.inputs.brake_front * p.brakes.front_max_torque_n_m
+                    + o.inputs.brake_rear * p.brakes.rear_max_torque_n_m)
+                / p.tire.rolling_radius_m;
+            let bound = limit * p.body.mass_kg
+                - p.tire.rolling_resistance_coefficient * p.body.mass_kg * p.body.gravity_m_s2;
+            if o.vx_m_s > 1.0 {
+                assert!(
+                    asked <= bound * (1.0 + 1e-9),
+                    "{asked} > {bound} N at {}",
+                    step.t1()
+                );
+                // past the lever's ramp a level below the manoeuvre's is an eased one
+                let ramped = step.t1() > p.manoeuvre.lever_ramp_s;
+                if ramped && o.inputs.brake_front < p.manoeuvre.brake_level * (1.0 - 1e-9) {
+                    eased_steps += 1;
+                    worst_gap = worst_gap.max((asked / bound - 1.0).abs());
+                }
+            }
             true
         },
     )
     .unwrap();
     eprintln!("rear lateral use at most {worst_use:.4}, deceleration beyond the limit at most {worst_excess:.4} m/s²");
+    eprintln!("{eased_steps} eased steps, the force asked within {worst_gap:.2e} of the bound");
+    assert!(eased_steps > 10, "{eased_steps}");
+    assert!(worst_gap < 1e-9, "{worst_gap}");
     assert!(worst_use <= 0.91, "{worst_use}");
     assert!(worst_excess <= 0.1, "{worst_excess}");
 }

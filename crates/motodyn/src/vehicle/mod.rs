@@ -1394,8 +1394,9 @@ impl Vehicle {
     /// (`docs/model.md` §10, `rider.curve_grip_use` g_c): on a curved segment, the brake force
     /// of the deceleration at which the rear tire keeps g_c of its grip for its share of the
     /// turn ([`cornering::curve_brake_deceleration`], with the peak friction of the road under
-    /// the rear wheel), less what the drag and the rolling resistance already give, over the
-    /// force the levels ask. `None` (the levels as they are) without a margin, without braking,
+    /// the rear wheel) — a bound on the tires' resultant, which sets the load transfer (§8.6) —
+    /// less the rolling resistance, which the tires carry too, over the force the levels ask
+    /// (the drag and the grade do not pass through the tires: not subtracted). `None` (the levels as they are) without a margin, without braking,
     /// on a straight, or when the levels ask no more than that.
     #[inline(always)]
     fn curve_brake_share<S: Real>(
@@ -1424,7 +1425,7 @@ impl Vehicle {
             body.a_m,
             body.h_m,
         );
-        let allowed = ax * body.mass_kg - c.drag_n - self.rolling_load_n();
+        let allowed = ax * body.mass_kg - self.rolling_load_n();
         (allowed.re() < asked).then(|| (allowed / asked).clamp(0.0, 1.0))
     }
 
