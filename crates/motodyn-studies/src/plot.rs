@@ -604,11 +604,12 @@ fn encode_png(pixmap: &resvg::tiny_skia::Pixmap) -> Result<Vec<u8>, png::Encodin
         let mut encoder = png::Encoder::new(&mut out, pixmap.width(), pixmap.height());
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
-        // DEFLATE level 1 with the Paeth filter: 6.9 ms and 106 kB for the 1200×1100 slip
-        // figure, against 33 ms and 66 kB for the default (balanced, adaptive) and 5.8 ms and
-        // 273 kB for `Compression::Fast` (measured, docs/performance.md)
+        // DEFLATE level 1 with the Up filter: 3.3 ms and 100 kB for the slip figure, against
+        // 3.9 ms and 103 kB with Paeth (before), 5.0 ms and 100 kB adaptive, 33 ms and 66 kB
+        // for the default (balanced, adaptive) and 273 kB for `Compression::Fast` (measured,
+        // docs/performance.md): the figures' rows are mostly the row above
         encoder.set_deflate_compression(png::DeflateCompression::Level(1));
-        encoder.set_filter(png::Filter::Paeth);
+        encoder.set_filter(png::Filter::Up);
         let mut writer = encoder.write_header()?;
         writer.write_image_data(&rgb)?;
     }
