@@ -143,8 +143,12 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
         }
     );
     let results: Vec<Result<CaseResult, String>> = pool.install(|| {
+        // one job per case: rayon's adaptive split leaves ranges of 500–1000 cases that a
+        // thread runs alone, so the last of them ran on one core for up to 1.5 s
+        // (docs/performance.md)
         indices
             .par_iter()
+            .with_max_len(1)
             .map(|&i| {
                 let case = sweep.case(i);
                 let outcome = if a.timeseries {

@@ -537,6 +537,7 @@ pub fn advise_route_until(
         .clamp(1, 32);
     let points = xs
         .par_chunks(run_len)
+        .with_max_len(1)
         .map(|run| -> Result<Vec<Option<RoutePoint>>, SimError> {
             let mut guesses: Vec<Option<u32>> = vec![Some(1); sight_m.len()];
             run.iter().map(|&x| route_point(x, &mut guesses)).collect()

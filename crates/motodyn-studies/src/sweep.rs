@@ -483,8 +483,11 @@ impl Sweep {
         stop: &AtomicBool,
     ) -> Option<Vec<CaseResult>> {
         let done = AtomicUsize::new(0);
+        // one job per case (rayon's adaptive split otherwise leaves ranges of hundreds of
+        // cases that one thread runs alone at the end; docs/performance.md)
         let results: Vec<Option<CaseResult>> = indices
             .par_iter()
+            .with_max_len(1)
             .map(|&i| {
                 if stop.load(Ordering::Relaxed) {
                     return None;
