@@ -677,31 +677,46 @@ fn a_trace_files_problems_are_placed_at_their_line_and_cell() {
     }
 }
 
-#[test]
-fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
-    // 30 km/h up a 5 % climb, a stop of 15 s on it, and away again: stopped, the rider holds
-    // the brakes (before, he coasted and the naked-650 rolled back 28 m at up to 14 km/h); the
-    // brakes' regularised friction (hold speed 0.05 rad/s) lets it creep by millimetres
+/// 30 km/h up a 5 % climb, a stop of 15 s on it (30 to 45 s), and away again, ridden by the
+/// naked-650 (lever clutch), the scooter-125 (centrifugal clutch, CVT) and the e-scooter-31kw.
+fn hill_rides() -> Vec<(&'static str, Vehicle, RunResult)> {
     let trace = SpeedTrace::from_csv(
         "hill",
         "time_s,speed_km_per_h,grade_percent\n0,0,5\n10,30,5\n20,30,5\n30,0,5\n45,0,5\n55,30,5\n60,30,5\n",
     )
     .unwrap();
-    for name in ["naked-650", "e-scooter-31kw", "scooter-125"] {
-        let p = preset(name, "dry").unwrap();
-        let road = trace.route(motodyn::road::RoadCondition::of(&p.surface));
-        let (v, r) = ride_trace(&p, trace.clone(), road, 1e-6);
+    ["naked-650", "e-scooter-31kw", "scooter-125"]
+        .into_iter()
+        .map(|name| {
+            let p = preset(name, "dry").unwrap();
+            let road = trace.route(motodyn::road::RoadCondition::of(&p.surface));
+            let (v, r) = ride_trace(&p, trace.clone(), road, 1e-6);
+            (name, v, r)
+        })
+        .collect()
+}
+
+/// The rows of `r` in `[t0, t1)`, how far the machine rolled back over them from the first
+/// (m) and its slowest speed there (m/s).
+fn roll_back(r: &RunResult, t0: f64, t1: f64) -> (Vec<&motodyn::simulate::Sample>, f64, f64) {
+    let rows: Vec<_> = r
+        .samples
+        .iter()
+        .filter(|s| (t0..t1).contains(&s.t))
+        .collect();
+    let back = rows[0].obs.x_m - rows.iter().map(|s| s.obs.x_m).fold(f64::MAX, f64::min);
+    let slowest = rows.iter().map(|s| s.obs.vx_m_s).fold(f64::MAX, f64::min);
+    (rows, back, slowest)
+}
+
+#[test]
+fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
+    // stopped, the rider holds the brakes (before, he coasted and the naked-650 rolled back
+    // 28 m at up to 14 km/h); the brakes' regularised friction (hold speed 0.05 rad/s) lets it
+    // creep by millimetres
+    for (name, v, r) in hill_rides() {
         let at = |t: f64| r.samples.iter().find(|s| s.t >= t - 1e-9).unwrap();
-        let stopped: Vec<_> = r
-            .samples
-            .iter()
-            .filter(|s| (31.0..44.0).contains(&s.t))
-            .collect();
-        let back = at(31.0).obs.x_m - stopped.iter().map(|s| s.obs.x_m).fold(f64::MAX, f64::min);
-        let slowest = stopped
-            .iter()
-            .map(|s| s.obs.vx_m_s)
-            .fold(f64::MAX, f64::min);
+        let (stopped, back, slowest) = roll_back(&r, 31.0, 44.0);
         eprintln!(
             "{name}: rolled back {back:.4} m, at {:.4} km/h at most",
             -slowest * 3.6
@@ -714,7 +729,7 @@ fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
             "{name}"
         );
         assert!(at(40.0).obs.inputs.brake_front > 0.0, "{name}");
-        // and every excursion of the ride is tolerated (the hill start's roll back is short)
+        // and every excursion of the ride is tolerated
         let rep = CycleReport::from_run(&v, &r.samples, &r.summary).unwrap();
         assert_eq!(
             rep.excursions_not_tolerated, 0,
@@ -726,26 +741,11 @@ fn a_rider_stopped_on_a_climb_holds_the_machine_on_the_brakes() {
 
 #[test]
 fn a_hill_start_keeps_the_rear_brake_until_the_drive_pulls() {
-    // away from a stop on a 5 % climb (the trace of the test above, 45 s on): the rider keeps
-    // the rear brake on until the clutch or the converter pulls the machine up the climb, as a
-    // rider does; before, he let go when the trace left the stop and the naked-650 rolled back
-    let trace = SpeedTrace::from_csv(
-        "hill",
-        "time_s,speed_km_per_h,grade_percent\n0,0,5\n10,30,5\n20,30,5\n30,0,5\n45,0,5\n55,30,5\n60,30,5\n",
-    )
-    .unwrap();
-    for name in ["naked-650", "scooter-125", "e-scooter-31kw"] {
-        let p = preset(name, "dry").unwrap();
-        let road = trace.route(motodyn::road::RoadCondition::of(&p.surface));
-        let (_, r) = ride_trace(&p, trace.clone(), road, 1e-6);
-        let launch: Vec<_> = r
-            .samples
-            .iter()
-            .filter(|s| (44.0..50.0).contains(&s.t))
-            .collect();
-        let x0 = launch[0].obs.x_m;
-        let back = x0 - launch.iter().map(|s| s.obs.x_m).fold(f64::MAX, f64::min);
-        let slowest = launch.iter().map(|s| s.obs.vx_m_s).fold(f64::MAX, f64::min);
+    // away from the stop (45 s on): the rider keeps the rear brake on until the clutch or the
+    // converter pulls the machine up the climb, as a rider does; before, he let go when the
+    // trace left the stop and the naked-650 rolled back
+    for (name, _, r) in hill_rides() {
+        let (launch, back, slowest) = roll_back(&r, 44.0, 50.0);
         let braked = launch
             .iter()
             .filter(|s| s.t > 45.0 && s.obs.inputs.brake_rear > 0.0 && s.obs.inputs.throttle > 0.0)
