@@ -4,44 +4,64 @@
 //! computing it: in `motodyn run --preset paper-icem --no-plots`, 15 M of the process's 35 M
 //! instructions were the CSV (callgrind, docs/performance.md). On a second core the two overlap.
 //! The rows go over a bounded channel in batches, so memory stays bounded however long the run;
-//! the bytes written are those of [`TimeSeriesWriter`] itself, row for row.
+//! when the channel is full the solver's thread formats the batch itself instead of waiting,
+//! and sends its text, so neither core idles while rows wait. The bytes written are those of
+//! [`TimeSeriesWriter`] itself, row for row, in order.
 
-use motodyn::output::TimeSeriesWriter;
+use motodyn::output::{RowText, TimeSeriesWriter};
 use motodyn::simulate::Sample;
 use std::io::{self, Write};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 
 /// Rows per batch sent to the writing thread.
 const BATCH: usize = 64;
-/// Batches in flight at most (the solver waits beyond that): 8 × 64 rows of about 0.5 kB.
-const IN_FLIGHT: usize = 8;
+/// Batches in flight at most (beyond that the solver's thread formats the next batch itself):
+/// 2 × 64 rows of about 0.5 kB. Few, so that little is left to the writing thread alone when
+/// the run ends (with 8, and the solver waiting, a quarter of a 2001-row run was).
+const IN_FLIGHT: usize = 2;
+
+/// What goes to the writing thread: rows to format, or rows the sender formatted.
+enum Batch {
+    Rows(Vec<Sample>),
+    Text(Vec<u8>),
+}
 
 /// A [`TimeSeriesWriter`] on its own thread. The thread returns at its first write error,
 /// dropping its end of the channel: that is how the sender learns of the failure.
 pub struct CsvThread<W: Write + Send + 'static> {
     batch: Vec<Sample>,
-    to_writer: SyncSender<Vec<Sample>>,
+    to_writer: SyncSender<Batch>,
     spare: Receiver<Vec<Sample>>,
+    /// The sender's own formatter, for the batches the channel has no room for.
+    rows: RowText,
+    /// How many batches the sender formatted itself.
+    formatted_here: usize,
     handle: JoinHandle<io::Result<W>>,
 }
 
 impl<W: Write + Send + 'static> CsvThread<W> {
     /// Start the thread; `writer` has written its header already.
     pub fn spawn(mut writer: TimeSeriesWriter<W>) -> io::Result<Self> {
-        let (to_writer, rows) = sync_channel::<Vec<Sample>>(IN_FLIGHT);
+        let rows_text = writer.row_text();
+        let (to_writer, rows) = sync_channel::<Batch>(IN_FLIGHT);
         // emptied batches come back, so the run allocates IN_FLIGHT + 2 of them in all
         let (give_back, spare) = sync_channel::<Vec<Sample>>(IN_FLIGHT + 2);
         let handle =
             std::thread::Builder::new()
                 .name("csv".into())
                 .spawn(move || -> io::Result<W> {
-                    for mut batch in rows {
-                        for s in &batch {
-                            writer.write(s)?;
+                    for batch in rows {
+                        match batch {
+                            Batch::Rows(mut batch) => {
+                                for s in &batch {
+                                    writer.write(s)?;
+                                }
+                                batch.clear();
+                                let _ = give_back.try_send(batch);
+                            }
+                            Batch::Text(text) => writer.write_text(&text)?,
                         }
-                        batch.clear();
-                        let _ = give_back.try_send(batch);
                     }
                     writer.finish()
                 })?;
@@ -49,6 +69,8 @@ impl<W: Write + Send + 'static> CsvThread<W> {
             batch: Vec::with_capacity(BATCH),
             to_writer,
             spare,
+            rows: rows_text,
+            formatted_here: 0,
             handle,
         })
     }
@@ -64,13 +86,35 @@ impl<W: Write + Send + 'static> CsvThread<W> {
     }
 
     fn send(&mut self) -> Result<(), WriteFailed> {
+        if self.batch.is_empty() {
+            return Ok(());
+        }
         let next = self
             .spare
             .try_recv()
             .unwrap_or_else(|_| Vec::with_capacity(BATCH));
         let full = std::mem::replace(&mut self.batch, next);
         // the receiver is gone only when the thread returned, i.e. failed
-        self.to_writer.send(full).map_err(|_| WriteFailed)
+        match self.to_writer.try_send(Batch::Rows(full)) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Disconnected(_)) => Err(WriteFailed),
+            Err(TrySendError::Full(batch)) => {
+                // the writing thread is behind: format this batch here, where the solver
+                // would otherwise wait, and queue its text in its turn
+                let batch = match batch {
+                    Batch::Rows(full) => {
+                        let mut text = Vec::with_capacity(full.len() * 512);
+                        for s in &full {
+                            self.rows.push(&mut text, s);
+                        }
+                        self.formatted_here += 1;
+                        Batch::Text(text)
+                    }
+                    text => text,
+                };
+                self.to_writer.send(batch).map_err(|_| WriteFailed)
+            }
+        }
     }
 
     /// Write the rows still queued, flush, and return the inner writer or the first error.
@@ -135,6 +179,52 @@ mod tests {
             threaded.iter().filter(|&&b| b == b'\n').count(),
             rows.len() + 1
         );
+    }
+
+    /// A writer whose first write takes 50 ms (a slow disk), so that the channel fills.
+    struct Slow {
+        out: Vec<u8>,
+        slept: bool,
+    }
+    impl Write for Slow {
+        fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+            if !self.slept {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                self.slept = true;
+            }
+            self.out.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn batches_the_sender_formats_while_the_thread_is_behind_keep_their_place() {
+        // the writing thread stalls at its first 64 KiB (about 140 rows) while the rest
+        // arrives: the sender formats the batches the channel has no room for, and the file
+        // is still the writer's own bytes, row for row, in order
+        let rows = rows(12 * BATCH + 5);
+        let mut direct = TimeSeriesWriter::new(PowertrainKind::Icem, Vec::new()).unwrap();
+        for s in &rows {
+            direct.write(s).unwrap();
+        }
+        let direct = direct.finish().unwrap();
+        let slow = Slow {
+            out: Vec::new(),
+            slept: false,
+        };
+        let w = TimeSeriesWriter::new(PowertrainKind::Icem, slow).unwrap();
+        let mut threaded = CsvThread::spawn(w).unwrap();
+        for s in &rows {
+            threaded.write(s).unwrap();
+        }
+        let here = threaded.formatted_here;
+        let threaded = threaded.finish().unwrap().out;
+        assert!(here > 0, "the sender formatted no batch");
+        assert!(here < 12, "{here}");
+        assert!(threaded == direct, "the rows differ from the writer's own");
     }
 
     /// Accepts `limit` bytes, then fails as a full disk does.

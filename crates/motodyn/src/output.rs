@@ -416,11 +416,36 @@ pub fn outputs_markdown() -> String {
 /// no quoting; a text field is quoted by the CSV rules when it needs it) and handed to the
 /// inner writer in blocks of about 64 KiB.
 pub struct TimeSeriesWriter<W: Write> {
-    /// The powertrain's channels, in column order (selected once, not per row).
-    channels: Vec<&'static Channel>,
+    rows: RowText,
     out: W,
     buf: Vec<u8>,
+}
+
+/// The text of time-series rows: each row's numbers (and text fields) in column order, as
+/// [`TimeSeriesWriter`] writes them. A copy ([`TimeSeriesWriter::row_text`]) formats rows on
+/// another thread, byte for byte the same.
+#[derive(Clone)]
+pub struct RowText {
+    /// The powertrain's channels, in column order (selected once, not per row).
+    channels: Vec<&'static Channel>,
     numbers: NumberText,
+}
+
+impl RowText {
+    /// Append the row of `s`, its line break included, to `out`.
+    #[inline]
+    pub fn push(&mut self, out: &mut Vec<u8>, s: &Sample) {
+        for (i, c) in self.channels.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            match c.value {
+                Value::Number(f) => self.numbers.push(out, f(s)),
+                Value::Text(f) => push_field(out, f(s)),
+            }
+        }
+        out.push(b'\n');
+    }
 }
 
 /// The text of numbers in motodyn's CSV files: the shortest representation that round-trips
@@ -429,6 +454,13 @@ pub struct TimeSeriesWriter<W: Write> {
 /// without ".0" (`3`, not `3.0`).
 #[derive(Default)]
 pub struct NumberText(zmij::Buffer);
+
+impl Clone for NumberText {
+    /// A fresh scratch buffer (it holds no state between numbers).
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
 
 impl NumberText {
     /// Append the text of `x` to `out`.
@@ -472,25 +504,34 @@ impl<W: Write> TimeSeriesWriter<W> {
         }
         buf.push(b'\n');
         Ok(Self {
-            channels,
+            rows: RowText {
+                channels,
+                numbers: NumberText::default(),
+            },
             out: w,
             buf,
-            numbers: NumberText::default(),
         })
     }
 
     /// Append one row.
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
-        for (i, c) in self.channels.iter().enumerate() {
-            if i > 0 {
-                self.buf.push(b',');
-            }
-            match c.value {
-                Value::Number(f) => self.numbers.push(&mut self.buf, f(s)),
-                Value::Text(f) => push_field(&mut self.buf, f(s)),
-            }
-        }
-        self.buf.push(b'\n');
+        self.rows.push(&mut self.buf, s);
+        self.spill()
+    }
+
+    /// Append rows formatted elsewhere by a copy of [`row_text`](Self::row_text).
+    pub fn write_text(&mut self, rows: &[u8]) -> std::io::Result<()> {
+        self.buf.extend_from_slice(rows);
+        self.spill()
+    }
+
+    /// A formatter of this writer's rows, for another thread.
+    pub fn row_text(&self) -> RowText {
+        self.rows.clone()
+    }
+
+    /// Hand the buffer to the inner writer once it holds 64 KiB.
+    fn spill(&mut self) -> std::io::Result<()> {
         if self.buf.len() >= 1 << 16 {
             self.out.write_all(&self.buf)?;
             self.buf.clear();
