@@ -627,8 +627,8 @@ impl Follower {
         // (continuous where the two balance). Before, he let go of the brakes as the trace
         // left the stop, and the machine rolled back until the clutch bit.
         let launch_hold = match s.coupling_n {
-            Some(pull) if !stop && s.v.re() < HOLD_FADE_M_S && s.grade_n > pull.re() => {
-                Some(pull.sub_from(s.grade_n) * (fade_out() * HOLD_MARGIN))
+            Some(passed) if !stop && s.v.re() < HOLD_FADE_M_S && s.grade_n > passed.re() => {
+                Some(passed.sub_from(s.grade_n) * (fade_out() * HOLD_MARGIN))
             }
             _ => None,
         };
