@@ -336,18 +336,13 @@ fn run(
     let mut plan = None;
     if look_ahead {
         // the route given, or the scenario's own [[route.segment]] road
-        let Some(route) = setup.route.clone() else {
-            return Err(ScenarioError::new_err(
-                "look_ahead=True: expected a route for the look-ahead rider to ride: give route=, or a scenario with [[route.segment]] tables",
-            ));
+        let names = motodyn::rider::look_ahead::RideOptionNames {
+            ride: "look_ahead=True",
+            to: "to_m =",
+            route: "route=",
         };
-        let last = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
-        let to = to_m.unwrap_or(last + 100.0);
-        if !(to.is_finite() && to > 0.0) {
-            return Err(ScenarioError::new_err(format!(
-                "to_m = {to}: expected a distance > 0 m"
-            )));
-        }
+        let (route, to) = motodyn::rider::look_ahead::ride_span(setup.route.as_ref(), to_m, names)
+            .map_err(ScenarioError::new_err)?;
         let (p, rider) = py.detach(|| {
             motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to), &sc.run)
         });

@@ -444,18 +444,13 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
     let mut setup = sc.setup();
     let mut plan = None;
     if a.look_ahead {
-        let Some(route) = setup.route.clone() else {
-            return Err(CliError::Input(
-                "--look-ahead: expected a route for the look-ahead rider to ride: give --route FILE, or a scenario with [[route.segment]] tables".into(),
-            ));
+        let names = motodyn::rider::look_ahead::RideOptionNames {
+            ride: "--look-ahead",
+            to: "--to",
+            route: "--route FILE",
         };
-        let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
-        let to = a.to.unwrap_or(last_start + 100.0);
-        if !(to.is_finite() && to > 0.0) {
-            return Err(CliError::Input(format!(
-                "--to {to}: expected a distance > 0 m"
-            )));
-        }
+        let (route, to) = motodyn::rider::look_ahead::ride_span(setup.route.as_ref(), a.to, names)
+            .map_err(CliError::Input)?;
         let (rp, rider) =
             motodyn::rider::look_ahead::rider_for(&route, &sc.params, Some(to), &sc.run);
         setup.rider = rider;

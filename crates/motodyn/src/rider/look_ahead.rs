@@ -96,6 +96,41 @@ pub const SIGHT_STEP_M: f64 = 25.0;
 /// How far into a segment the sight-distance speed is read, m (the last reading holds beyond).
 pub const SIGHT_SPAN_M: f64 = 2000.0;
 
+/// How an interface names the look-ahead ride's options, for [`ride_span`]'s messages: the
+/// option that asks for the ride (`--look-ahead`, `look_ahead=True`), the end's (`--to`,
+/// `to_m`) and how a route is given (`--route FILE`, `route=`).
+#[derive(Debug, Clone, Copy)]
+pub struct RideOptionNames<'a> {
+    /// The option that asks for the look-ahead ride.
+    pub ride: &'a str,
+    /// The option of the ride's end.
+    pub to: &'a str,
+    /// How a route is given.
+    pub route: &'a str,
+}
+
+/// The route a look-ahead ride rides (the run's, `None` without one) and where it ends: `to_m`,
+/// or 100 m past the last segment's start — or the problem, naming the interface's options
+/// (the CLI and Python ask it alike).
+pub fn ride_span(
+    route: Option<&Route>,
+    to_m: Option<f64>,
+    names: RideOptionNames,
+) -> Result<(Route, f64), String> {
+    let Some(route) = route else {
+        return Err(format!(
+            "{}: expected a route for the look-ahead rider to ride: give {}, or a scenario with [[route.segment]] tables",
+            names.ride, names.route
+        ));
+    };
+    let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
+    let to = to_m.unwrap_or(last_start + 100.0);
+    if !(to.is_finite() && to > 0.0) {
+        return Err(format!("{} {to}: expected a distance > 0 m", names.to));
+    }
+    Ok((route.clone(), to))
+}
+
 /// The look-ahead rider of `p` on `route` (`docs/model.md` §10.2): the plan, and the rider
 /// who follows it with the follower tuning of `p`, ending at `end_at_m`; with an obstacle
 /// (`look_ahead.obstacle_at_m` > 0) he sees it at the sight distance, reacts and makes the
@@ -475,5 +510,38 @@ impl RoutePlan {
             accel: aa,
         }));
         Self { stretches, target }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::{surface::Surface, RoadCondition};
+
+    #[test]
+    fn a_ride_span_is_the_routes_and_ends_past_its_last_start_unless_told() {
+        let names = RideOptionNames {
+            ride: "--look-ahead",
+            to: "--to",
+            route: "--route FILE",
+        };
+        let dry = RoadCondition::of(&Surface::named("dry").unwrap());
+        let route = Route::new(vec![(0.0, 0.0, dry), (250.0, 0.05, dry)]).unwrap();
+        // 100 m past the last segment's start, or where told
+        assert_eq!(
+            ride_span(Some(&route), None, names).unwrap(),
+            (route.clone(), 350.0)
+        );
+        assert_eq!(ride_span(Some(&route), Some(90.0), names).unwrap().1, 90.0);
+        assert_eq!(
+            ride_span(None, None, names).unwrap_err(),
+            "--look-ahead: expected a route for the look-ahead rider to ride: give --route FILE, or a scenario with [[route.segment]] tables"
+        );
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                ride_span(Some(&route), Some(bad), names).unwrap_err(),
+                format!("--to {bad}: expected a distance > 0 m")
+            );
+        }
     }
 }
