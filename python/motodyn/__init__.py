@@ -226,7 +226,9 @@ def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]
           scenario: str | os.PathLike | Mapping[str, Any] | None = None,
           set: Mapping[str, Any] | Sequence[str] | None = None,
           surface: str | None = None,
-          interval_s: float = 0.1) -> Result:
+          interval_s: float = 0.1,
+          route: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[Any]] | None = None
+          ) -> Result:
     """Ride a drive cycle with the speed follower, as ``motodyn cycle`` does.
 
     Args:
@@ -235,25 +237,33 @@ def cycle(cycle: str | os.PathLike | pd.DataFrame | Mapping[str, Sequence[float]
             columns as a DataFrame or a dict of sequences (the trace is then named ``cycle``,
             and a problem names its row from 0: ``cycle row 2: time_s = 1: …``).
         interval_s: interval of the rows, s.
+        route: the road the cycle is ridden on, as :func:`run` takes it (a CSV or TOML file,
+            or its columns as a DataFrame or a dict), as ``cycle --route`` rides it; not with
+            a trace that has a ``grade_percent`` column.
 
     ``report`` holds the cycle report: rows outside the band, excursions and their causes,
     energy per km. Ctrl-C stops it (``KeyboardInterrupt``).
     """
+    kw, route_table = _route_args(route)
     if isinstance(cycle, (pd.DataFrame, Mapping)):
-        text = _table_csv("cycle", cycle, _TRACE_COLUMNS, _TRACE_COLUMNS[:2])
-        try:
-            return _result(_motodyn.cycle("cycle", cycle_csv=text, preset=preset,
-                                          set=_overrides(set, None, surface),
-                                          interval_s=interval_s, **_scenario_args(scenario)))
-        except ScenarioError as e:
-            raise _by_row(e, "cycle") from None
-    text = None
-    name = str(cycle)
-    if Path(name).suffix.lower() == ".csv" or Path(name).exists():
-        text = _read(cycle, "cycle files are UTF-8 CSV")
-    return _result(_motodyn.cycle(name, cycle_csv=text, preset=preset,
-                                  set=_overrides(set, None, surface), interval_s=interval_s,
-                                  **_scenario_args(scenario)))
+        name, text, table = "cycle", _table_csv("cycle", cycle, _TRACE_COLUMNS,
+                                                _TRACE_COLUMNS[:2]), True
+    else:
+        name, text, table = str(cycle), None, False
+        if Path(name).suffix.lower() == ".csv" or Path(name).exists():
+            text = _read(cycle, "cycle files are UTF-8 CSV")
+    try:
+        return _result(_motodyn.cycle(name, cycle_csv=text, preset=preset,
+                                      set=_overrides(set, None, surface), interval_s=interval_s,
+                                      **kw, **_scenario_args(scenario)))
+    except ScenarioError as e:
+        if table:
+            e = _by_row(e, "cycle")
+        if route_table:
+            e = _by_row(e, "route")
+        if table or route_table:
+            raise e from None
+        raise
 
 
 def advise(preset: str | None = None,

@@ -36,6 +36,7 @@ def cycle(
     set: Mapping[str, Any] | Sequence[str] | None = None,
     surface: str | None = None,
     interval_s: float = 0.1,
+    route: str | os.PathLike[str] | _Table | None = None,
 ) -> Result: ...
 def advise(
     preset: str | None = None,

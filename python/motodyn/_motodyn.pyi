@@ -30,6 +30,9 @@ def cycle(
     toml_path: str | None = None,
     set: Sequence[str] = ...,
     interval_s: float = 0.1,
+    route_text: str | None = None,
+    route_path: str | None = None,
+    route_csv: bool = False,
 ) -> _RunOutput: ...
 def advise(
     preset: str | None = None,

@@ -357,9 +357,10 @@ fn run(
 }
 
 /// Ride a drive cycle (a built-in name, or the CSV text of the file at path `cycle`) as
-/// `motodyn cycle` does: the run and the cycle report (JSON).
+/// `motodyn cycle` does: the run and the cycle report (JSON); on a route (`route_text`, CSV
+/// when `route_csv`) as `cycle --route` rides it.
 #[pyfunction]
-#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), interval_s=0.1))]
+#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), interval_s=0.1, route_text=None, route_path=None, route_csv=false))]
 #[allow(clippy::too_many_arguments)]
 fn cycle(
     py: Python<'_>,
@@ -371,6 +372,9 @@ fn cycle(
     toml_path: Option<&str>,
     set: Vec<String>,
     interval_s: f64,
+    route_text: Option<&str>,
+    route_path: Option<&str>,
+    route_csv: bool,
 ) -> PyResult<RunOutput> {
     use motodyn::rider::{Rider, SpeedTrace};
     let trace = match cycle_csv {
@@ -393,7 +397,16 @@ fn cycle(
             "interval_s = {interval_s}: expected an interval in (0, 10] s"
         )));
     }
-    let sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    if let Some(text) = route_text {
+        if trace.has_grade() {
+            return Err(ScenarioError::new_err(format!(
+                "cycle `{}` has a grade_percent column and route= is a road: give the grades in one of them",
+                trace.name
+            )));
+        }
+        with_route(&mut sc, text, route_path, route_csv, &set)?;
+    }
     let mut setup = sc.setup();
     if trace.has_grade() {
         if setup.route.is_some() || sc.params.body.grade_deg != 0.0 {

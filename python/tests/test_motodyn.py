@@ -557,3 +557,32 @@ def test_a_cycle_and_a_look_ahead_ride_are_the_cli_ones(tmp_path):
         with pytest.raises(motodyn.ScenarioError) as e:
             motodyn.cycle(trace, scenario=scen)
         assert str(e.value) == message
+
+
+def test_a_cycle_on_a_route_is_the_cli_ones(tmp_path):
+    # a short trace on a road that turns wet and climbs 5 % from 100 m: the file's ride is the
+    # CLI's `cycle --route`, its columns as a table the same ride
+    trace = tmp_path / "trace.csv"
+    trace.write_text("time_s,speed_km_per_h\n0,0\n15,40\n45,40\n60,0\n")
+    road = tmp_path / "road.csv"
+    road.write_text("distance_m,surface,grade_percent\n0,dry,0\n100,wet,5\n")
+    c = motodyn.cycle(trace, preset="naked-650", route=road)
+    subprocess.run([cli(), "cycle", str(trace), "--preset", "naked-650", "--route", str(road),
+                    "--no-plots", "--out", str(tmp_path / "c")], check=True, capture_output=True)
+    s = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert c.report["energy"] == s["following"]["energy"]
+    assert c.summary["distance_m"] == s["run"]["distance_m"]
+    ledger = dict(c.report["energy"]["ledger_wh_per_km"])
+    assert ledger["grade"] > 0 and ledger["contaminant"] > 0
+    framed = motodyn.cycle(trace, preset="naked-650", route=pd.read_csv(road))
+    assert framed.summary == c.summary
+    # a trace with its own grades takes no route; a route table's problem names its row
+    graded = {"time_s": [0, 10], "speed_km_per_h": [0, 30], "grade_percent": [2, 2]}
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.cycle(graded, preset="naked-650", route=road)
+    assert str(e.value) == ("cycle `cycle` has a grade_percent column and route= is a road: "
+                            "give the grades in one of them")
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.cycle(trace, preset="naked-650",
+                      route={"distance_m": [0, 50], "surface": ["dry", "lava"]})
+    assert str(e.value) == 'route row 1: surface = "lava": expected one of dry, wet, snow, ice'

@@ -26,6 +26,11 @@ pub struct CycleArgs {
     cycle: String,
     #[command(flatten)]
     vehicle: VehicleArgs,
+    /// The road the cycle is ridden on: a route file as `run --route` takes, CSV or TOML
+    /// (by distance: surface, grade, curves, speed limits); replaces the scenario's surface,
+    /// grade and route. Not with a cycle that has a grade_percent column.
+    #[arg(long, value_name = "FILE")]
+    route: Option<PathBuf>,
     #[command(flatten)]
     output: OutputArgs,
     /// Interval of the written rows, s (default 0.1).
@@ -57,12 +62,22 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
     let trace = trace(&a.cycle)?;
     let (mut overrides, flags) = a.vehicle.shorthands.overrides();
     overrides.extend(a.vehicle.set.iter().cloned());
-    let (sc, source) = load_scenario(
+    let (mut sc, source) = load_scenario(
         a.vehicle.scenario.as_deref(),
         a.vehicle.preset.as_deref(),
         &overrides,
         &flags,
     )?;
+    if let Some(path) = &a.route {
+        if trace.has_grade() {
+            return Err(CliError::Input(format!(
+                "cycle `{}` has a grade_percent column and --route {} is a road: give the grades in one of them",
+                trace.name,
+                path.display()
+            )));
+        }
+        crate::run::apply_route(&mut sc, path, &overrides)?;
+    }
     if !(a.interval.is_finite() && a.interval > 0.0 && a.interval <= 10.0) {
         return Err(CliError::Input(format!(
             "--interval {}: expected an interval in (0, 10] s",

@@ -776,13 +776,18 @@ fn every_documented_error() {
             motodyn(&["run", "case.toml", "--out", "o"], dir.path())
         } else if let Some(args) = input.strip_prefix("args: ") {
             motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
-        } else if let Some((name, rest)) =
-            input.strip_prefix("with ").and_then(|r| r.split_once(": "))
-        {
-            let (content, args) = rest
+        } else if input.starts_with("with ") {
+            // one or more `with FILE: CONTENT; ` before the arguments
+            let (files, args) = input
                 .split_once("; args: ")
                 .unwrap_or_else(|| panic!("row {id}: `with FILE: CONTENT; args: …`"));
-            std::fs::write(dir.path().join(name), content.replace("\\n", "\n")).unwrap();
+            for file in files.split("; with ") {
+                let (name, content) = file
+                    .trim_start_matches("with ")
+                    .split_once(": ")
+                    .unwrap_or_else(|| panic!("row {id}: `with FILE: CONTENT`"));
+                std::fs::write(dir.path().join(name), content.replace("\\n", "\n")).unwrap();
+            }
             motodyn(&args.split(' ').collect::<Vec<_>>(), dir.path())
         } else if input == "special: directory" {
             std::fs::create_dir(dir.path().join("case.toml")).unwrap();
@@ -809,7 +814,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 66, "rows of docs/errors.md");
+    assert_eq!(n, 67, "rows of docs/errors.md");
 }
 
 #[test]
@@ -2504,4 +2509,109 @@ fn a_scenario_with_a_route_is_advised_and_ridden_along_it() {
         (s["distance_m"].as_f64().unwrap() - 200.0).abs() < 1e-6,
         "{s}"
     );
+}
+
+#[test]
+fn a_cycle_is_ridden_on_a_route_file_as_on_a_scenarios_own_road() {
+    // a short trace (to 40 km/h and back to a stop in 60 s, 0.5 km) on the naked-650: over
+    // `--route road.csv` (dry, then wet and 5 % uphill from 100 m) it is the ride of a
+    // scenario with the same [[route.segment]]s, row for row; its ledger's grade work is the
+    // climb's m·g·sin β over the distance past 100 m, its wet stretch pushes water aside, and
+    // it costs more than the flat dry ride
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("trace.csv"),
+        "time_s,speed_km_per_h\n0,0\n15,40\n45,40\n60,0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("road.csv"),
+        "distance_m,surface,grade_percent\n0,dry,0\n100,wet,5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("own.toml"),
+        "format = 2\npreset = \"naked-650\"\n\n[[route.segment]]\nstart_m = 0.0\nsurface = \"dry\"\n\n[[route.segment]]\nstart_m = 100.0\nsurface = \"wet\"\ngrade_percent = 5.0\n",
+    )
+    .unwrap();
+    let ride = |args: &[&str], out: &str| {
+        let mut all = vec!["cycle", "trace.csv"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--no-plots", "--out", out]);
+        let o = motodyn(&all, dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        o
+    };
+    let given = ride(&["--preset", "naked-650", "--route", "road.csv"], "given");
+    assert!(
+        text(&given).contains("on route dry → wet"),
+        "{}",
+        text(&given)
+    );
+    ride(&["own.toml"], "own");
+    ride(&["--preset", "naked-650"], "flat");
+    let read = |d: &str, f: &str| std::fs::read_to_string(dir.path().join(d).join(f)).unwrap();
+    assert_eq!(
+        read("given", "timeseries.csv"),
+        read("own", "timeseries.csv")
+    );
+    let energy = |d: &str| {
+        let s: serde_json::Value = serde_json::from_str(&read(d, "summary.json")).unwrap();
+        s["following"]["energy"].clone()
+    };
+    let ledger = |d: &str, entry: &str| {
+        let e = energy(d);
+        let per_km = e["ledger_wh_per_km"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p[0] == entry)
+            .unwrap()[1]
+            .as_f64()
+            .unwrap();
+        per_km * e["distance_km"].as_f64().unwrap() * 3600.0 // J
+    };
+    let p = motodyn::presets::preset("naked-650", "dry").unwrap();
+    let distance_m = energy("given")["distance_km"].as_f64().unwrap() * 1000.0;
+    let sin = 0.05 / (1.0f64 + 0.05 * 0.05).sqrt();
+    let climb = p.body.mass_kg * p.body.gravity_m_s2 * sin * (distance_m - 100.0);
+    let grade = ledger("given", "grade");
+    assert!(
+        (grade / climb - 1.0).abs() < 1e-9,
+        "{grade} J against {climb} J"
+    );
+    assert!(ledger("given", "contaminant") > 0.0);
+    assert_eq!(ledger("flat", "grade"), 0.0);
+    let net = |d: &str| energy(d)["net_wh_per_km"].as_f64().unwrap();
+    assert!(
+        net("given") > net("flat"),
+        "{} against {}",
+        net("given"),
+        net("flat")
+    );
+    // a trace with its own grades takes no route: one message, nothing written
+    std::fs::write(
+        dir.path().join("graded.csv"),
+        "time_s,speed_km_per_h,grade_percent\n0,0,2\n10,30,2\n",
+    )
+    .unwrap();
+    let o = motodyn(
+        &[
+            "cycle",
+            "graded.csv",
+            "--preset",
+            "naked-650",
+            "--route",
+            "road.csv",
+            "--out",
+            "x",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        "error: cycle `graded` has a grade_percent column and --route road.csv is a road: give the grades in one of them"
+    );
+    assert!(!dir.path().join("x").exists());
 }
