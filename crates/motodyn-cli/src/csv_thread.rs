@@ -158,15 +158,20 @@ mod tests {
         out
     }
 
+    /// The bytes of `rows` written by the writer itself, on this thread.
+    fn direct(rows: &[Sample]) -> Vec<u8> {
+        let mut w = TimeSeriesWriter::new(PowertrainKind::Icem, Vec::new()).unwrap();
+        for s in rows {
+            w.write(s).unwrap();
+        }
+        w.finish().unwrap()
+    }
+
     #[test]
     fn the_thread_writes_the_bytes_of_the_writer_itself() {
         // more than one batch and a partial last one
         let rows = rows(3 * BATCH + 17);
-        let mut direct = TimeSeriesWriter::new(PowertrainKind::Icem, Vec::new()).unwrap();
-        for s in &rows {
-            direct.write(s).unwrap();
-        }
-        let direct = direct.finish().unwrap();
+        let direct = direct(&rows);
         let w = TimeSeriesWriter::new(PowertrainKind::Icem, Vec::new()).unwrap();
         let mut threaded = CsvThread::spawn(w).unwrap();
         for s in &rows {
@@ -206,11 +211,7 @@ mod tests {
         // arrives: the sender formats the batches the channel has no room for, and the file
         // is still the writer's own bytes, row for row, in order
         let rows = rows(12 * BATCH + 5);
-        let mut direct = TimeSeriesWriter::new(PowertrainKind::Icem, Vec::new()).unwrap();
-        for s in &rows {
-            direct.write(s).unwrap();
-        }
-        let direct = direct.finish().unwrap();
+        let direct = direct(&rows);
         let slow = Slow {
             out: Vec::new(),
             slept: false,
