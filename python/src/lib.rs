@@ -398,23 +398,19 @@ fn cycle(
         )));
     }
     let mut sc = load(preset, toml_text, table.as_ref(), toml_path, &set)?;
+    // the trace's grade column is the road: it cannot also have another
+    if let Some(problem) = trace.road_conflict(
+        route_text.map(|_| "route="),
+        sc.sections.route.is_some(),
+        sc.params.body.grade_deg,
+    ) {
+        return Err(ScenarioError::new_err(problem));
+    }
     if let Some(text) = route_text {
-        if trace.has_grade() {
-            return Err(ScenarioError::new_err(format!(
-                "cycle `{}` has a grade_percent column and route= is a road: give the grades in one of them",
-                trace.name
-            )));
-        }
         with_route(&mut sc, text, route_path, route_csv, &set)?;
     }
     let mut setup = sc.setup();
     if trace.has_grade() {
-        if setup.route.is_some() || sc.params.body.grade_deg != 0.0 {
-            return Err(ScenarioError::new_err(format!(
-                "cycle `{}` has a grade_percent column and the scenario a route or body.grade_deg: give the grades in one of them",
-                trace.name
-            )));
-        }
         setup.route = trace.route(motodyn::road::RoadCondition::of(&sc.params.surface));
     }
     setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());
@@ -491,9 +487,8 @@ fn advise(
         with_route(&mut sc, text, route_path, route_csv, &set)?;
     }
     let route = sc.setup().route.expect("a route was set");
-    let last = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
-    let to = to_m.unwrap_or(last + 100.0);
-    let step_m = step_m.unwrap_or(25.0);
+    let to = to_m.unwrap_or_else(|| route.default_end_m());
+    let step_m = step_m.unwrap_or(motodyn_studies::advise::DEFAULT_STEP_M);
     if let Some(problem) =
         motodyn_studies::advise::route_span_problem(step_m, to, "step_m =", "to_m =")
     {

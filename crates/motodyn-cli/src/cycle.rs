@@ -68,14 +68,16 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
         &overrides,
         &flags,
     )?;
+    // the trace's grade column is the road: it cannot also have another
+    let given = a.route.as_ref().map(|p| format!("--route {}", p.display()));
+    if let Some(problem) = trace.road_conflict(
+        given.as_deref(),
+        sc.sections.route.is_some(),
+        sc.params.body.grade_deg,
+    ) {
+        return Err(CliError::Input(problem));
+    }
     if let Some(path) = &a.route {
-        if trace.has_grade() {
-            return Err(CliError::Input(format!(
-                "cycle `{}` has a grade_percent column and --route {} is a road: give the grades in one of them",
-                trace.name,
-                path.display()
-            )));
-        }
         crate::run::apply_route(&mut sc, path, &overrides)?;
     }
     if !(a.interval.is_finite() && a.interval > 0.0 && a.interval <= 10.0) {
@@ -101,19 +103,6 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
     }
     let mut setup = sc.setup();
     if trace.has_grade() {
-        // the trace's grade column is the road: it cannot also have its own
-        if setup.route.is_some() {
-            return Err(CliError::Input(format!(
-                "cycle `{}` has a grade_percent column and the scenario a [[route.segment]] list: give the grades in one of them",
-                trace.name
-            )));
-        }
-        if sc.params.body.grade_deg != 0.0 {
-            return Err(CliError::Input(format!(
-                "body.grade_deg = {}: expected 0 with a cycle that has a grade_percent column (the column sets the grade)",
-                motodyn::error::num(sc.params.body.grade_deg)
-            )));
-        }
         setup.route = trace.route(motodyn::road::RoadCondition::of(&sc.params.surface));
     }
     setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());

@@ -213,9 +213,6 @@ pub fn fit_cmd(a: &FitArgs) -> Result<(), CliError> {
     }
 }
 
-/// Spacing of a route advice's points when `--step` is not given, m.
-const DEFAULT_ROUTE_STEP_M: f64 = 25.0;
-
 #[derive(Args)]
 pub struct AdviseArgs {
     /// Scenario file (TOML); without it, --preset is used.
@@ -362,9 +359,8 @@ fn advise_route_cmd(
         (None, None) => "the route".to_string(),
     };
     let route = sc.setup().route.expect("a route was set");
-    let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
-    let to = a.to.unwrap_or(last_start + 100.0);
-    let step = a.step.unwrap_or(DEFAULT_ROUTE_STEP_M);
+    let to = a.to.unwrap_or_else(|| route.default_end_m());
+    let step = a.step.unwrap_or(motodyn_studies::advise::DEFAULT_STEP_M);
     if let Some(problem) = motodyn_studies::advise::route_span_problem(step, to, "--step", "--to") {
         return Err(CliError::Input(problem));
     }

@@ -405,6 +405,9 @@ pub fn route_span_problem(step_m: f64, to_m: f64, step: &str, to: &str) -> Optio
     None
 }
 
+/// Spacing of a route advice's points when none is given (`--step`, `step_m`), m.
+pub const DEFAULT_STEP_M: f64 = 25.0;
+
 /// The first of a route advice's `options` (whether given, and its name: `--abs`, `abs`)
 /// given without a route to advise along, as a problem naming it and how a route is given
 /// (`give`: `--route FILE`, `route=`). The CLI and Python ask it alike.

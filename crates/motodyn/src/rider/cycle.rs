@@ -245,6 +245,36 @@ impl SpeedTrace {
         self.grades_percent.is_some()
     }
 
+    /// The problem of riding a trace with a grade column, which is the road, on another road
+    /// as well: a route given to the ride (`given`, as the interface names it: `--route r.csv`,
+    /// `route=`), the scenario's own `[[route.segment]]` list, or a body grade; `None` when
+    /// the trace has no grades or nothing else sets them. The CLI and Python ask it alike.
+    pub fn road_conflict(
+        &self,
+        given: Option<&str>,
+        scenario_route: bool,
+        body_grade_deg: f64,
+    ) -> Option<String> {
+        if !self.has_grade() {
+            return None;
+        }
+        let other = match (given, scenario_route) {
+            (Some(g), _) => format!("{g} is a road"),
+            (None, true) => "the scenario a [[route.segment]] list".to_string(),
+            (None, false) if body_grade_deg != 0.0 => {
+                return Some(format!(
+                    "body.grade_deg = {}: expected 0 with a cycle that has a grade_percent column (the column sets the grade)",
+                    crate::error::num(body_grade_deg)
+                ))
+            }
+            (None, false) => return None,
+        };
+        Some(format!(
+            "cycle `{}` has a grade_percent column and {other}: give the grades in one of them",
+            self.name
+        ))
+    }
+
     /// The road the trace's grade column describes, on `road` (`docs/model.md` §10.1): each
     /// row's grade holds from the distance the trace has covered at that row to where the
     /// grade next changes (the hill is where the road is, wherever the rider is on it). Rows
@@ -714,6 +744,34 @@ impl Follower {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_trace_with_grades_takes_no_other_road() {
+        let graded = SpeedTrace::from_csv(
+            "hill",
+            "time_s,speed_km_per_h,grade_percent\n0,0,2\n10,30,2\n",
+        )
+        .unwrap();
+        let flat = SpeedTrace::from_csv("flat", "time_s,speed_km_per_h\n0,0\n10,30\n").unwrap();
+        let given = "cycle `hill` has a grade_percent column and --route r.csv is a road: give the grades in one of them";
+        assert_eq!(
+            graded
+                .road_conflict(Some("--route r.csv"), true, 3.0)
+                .as_deref(),
+            Some(given)
+        );
+        assert_eq!(
+            graded.road_conflict(None, true, 3.0).as_deref(),
+            Some("cycle `hill` has a grade_percent column and the scenario a [[route.segment]] list: give the grades in one of them")
+        );
+        assert_eq!(
+            graded.road_conflict(None, false, 3.0).as_deref(),
+            Some("body.grade_deg = 3: expected 0 with a cycle that has a grade_percent column (the column sets the grade)")
+        );
+        assert_eq!(graded.road_conflict(None, false, 0.0), None);
+        // without grades anything goes
+        assert_eq!(flat.road_conflict(Some("route="), true, 3.0), None);
+    }
 
     #[test]
     fn the_guessed_interval_is_the_binary_searchs() {

@@ -123,8 +123,7 @@ pub fn ride_span(
             names.ride, names.route
         ));
     };
-    let last_start = route.segments().last().map_or(0.0, |s| s.start_m.max(0.0));
-    let to = to_m.unwrap_or(last_start + 100.0);
+    let to = to_m.unwrap_or_else(|| route.default_end_m());
     if !(to.is_finite() && to > 0.0) {
         return Err(format!("{} {to}: expected a distance > 0 m", names.to));
     }
@@ -533,6 +532,9 @@ mod tests {
             (route.clone(), 350.0)
         );
         assert_eq!(ride_span(Some(&route), Some(90.0), names).unwrap().1, 90.0);
+        // a uniform road (one segment from −∞) ends 100 m past 0
+        let uniform = Route::uniform(0.0, dry);
+        assert_eq!(ride_span(Some(&uniform), None, names).unwrap().1, 100.0);
         assert_eq!(
             ride_span(None, None, names).unwrap_err(),
             "--look-ahead: expected a route for the look-ahead rider to ride: give --route FILE, or a scenario with [[route.segment]] tables"

@@ -140,6 +140,12 @@ impl Route {
         Ok(Self { segments })
     }
 
+    /// Where a ride or a route advice along this route ends unless told: 100 m past the last
+    /// segment's start (past 0 for a uniform road), m.
+    pub fn default_end_m(&self) -> f64 {
+        self.segments.last().map_or(0.0, |s| s.start_m.max(0.0)) + 100.0
+    }
+
     /// The segments.
     pub fn segments(&self) -> &[Segment] {
         &self.segments
