@@ -2555,10 +2555,7 @@ fn a_cycle_is_ridden_on_a_route_file_as_on_a_scenarios_own_road() {
         read("given", "timeseries.csv"),
         read("own", "timeseries.csv")
     );
-    let energy = |d: &str| {
-        let s: serde_json::Value = serde_json::from_str(&read(d, "summary.json")).unwrap();
-        s["following"]["energy"].clone()
-    };
+    let energy = |d: &str| summary(&dir.path().join(d))["following"]["energy"].clone();
     let ledger = |d: &str, entry: &str| {
         let e = energy(d);
         let per_km = e["ledger_wh_per_km"]
