@@ -27,7 +27,7 @@ RPM = math.pi / 30.0
 # --- parameters of the paper-icem preset (scenarios/paper-icem.toml) ---
 PMAX, W0, WMAX, WSTALL, WTHR = 100e3, 5500 * RPM, 7000 * RPM, 200 * RPM, 20 * RPM
 JE, TAU = 0.2, 0.2
-# (arrays and tuples, so that bench/peers_paper_icem.py can compile these functions with numba)
+# (arrays and tuples, so that bench/peers.py can compile these functions with numba)
 RW = np.array([0.0, 0.5, 0.6, 0.7, 0.8, 0.87, 0.92, 0.94, 0.96, 0.97, 1.0])
 RT = np.array([2.232, 1.5462, 1.4058, 1.2746, 1.1528, 1.0732, 1.0192, 0.9983, 0.9983, 0.9983, 0.9983])
 K = [12.2938, 12.8588, 13.1452, 13.6285, 14.6163, 16.2675, 19.3503, 22.1046, 29.9986, 50.0, math.inf]

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """motodyn against the fastest peers a speed-minded engineer would pick, in one invocation.
 
-The same model as bench/scipy_paper_icem.py (paper ICEM of shared/spec/model.md, dry road,
-differential layout, series damper, paper initial condition, 20 s, 2001 output times), solved by
+The same model as motodyn's preset, written again in Python — paper-icem: bench/scipy_paper_icem.py
+(the paper ICEM of shared/spec/model.md, dry road, differential layout, series damper, paper
+initial condition); paper-em: bench/paper_em.py (the paper EM, dry road, at rest, throttle 1) —
+20 s, 2001 output times, solved by
 
   (a) SciPy solve_ivp(Radau), the right-hand side compiled by numba (njit);
   (b) LSODA (numbalsoda), the right-hand side a numba cfunc;
@@ -21,11 +23,12 @@ the same accuracy, whatever tolerance it takes.
     apt-get install gfortran                # numbalsoda builds LSODA from Fortran
     pip install -r bench/requirements.txt
     cargo build --release --example profile_run -p motodyn
-    python3 bench/peers_paper_icem.py [repetitions]     # default 7 (the median is reported)
+    python3 bench/peers.py [paper-icem|paper-em] [repetitions]   # default paper-icem, 7 (medians)
 
-The absolute tolerance is rtol × the state's scale for every solver, as motodyn does (scale 10
-for the engine and turbine speeds, 1 for the rest): the peers integrate the scaled states
-z = y / scale with a scalar atol = rtol.
+The absolute tolerance is rtol × the state's scale for every solver, as motodyn does (paper-icem:
+10 for the engine and turbine speeds, 1 for the rest; paper-em: 10 for the current and the motor
+speed, 100 for the charge, 1 for the rest): the peers integrate the scaled states z = y / scale
+with a scalar atol = rtol.
 """
 import os
 import statistics
@@ -38,47 +41,55 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# the model's parameters and component laws are bench/scipy_paper_icem.py's (compiled here by numba)
+# the models' parameters and component laws are bench/scipy_paper_icem.py's and bench/paper_em.py's
+# (compiled here by numba)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import scipy_paper_icem as base  # noqa: E402
-from scipy_paper_icem import (  # noqa: E402
-    A, BB, DRAG, G, GD, GFB, H, INVK2, JE, JI, JT, JW, M, MF, PMAX, R, RPM, RT, RW, TAU, VTH, W0, WMAX,
-    WSTALL, WTHR,
-)
+import paper_em as em  # noqa: E402
+import scipy_paper_icem as icem  # noqa: E402
 
-B0, B1, B2, B3, B4 = base.B
-MFB, MFC, MFD, MFE = MF
-SCALE = np.array([1.0, 10.0, 10.0, 1.0, 1.0, 1.0, 1.0])  # throttle, ωe, ωt, ωf, ωr, v, x
 N = 7
+SPEED = 5  # the index of vx among the seven states, both models
 T_END = 20.0
 T_EVAL = np.linspace(0.0, T_END, 2001)
-W_INIT = 800 * RPM
-Y0 = np.array([0.0, W_INIT, W_INIT, W_INIT / (GFB * GD), W_INIT / (GFB * GD), 0.0, 0.0])
 LADDER = [1e-5, 5e-6, 2e-6, 1e-6, 5e-7, 2e-7, 1e-7, 5e-8, 2e-8, 1e-8, 5e-9, 2e-9, 1e-9]
 
 
+class Model:
+    """One preset's model: its module of laws, the laws numba compiles, its scales and initial state,
+    and its right-hand side as a CasADi expression of the scaled states."""
+
+    def __init__(self, preset, module, laws, scale, y0, casadi_ode):
+        self.preset, self.module, self.laws = preset, module, laws
+        self.scale, self.y0, self.casadi_ode = scale, y0, casadi_ode
+
+
+W_INIT = 800 * icem.RPM
+ICEM_Y0 = np.array([0.0, W_INIT, W_INIT, W_INIT / (icem.GFB * icem.GD), W_INIT / (icem.GFB * icem.GD), 0.0, 0.0])
+
+
 # ---------------------------------------------------------------- the model, for numba
-def numba_model():
+def numba_model(model):
     from numba import njit
 
-    # bench/scipy_paper_icem.py's laws, compiled: each a copy bound to a namespace in which the
-    # laws it calls are the compiled ones (the SciPy script's own module is left as it is)
-    namespace = dict(vars(base))
-    for name in ("interp", "mu", "slip", "converter_pos", "converter", "derivatives"):
-        law = getattr(base, name)
+    # the model module's laws, compiled: each a copy bound to a namespace in which the laws it
+    # calls are the compiled ones (the module itself is left as it is)
+    namespace = dict(vars(model.module))
+    for name in model.laws:
+        law = getattr(model.module, name)
         namespace[name] = njit(types.FunctionType(law.__code__, namespace, name))
     derivatives = namespace["derivatives"]
+    scale = model.scale
 
     @njit
     def deriv(z, dz):
-        d = derivatives(z[0], z[1] * SCALE[1], z[2] * SCALE[2], z[3], z[4], z[5])
+        d = derivatives(z[0] * scale[0], z[1] * scale[1], z[2] * scale[2], z[3], z[4], z[5])
         for i in range(N):
-            dz[i] = d[i] / SCALE[i]
+            dz[i] = d[i] / scale[i]
 
     return deriv
 
 
-def run_lsoda(deriv):
+def run_lsoda(model, deriv):
     from numba import cfunc, carray
     from numbalsoda import lsoda, lsoda_sig
 
@@ -87,18 +98,18 @@ def run_lsoda(deriv):
         deriv(carray(z, (N,)), carray(dz, (N,)))
 
     ptr = rhs.address
-    z0 = Y0 / SCALE
+    z0 = model.y0 / model.scale
 
     def solve(rtol):
         usol, ok = lsoda(ptr, z0, T_EVAL, rtol=rtol, atol=rtol, mxstep=100000)
         if not ok:
             raise RuntimeError(f"LSODA failed at rtol {rtol}")
-        return usol[:, 5]
+        return usol[:, SPEED]
 
     return solve
 
 
-def run_radau(deriv):
+def run_radau(model, deriv):
     from numba import njit
     from scipy.integrate import solve_ivp
 
@@ -108,22 +119,49 @@ def run_radau(deriv):
         deriv(z, dz)
         return dz
 
-    z0 = Y0 / SCALE
+    z0 = model.y0 / model.scale
 
     def solve(rtol):
         sol = solve_ivp(f, (0.0, T_END), z0, method="Radau", rtol=rtol, atol=rtol, t_eval=T_EVAL)
         if not sol.success:
             raise RuntimeError(f"Radau failed at rtol {rtol}: {sol.message}")
-        return sol.y[5]
+        return sol.y[SPEED]
 
     return solve
 
 
-# ---------------------------------------------------------------- the model, for CasADi
-def run_cvodes():
-    import casadi as ca
+# ---------------------------------------------------------------- the models, for CasADi
+def casadi_tire(ca, vx, wf, wr, m):
+    """The Magic Formula, the slip, the load transfer and the drag (eqs 17–23) in CasADi; the same
+    parameters in both presets' modules. Returns Fxf, Fxr and the drag."""
+    mfb, mfc, mfd, mfe = m.MF
 
-    z = ca.SX.sym("z", N)
+    def mu(k):
+        bk = mfb * k
+        return mfd * ca.sin(mfc * ca.atan(bk - mfe * (bk - ca.atan(bk))))
+
+    def slip(w, v):
+        av = ca.fabs(v)
+        vref = ca.if_else(av >= m.VTH, av, 0.5 * (m.VTH + v * v / m.VTH))
+        return (m.R * w - v) / vref
+
+    muf, mur = mu(slip(wf, vx)), mu(slip(wr, vx))
+    fd = m.DRAG * vx * ca.fabs(vx)
+    wgt = m.M * m.G
+    s = wgt * (muf * m.BB + mur * m.A) / (m.A + m.BB + m.H * (muf - mur))
+    fzf = (-m.H * s + m.BB * wgt) / (m.A + m.BB)
+    fzr = (m.H * s + m.A * wgt) / (m.A + m.BB)
+    return fzf * muf, fzr * mur, fd
+
+
+def casadi_damper(ca, dw, m):
+    b0, b1, b2, b3, b4 = m.B
+    a = ca.fabs(dw)
+    return dw * (b0 + a * (b1 + a * (b2 + a * (b3 + a * b4))))
+
+
+def casadi_icem(ca, z):
+    m = icem
 
     def interp(xs, ys, v):
         v = ca.fmin(ca.fmax(v, xs[0]), xs[-1])
@@ -134,28 +172,19 @@ def run_cvodes():
             out = ca.if_else(v > xs[i - 1], seg, out)
         return out
 
-    def mu(k):
-        bk = MFB * k
-        return MFD * ca.sin(MFC * ca.atan(bk - MFE * (bk - ca.atan(bk))))
-
-    def slip(w, v):
-        av = ca.fabs(v)
-        vref = ca.if_else(av >= VTH, av, 0.5 * (VTH + v * v / VTH))
-        return (R * w - v) / vref
-
     def converter_pos(wi, wt):
         rw = wt / wi
-        ti_f = wi * wi * interp(RW, INVK2, rw)
-        tt_f = interp(RW, RT, rw) * ti_f
-        t_r = -wt * wt * interp(RW, INVK2, wi / wt)
+        ti_f = wi * wi * interp(m.RW, m.INVK2, rw)
+        tt_f = interp(m.RW, m.RT, rw) * ti_f
+        t_r = -wt * wt * interp(m.RW, m.INVK2, wi / wt)
         fwd = wt <= wi
         return ca.if_else(fwd, ti_f, t_r), ca.if_else(fwd, tt_f, t_r)
 
     u, we, wt, wf, wr, vx = z[0], z[1] * 10.0, z[2] * 10.0, z[3], z[4], z[5]
-    w = we / W0
-    tmax = PMAX / W0 * (1.0 + w - w * w)
-    window = ca.fmin(ca.fmax((we - (WSTALL - WTHR)) / WTHR, 0.0), 1.0) * ca.fmin(
-        ca.fmax(((WMAX + WTHR) - we) / WTHR, 0.0), 1.0)
+    w = we / m.W0
+    tmax = m.PMAX / m.W0 * (1.0 + w - w * w)
+    window = ca.fmin(ca.fmax((we - (m.WSTALL - m.WTHR)) / m.WTHR, 0.0), 1.0) * ca.fmin(
+        ca.fmax(((m.WMAX + m.WTHR) - we) / m.WTHR, 0.0), 1.0)
     te = u * tmax * window
     ti_p, tt_p = converter_pos(we, wt)
     ti_n, tt_n = converter_pos(-we, -wt)
@@ -163,26 +192,46 @@ def run_cvodes():
     zero = ca.logic_and(we == 0.0, wt == 0.0)
     ti = ca.if_else(zero, 0.0, ca.if_else(neg, -ti_n, ti_p))
     tt = ca.if_else(zero, 0.0, ca.if_else(neg, -tt_n, tt_p))
-    dw = wt / GFB - GD * 0.5 * (wf + wr)
-    a = ca.fabs(dw)
-    td = dw * (B0 + a * (B1 + a * (B2 + a * (B3 + a * B4))))
-    muf, mur = mu(slip(wf, vx)), mu(slip(wr, vx))
-    fd = DRAG * vx * ca.fabs(vx)
-    wgt = M * G
-    s = wgt * (muf * BB + mur * A) / (A + BB + H * (muf - mur))
-    fzf = (-H * s + BB * wgt) / (A + BB)
-    fzr = (H * s + A * wgt) / (A + BB)
-    fxf, fxr = fzf * muf, fzr * mur
-    ode = ca.vertcat(
-        (1.0 - u) / TAU,
-        (te - ti) / (JE + JI) / 10.0,
-        (tt - td / GFB) / JT / 10.0,
-        (GD * 0.5 * td - R * fxf) / JW,
-        (GD * 0.5 * td - R * fxr) / JW,
-        (fxf + fxr - fd) / M,
+    td = casadi_damper(ca, wt / m.GFB - m.GD * 0.5 * (wf + wr), m)
+    fxf, fxr, fd = casadi_tire(ca, vx, wf, wr, m)
+    return ca.vertcat(
+        (1.0 - u) / m.TAU,
+        (te - ti) / (m.JE + m.JI) / 10.0,
+        (tt - td / m.GFB) / m.JT / 10.0,
+        (m.GD * 0.5 * td - m.R * fxf) / m.JW,
+        (m.GD * 0.5 * td - m.R * fxr) / m.JW,
+        (fxf + fxr - fd) / m.M,
         vx,
     )
-    z0 = Y0 / SCALE
+
+
+def casadi_em(ca, z):
+    m = em
+    i, wm, q, wf, wr, vx = z[0] * 10.0, z[1] * 10.0, z[2] * 100.0, z[3], z[4], z[5]
+    soc = ca.fmin(ca.fmax(q / m.CAP_C, 0.0), 1.0)
+    duty = min(max((m.VMIN + m.THROTTLE * (m.VMAX - m.VMIN) - m.VMIN) / (m.VMAX - m.VMIN), 0.0), 1.0)
+    ib = duty * i
+    v_oc = m.V0 * soc / (1.0 - m.BETA * (1.0 - soc))
+    v_out = duty * (v_oc - m.RB * ib) - m.RON * i
+    td = casadi_damper(ca, wm / m.NG - m.GD * 0.5 * (wf + wr), m)
+    fxf, fxr, fd = casadi_tire(ca, vx, wf, wr, m)
+    return ca.vertcat(
+        (v_out - m.RA * i - m.KM * wm) / m.LA / 10.0,
+        (m.KM * i - m.BM * wm - td / m.NG) / m.JM / 10.0,
+        -ib / 100.0,
+        (m.GD * 0.5 * td - m.R * fxf) / m.JW,
+        (m.GD * 0.5 * td - m.R * fxr) / m.JW,
+        (fxf + fxr - fd) / m.M,
+        vx,
+    )
+
+
+def run_cvodes(model):
+    import casadi as ca
+
+    z = ca.SX.sym("z", N)
+    ode = model.casadi_ode(ca, z)
+    z0 = model.y0 / model.scale
     jit = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}}
     cache = {}
 
@@ -192,9 +241,16 @@ def run_cvodes():
             opts.update(jit)
             cache[rtol] = ca.integrator("F", "cvodes", {"x": z, "ode": ode}, 0.0, T_EVAL[1:], opts)
         out = cache[rtol](x0=z0)["xf"]
-        return np.concatenate(([z0[5]], np.array(out)[5, :]))
+        return np.concatenate(([z0[SPEED]], np.array(out)[SPEED, :]))
 
     return solve
+
+
+MODELS = {
+    "paper-icem": Model("paper-icem", icem, ("interp", "mu", "slip", "converter_pos", "converter", "derivatives"),
+                        np.array([1.0, 10.0, 10.0, 1.0, 1.0, 1.0, 1.0]), ICEM_Y0, casadi_icem),
+    "paper-em": Model("paper-em", em, ("mu", "slip", "derivatives"), em.SCALE, em.Y0, casadi_em),
+}
 
 
 # ---------------------------------------------------------------- motodyn and the measures
@@ -223,16 +279,25 @@ def timed(solve, rtol, reps):
 
 
 def main():
-    reps = int(sys.argv[1]) if len(sys.argv) > 1 else 7
-    _, ref = profile_run(["1", "paper-icem", "--speeds", "--rtol", "1e-10"])
-    md_rows, md_trace = profile_run([str(400), "paper-icem", "--speeds"])
-    md_solve, _ = profile_run([str(400), "paper-icem"])
+    args = sys.argv[1:]
+    preset = args.pop(0) if args and not args[0].isdigit() else "paper-icem"
+    if preset not in MODELS:
+        sys.exit(f"error: preset {preset!r}: expected one of {', '.join(MODELS)}")
+    try:
+        reps = int(args[0]) if args else 7
+    except ValueError:
+        sys.exit(f"error: repetitions {args[0]!r}: expected a whole number")
+    model = MODELS[preset]
+    _, ref = profile_run(["1", preset, "--speeds", "--rtol", "1e-10"])
+    md_rows, md_trace = profile_run([str(400), preset, "--speeds"])
+    md_solve, _ = profile_run([str(400), preset])
     md_err = error(md_trace, ref)
 
-    deriv = numba_model()
-    peers = [("LSODA (numbalsoda, numba cfunc)", run_lsoda(deriv)),
-             ("CasADi SX + CVODES, JIT", run_cvodes()),
-             ("SciPy Radau (numba njit rhs)", run_radau(deriv))]
+    deriv = numba_model(model)
+    peers = [("LSODA (numbalsoda, numba cfunc)", run_lsoda(model, deriv)),
+             ("CasADi SX + CVODES, JIT", run_cvodes(model)),
+             ("SciPy Radau (numba njit rhs)", run_radau(model, deriv))]
+    print(f"{preset}, dry, 20 s, 2001 output times")
     check = peers[0][1](1e-12)
     print(f"reference: motodyn rtol 1e-10; against LSODA rtol 1e-12 (independent code): "
           f"{error(check, ref):.1e}")
