@@ -376,20 +376,10 @@ fn cycle(
     route_path: Option<&str>,
     route_csv: bool,
 ) -> PyResult<RunOutput> {
-    use motodyn::rider::{Rider, SpeedTrace};
+    use motodyn::rider::SpeedTrace;
     let trace = match cycle_csv {
         Some(text) => SpeedTrace::from_csv_file(std::path::Path::new(cycle), text),
-        None => SpeedTrace::builtin(cycle).ok_or_else(|| {
-            let names: Vec<&str> = motodyn::rider::cycle::BUILTIN_CYCLES
-                .iter()
-                .map(|c| c.0)
-                .collect();
-            motodyn::rider::cycle::TraceError(format!(
-                "cycle `{}`: neither a built-in cycle ({}) nor a file",
-                motodyn::error::printable(cycle),
-                names.join(", ")
-            ))
-        }),
+        None => SpeedTrace::builtin(cycle).ok_or_else(|| SpeedTrace::not_found(cycle)),
     }
     .map_err(|e| ScenarioError::new_err(e.to_string()))?;
     if !(interval_s.is_finite() && interval_s > 0.0 && interval_s <= 10.0) {
@@ -409,18 +399,9 @@ fn cycle(
     if let Some(text) = route_text {
         with_route(&mut sc, text, route_path, route_csv, &set)?;
     }
-    let mut setup = sc.setup();
-    if trace.has_grade() {
-        setup.route = trace.route(motodyn::road::RoadCondition::of(&sc.params.surface));
-    }
-    setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());
-    let vehicle = motodyn::vehicle::Vehicle::build(&sc.params, setup)
+    let vehicle = motodyn::cycle::follower_vehicle(&sc, &trace)
         .map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    let opts = motodyn::simulate::RunOptions {
-        duration_s: trace.duration_s(),
-        output_interval_s: interval_s,
-        ..sc.run
-    };
+    let opts = motodyn::cycle::ride_options(&sc, &trace, interval_s);
     let v = &vehicle;
     simulate(py, &sc, v, &opts, |samples, summary| {
         motodyn::cycle::CycleReport::from_run(v, samples, summary)
@@ -681,7 +662,7 @@ fn sweep_rows(
         },
     )?;
     let results = results.expect("only an exception stops the sweep");
-    let rows = results.iter().map(motodyn_studies::sweep::row).collect();
+    let rows = results.iter().map(|r| sweep.row(r)).collect();
     Ok((sweep.header(), rows))
 }
 

@@ -308,6 +308,38 @@ def test_a_sweep_is_the_same_locally_on_dask_and_as_cli_shards(tmp_path):
     pd.testing.assert_frame_equal(local, merged, check_exact=True)
 
 
+def test_a_sweep_that_rides_a_cycle_is_the_cli_one_and_its_rows_the_cycle_reports(tmp_path):
+    # a dict whose base rides a trace file (read from base_dir) over two surfaces and two
+    # masses: the frame is the CLI's summary.csv of the same sweep file; each row's energy
+    # columns are motodyn.cycle()'s report of that case
+    (tmp_path / "trace.csv").write_text("time_s,speed_km_per_h\n0,0\n15,40\n45,40\n60,0\n")
+    spec = {"format": 1, "base": {"preset": "e-scooter-31kw", "cycle": "trace.csv"},
+            "axes": {"surface": ["dry", "wet"], "body.mass_kg": [150.0, 250.0]}}
+    frame = motodyn.sweep(spec, base_dir=tmp_path)
+    assert len(frame) == 4 and (frame["status"] == "ok").all()
+    (tmp_path / "s.toml").write_text(
+        'format = 1\n[base]\npreset = "e-scooter-31kw"\ncycle = "trace.csv"\n[axes]\n'
+        'surface = ["dry", "wet"]\n"body.mass_kg" = [150.0, 250.0]\n')
+    subprocess.run([cli(), "sweep", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o")],
+                   check=True, capture_output=True)
+    part = pd.read_csv(tmp_path / "o" / "summary.csv", keep_default_na=False, dtype=str)
+    pd.testing.assert_frame_equal(frame, motodyn._frame(list(part.columns), part.values.tolist()),
+                                  check_exact=True)
+    for _, row in frame.iterrows():
+        c = motodyn.cycle(tmp_path / "trace.csv", preset="e-scooter-31kw", surface=row["surface"],
+                          set={"body.mass_kg": row["body.mass_kg"]})
+        for key in ["net_wh_per_km", "drawn_wh_per_km", "regenerated_wh_per_km", "range_km"]:
+            assert row[key] == c.report["energy"][key], key
+        assert row["rows_outside"] == c.report["rows_outside"]
+    assert frame["fuel_l_per_100km"].isna().all()
+    with pytest.raises(motodyn.ScenarioError) as e:
+        motodyn.sweep({"format": 1, "base": {"cycle": "wmtc-part9"}, "axes": {"surface": ["dry"]}},
+                      base_dir=tmp_path)
+    assert str(e.value).startswith('sweep dict: base.cycle = "wmtc-part9": expected a built-in '
+                                   "cycle (wmtc-part1, wmtc-part2, wmtc-part3) or a readable "
+                                   "cycle CSV file (")
+
+
 def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
     bad = tmp_path / "bad-sweep.toml"
     bad.write_text('format = 1\n[axes]\nsurface = ["dry", "lava"]\n"body.mass_kg" = [100, -1]\n')

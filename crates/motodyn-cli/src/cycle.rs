@@ -9,8 +9,8 @@ use crate::CliError;
 use clap::Args;
 use motodyn::cycle::CycleReport;
 use motodyn::output::TimeSeriesWriter;
-use motodyn::rider::{Rider, SpeedTrace};
-use motodyn::simulate::{simulate_streaming_until, RunOptions, Sample};
+use motodyn::rider::SpeedTrace;
+use motodyn::simulate::{simulate_streaming_until, Sample};
 use motodyn::units::m_s_to_km_h;
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -44,15 +44,7 @@ fn trace(name: &str) -> Result<SpeedTrace, CliError> {
     }
     let path = PathBuf::from(name);
     if !path.exists() {
-        let names: Vec<&str> = motodyn::rider::cycle::BUILTIN_CYCLES
-            .iter()
-            .map(|c| c.0)
-            .collect();
-        return Err(CliError::Input(format!(
-            "cycle `{}`: neither a built-in cycle ({}) nor a file",
-            motodyn::error::printable(name),
-            names.join(", ")
-        )));
+        return Err(CliError::Input(SpeedTrace::not_found(name).to_string()));
     }
     let text = read_text(&path, "cycle files are UTF-8 CSV")?;
     SpeedTrace::from_csv_file(&path, &text).map_err(|e| CliError::Input(e.to_string()))
@@ -101,18 +93,9 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
             )
         )));
     }
-    let mut setup = sc.setup();
-    if trace.has_grade() {
-        setup.route = trace.route(motodyn::road::RoadCondition::of(&sc.params.surface));
-    }
-    setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());
-    let vehicle = motodyn::vehicle::Vehicle::build(&sc.params, setup)
+    let vehicle = motodyn::cycle::follower_vehicle(&sc, &trace)
         .map_err(|e| CliError::Input(describe(&e, &flags, &source)))?;
-    let opts = RunOptions {
-        duration_s: trace.duration_s(),
-        output_interval_s: a.interval,
-        ..sc.run
-    };
+    let opts = motodyn::cycle::ride_options(&sc, &trace, a.interval);
     let staging = Staging::new(&a.output.out, a.output.force)?;
     let result = (|| -> Result<Option<String>, CliError> {
         let io =

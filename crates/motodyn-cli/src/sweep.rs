@@ -6,7 +6,7 @@ use crate::CliError;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use motodyn::output::TimeSeriesWriter;
-use motodyn_studies::sweep::{row, CaseResult, Sweep};
+use motodyn_studies::sweep::{CaseResult, Sweep};
 use rayon::prelude::*;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -93,9 +93,14 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
         for &i in &indices {
             // a case that does not parse is reported by the run; it writes nothing
             if let Ok(sc) = sweep.scenario_of(&sweep.case(i)) {
+                // a cycle case writes the cycle's rows
+                let (duration, interval) = match &sweep.cycle {
+                    Some(t) => (t.duration_s(), motodyn_studies::sweep::CYCLE_ROW_INTERVAL_S),
+                    None => (sc.run.duration_s, sc.run.output_interval_s),
+                };
                 total += crate::run::estimated_output_mb(
-                    sc.run.duration_s,
-                    sc.run.output_interval_s,
+                    duration,
+                    interval,
                     motodyn::output::columns(sc.params.powertrain).len(),
                 );
             }
@@ -171,7 +176,7 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
                             let mut w = TimeSeriesWriter::new(kind, BufWriter::new(file))
                                 .map_err(|e| e.to_string())?;
                             let mut werr = None;
-                            let out = sweep.run_case(&case, |s| {
+                            let out = sweep.run_case_with_cycle(&case, |s| {
                                 if werr.is_none() {
                                     werr = w.write(s).err();
                                 }
@@ -188,10 +193,10 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
                         )),
                     }
                 } else {
-                    sweep.run_case(&case, |_| {})
+                    sweep.run_case_with_cycle(&case, |_| {})
                 };
                 bar.inc(1);
-                Ok(CaseResult { case, outcome })
+                Ok(CaseResult::of(case, |_| outcome))
             })
             .collect()
     });
@@ -218,7 +223,7 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
     let io = |e: csv::Error| CliError::Input(e.to_string());
     w.write_record(sweep.header()).map_err(io)?;
     for r in &rows {
-        w.write_record(row(r)).map_err(io)?;
+        w.write_record(sweep.row(r)).map_err(io)?;
     }
     let bytes = w.into_inner().map_err(|e| CliError::Input(e.to_string()))?;
     staging.write(&name, &bytes)?;

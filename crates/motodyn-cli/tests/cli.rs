@@ -814,7 +814,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 67, "rows of docs/errors.md");
+    assert_eq!(n, 68, "rows of docs/errors.md");
 }
 
 #[test]
@@ -2611,4 +2611,160 @@ fn a_cycle_is_ridden_on_a_route_file_as_on_a_scenarios_own_road() {
         "error: cycle `graded` has a grade_percent column and --route road.csv is a road: give the grades in one of them"
     );
     assert!(!dir.path().join("x").exists());
+}
+
+#[test]
+fn a_sweep_rides_its_base_cycle_in_every_case_as_the_cycle_command_does() {
+    // a sweep whose base rides a short trace (to 40 km/h and back to a stop in 60 s), named
+    // relative to the sweep file, over two masses and two surfaces: each row's cycle columns
+    // are `motodyn cycle`'s report of the same case to the last bit; the columns line up (the
+    // net energy per km times the distance is the summary's energy drawn); heavier and wet
+    // cost more; an ICE's fuel columns likewise; a grade axis with a graded trace is refused
+    // before anything runs, placed at its value, and nothing is written
+    let dir = tempfile::tempdir().unwrap();
+    let sw = dir.path().join("sw");
+    std::fs::create_dir(&sw).unwrap();
+    std::fs::write(
+        sw.join("trace.csv"),
+        "time_s,speed_km_per_h\n0,0\n15,40\n45,40\n60,0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        sw.join("graded.csv"),
+        "time_s,speed_km_per_h,grade_percent\n0,0,0\n15,40,3\n45,40,3\n60,0,3\n",
+    )
+    .unwrap();
+    let read = |path: &Path| -> Vec<std::collections::HashMap<String, String>> {
+        let mut r = csv::Reader::from_path(path).unwrap();
+        let header = r.headers().unwrap().clone();
+        r.records()
+            .map(|rec| {
+                let rec = rec.unwrap();
+                header
+                    .iter()
+                    .zip(rec.iter())
+                    .map(|(h, v)| (h.to_string(), v.to_string()))
+                    .collect()
+            })
+            .collect()
+    };
+    let cases = |preset: &str, out: &str| {
+        std::fs::write(
+            sw.join(format!("{out}.toml")),
+            format!(
+                "format = 1\n[base]\npreset = \"{preset}\"\ncycle = \"trace.csv\"\n[axes]\nsurface = [\"dry\", \"wet\"]\n\"body.mass_kg\" = [150.0, 250.0]\n"
+            ),
+        )
+        .unwrap();
+        let toml = format!("sw/{out}.toml");
+        let o = motodyn(&["sweep", &toml, "--out", out], dir.path());
+        assert!(o.status.success(), "{}", text(&o));
+        read(&dir.path().join(out).join("summary.csv"))
+    };
+    let f = |row: &std::collections::HashMap<String, String>, k: &str| -> f64 {
+        row[k]
+            .parse()
+            .unwrap_or_else(|_| panic!("{k} = {:?}", row[k]))
+    };
+    for (preset, extra) in [
+        ("e-scooter-31kw", "range_km"),
+        ("naked-650", "fuel_l_per_100km"),
+    ] {
+        let rows = cases(preset, preset);
+        assert_eq!(rows.len(), 4);
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(row["status"], "ok");
+            let (surface, mass) = (&row["surface"], &row["body.mass_kg"]);
+            let out = format!("{preset}-{i}");
+            let o = motodyn(
+                &[
+                    "cycle",
+                    "sw/trace.csv",
+                    "--preset",
+                    preset,
+                    "--set",
+                    &format!("surface={surface}"),
+                    "--set",
+                    &format!("body.mass_kg={mass}"),
+                    "--no-plots",
+                    "--out",
+                    &out,
+                ],
+                dir.path(),
+            );
+            assert!(o.status.success(), "{}", text(&o));
+            let s = summary(&dir.path().join(&out));
+            let following = &s["following"];
+            let energy = &following["energy"];
+            // the same number: the CSV's text parses to its exact bits, serde_json's default
+            // parser may land one unit in the last place off
+            let same = |a: f64, b: f64, k: &str| {
+                assert!(
+                    (a.to_bits() as i64 - b.to_bits() as i64).abs() <= 1,
+                    "{k}: sweep {a}, cycle {b}"
+                )
+            };
+            for k in [
+                "net_wh_per_km",
+                "drawn_wh_per_km",
+                "regenerated_wh_per_km",
+                extra,
+            ] {
+                same(f(row, k), energy[k].as_f64().unwrap(), k);
+            }
+            for k in ["worst_speed_error_km_per_h", "rms_speed_error_km_per_h"] {
+                same(f(row, k), following[k].as_f64().unwrap(), k);
+            }
+            for k in ["rows_outside", "excursions_not_tolerated"] {
+                assert_eq!(f(row, k), following[k].as_f64().unwrap(), "{k}");
+            }
+            // J = Wh/km · km · 3600 s/h
+            let drawn = f(row, "net_wh_per_km") * f(row, "distance_m") / 1000.0 * 3600.0;
+            assert!(
+                (drawn / f(row, "energy_drawn_j") - 1.0).abs() < 1e-12,
+                "{drawn} J against {}",
+                row["energy_drawn_j"]
+            );
+        }
+        // cases: dry 150, dry 250, wet 150, wet 250. The cost is the battery's net energy, or
+        // the fuel: an ICE's net is the engine's indicated work, its friction included, which
+        // depends on the gear it cruises in (the naked-650 holds 2nd on this dry ride and 3rd
+        // on the wet one: 25 % less friction work), while the fuel counts every part of it
+        let cost_key = if extra == "range_km" {
+            "net_wh_per_km"
+        } else {
+            "fuel_l_per_100km"
+        };
+        let cost: Vec<f64> = rows.iter().map(|r| f(r, cost_key)).collect();
+        assert!(
+            cost[1] > cost[0] && cost[3] > cost[2],
+            "heavier costs more: {cost:?}"
+        );
+        assert!(
+            cost[2] > cost[0] && cost[3] > cost[1],
+            "wet costs more: {cost:?}"
+        );
+        // the other powertrain's columns are empty
+        let other = if extra == "range_km" {
+            "fuel_l_per_100km"
+        } else {
+            "range_km"
+        };
+        assert!(rows.iter().all(|r| r[other].is_empty()), "{other}");
+    }
+    std::fs::write(
+        sw.join("g.toml"),
+        "format = 1\n[base]\npreset = \"naked-650\"\ncycle = \"graded.csv\"\n[axes]\n\"body.grade_deg\" = [0.0, 2.0]\n",
+    )
+    .unwrap();
+    let o = motodyn(&["sweep", "sw/g.toml", "--out", "g"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains(
+            "sw/g.toml:6:26: axes.\"body.grade_deg\"[1] = 2.0: expected a value the cycle can be ridden with (body.grade_deg = 2: expected 0 with a cycle that has a grade_percent column"
+        ),
+        "{}",
+        text(&o)
+    );
+    assert!(!dir.path().join("g").exists());
 }

@@ -13,8 +13,14 @@
 //! "body.mass_kg" = { from = 60.0, to = 120.0, step = 20.0 }
 //! "motor.motor_constant_v_s_per_rad" = { from = 0.015, to = 0.025, count = 5 }
 //! ```
+//!
+//! With `cycle = "wmtc-part1"` (or a cycle CSV file) in `[base]`, every case rides that drive
+//! cycle as `motodyn cycle` does, and its row adds the cycle report's columns
+//! ([`CYCLE_COLUMNS`]: energy per distance, range, fuel, how well the trace was followed).
 
+use motodyn::cycle::CycleReport;
 use motodyn::error::{ParamError, ParamErrors};
+use motodyn::rider::SpeedTrace;
 use motodyn::scenario::{self, FORMAT_VERSION};
 
 /// The format of sweep files (independent of the scenario format of their base).
@@ -36,7 +42,12 @@ pub struct Sweep {
     pub base_overrides: Vec<String>,
     /// Axes: key and the values (as override text).
     pub axes: Vec<(String, Vec<String>)>,
+    /// The drive cycle every case rides (`[base] cycle`), if any.
+    pub cycle: Option<SpeedTrace>,
 }
+
+/// Interval of the rows a cycle case's report is computed from, s (`motodyn cycle`'s default).
+pub const CYCLE_ROW_INTERVAL_S: f64 = 0.1;
 
 /// One case of the product.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +65,9 @@ pub struct CaseResult {
     pub case: Case,
     /// Summary, or the reason there is none.
     pub outcome: Result<Summary, String>,
+    /// The cycle report of a sweep that rides a cycle (`None` otherwise, or when the case
+    /// failed).
+    pub cycle: Option<CycleReport>,
 }
 
 fn err(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) -> ParamError {
@@ -148,6 +162,37 @@ fn base_is_valid(
             false
         }
     }
+}
+
+/// Why `sc` cannot ride `cycle` (a grade column, and the scenario's own grade or route).
+fn cycle_conflict(cycle: &Option<SpeedTrace>, sc: &scenario::Scenario) -> Option<String> {
+    cycle
+        .as_ref()?
+        .road_conflict(None, sc.sections.route.is_some(), sc.params.body.grade_deg)
+}
+
+/// The cycle a sweep's `[base] cycle` names: a built-in cycle, or a cycle CSV file that `read`
+/// loads; the problem as what is expected.
+fn read_cycle(
+    name: &str,
+    read: &impl Fn(&str) -> Result<String, String>,
+) -> Result<SpeedTrace, String> {
+    if let Some(trace) = SpeedTrace::builtin(name) {
+        return Ok(trace);
+    }
+    let names: Vec<&str> = motodyn::rider::cycle::BUILTIN_CYCLES
+        .iter()
+        .map(|c| c.0)
+        .collect();
+    let text = read(name).map_err(|e| {
+        format!(
+            "a built-in cycle ({}) or a readable cycle CSV file ({e})",
+            names.join(", ")
+        )
+    })?;
+    SpeedTrace::from_csv_file(std::path::Path::new(name), &text).map_err(|e| {
+        format!("a cycle CSV file with the columns time_s, speed_km_per_h and optionally grade_percent ({e})")
+    })
 }
 
 /// A range value without the noise of its arithmetic: rounded to 13 significant digits
@@ -261,10 +306,11 @@ fn axis_values(key: &str, v: &Value, errors: &mut Vec<ParamError>) -> Vec<String
 }
 
 impl Sweep {
-    /// Parse a sweep file; `read_scenario` loads a base scenario named by path.
+    /// Parse a sweep file; `read_file` loads a file it names by path (a base scenario, a
+    /// cycle), relative to the sweep file.
     pub fn parse(
         text: &str,
-        read_scenario: impl Fn(&str) -> Result<String, String>,
+        read_file: impl Fn(&str) -> Result<String, String>,
     ) -> Result<Self, ParamErrors> {
         let mut t: Table = toml::from_str(text).map_err(|e| {
             let mut problem = err("(file)", "", format!("valid TOML: {}", e.message()));
@@ -283,6 +329,8 @@ impl Sweep {
         let mut base = format!("format = {FORMAT_VERSION}\npreset = \"paper-icem\"\n");
         let mut base_overrides = Vec::new();
         let mut base_file: Option<String> = None;
+        let mut cycle: Option<SpeedTrace> = None;
+        let mut cycle_written: Option<String> = None;
         match t.remove("base") {
             Some(Value::Table(b)) => {
                 for (k, v) in &b {
@@ -293,7 +341,7 @@ impl Sweep {
                                 Value::String(p.clone())
                             )
                         }
-                        ("scenario", Value::String(p)) => match read_scenario(p) {
+                        ("scenario", Value::String(p)) => match read_file(p) {
                             Ok(s) => {
                                 base = s;
                                 base_file = Some(p.clone());
@@ -305,10 +353,19 @@ impl Sweep {
                             )),
                         },
                         ("set", Value::Array(a)) => base_overrides.extend(a.iter().map(value_text)),
+                        ("cycle", Value::String(c)) => match read_cycle(c, &read_file) {
+                            Ok(trace) => {
+                                cycle = Some(trace);
+                                cycle_written = Some(c.clone());
+                            }
+                            Err(expected) => {
+                                errors.push(err("base.cycle", format!("\"{c}\""), expected))
+                            }
+                        },
                         _ => errors.push(err(
                             &format!("base.{k}"),
                             value_text(v),
-                            "preset = NAME, scenario = PATH or set = [\"key=value\", ...]",
+                            "preset = NAME, scenario = PATH, set = [\"key=value\", ...] or cycle = NAME",
                         )),
                     }
                 }
@@ -330,6 +387,22 @@ impl Sweep {
                 &base_overrides,
                 &mut errors,
             );
+        // a cycle with a grade column is the road's grade: the base must not have one of its own
+        // (then the axes are not probed against it, each would repeat the problem)
+        let base_ok = base_ok && {
+            let problem = match (&cycle, scenario::parse(&base, &base_overrides)) {
+                (Some(_), Ok(sc)) => cycle_conflict(&cycle, &sc),
+                _ => None,
+            };
+            if let (Some(problem), Some(written)) = (&problem, &cycle_written) {
+                errors.push(err(
+                    "base.cycle",
+                    format!("\"{written}\""),
+                    format!("a cycle the base can ride ({problem})"),
+                ));
+            }
+            problem.is_none()
+        };
         let mut axes = Vec::new();
         // the product is counted before any value is made (1e21 cases must not allocate)
         let axes_value = t.remove("axes");
@@ -370,15 +443,30 @@ impl Sweep {
                     for (key, val) in probe.into_iter().filter(|_| base_ok) {
                         let mut o = base_overrides.clone();
                         o.push(format!("{k}={val}"));
-                        if let Err(e) = scenario::parse(&base, &o) {
-                            for e in e.0 {
-                                let expected = if e.key == *k {
-                                    e.expected
-                                } else {
-                                    format!("{} (as it makes {} = {})", e.expected, e.key, e.value)
-                                };
-                                let value = if e.key == *k { &e.value } else { val };
-                                errors.push(err(&key, value, expected));
+                        match scenario::parse(&base, &o) {
+                            Err(e) => {
+                                for e in e.0 {
+                                    let expected = if e.key == *k {
+                                        e.expected
+                                    } else {
+                                        format!(
+                                            "{} (as it makes {} = {})",
+                                            e.expected, e.key, e.value
+                                        )
+                                    };
+                                    let value = if e.key == *k { &e.value } else { val };
+                                    errors.push(err(&key, value, expected));
+                                }
+                            }
+                            // a value that gives the road a grade the cycle's column also sets
+                            Ok(sc) => {
+                                if let Some(problem) = cycle_conflict(&cycle, &sc) {
+                                    errors.push(err(
+                                        &key,
+                                        val,
+                                        format!("a value the cycle can be ridden with ({problem})"),
+                                    ));
+                                }
                             }
                         }
                     }
@@ -404,6 +492,7 @@ impl Sweep {
             base,
             base_overrides,
             axes,
+            cycle,
         };
         if errors.is_empty() && sweep.len() > MAX_CASES {
             errors.push(err("axes", sweep.len(), "at most 1e7 cases in the product"));
@@ -459,11 +548,41 @@ impl Sweep {
 
     /// Run one case, streaming its rows to `sink`.
     pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
+        self.run_case_with_cycle(case, sink).map(|(s, _)| s)
+    }
+
+    /// [`Sweep::run_case`] with the cycle report of a sweep that rides a cycle: the case's
+    /// scenario ridden over the cycle by the speed follower (as `motodyn cycle` rides it, rows
+    /// every [`CYCLE_ROW_INTERVAL_S`]), its report computed from those rows.
+    pub fn run_case_with_cycle<F: FnMut(&Sample)>(
+        &self,
+        case: &Case,
+        mut sink: F,
+    ) -> Result<(Summary, Option<CycleReport>), String> {
         let sc = self.scenario_of(case)?;
-        let v = sc
-            .vehicle()
-            .map_err(|e| e.to_string().replace('\n', "; "))?;
-        simulate_streaming(&v, &sc.run, sink).map_err(|b| format!("solver failed: {}", b.0))
+        let one_line = |e: &dyn std::fmt::Display| e.to_string().replace('\n', "; ");
+        let failed =
+            |b: Box<(motodyn::error::SimError, Summary)>| format!("solver failed: {}", b.0);
+        let Some(trace) = &self.cycle else {
+            let v = sc.vehicle().map_err(|e| one_line(&e))?;
+            return simulate_streaming(&v, &sc.run, sink)
+                .map(|s| (s, None))
+                .map_err(failed);
+        };
+        // axes that give the road a grade or a route together (each alone was checked)
+        if let Some(problem) = cycle_conflict(&self.cycle, &sc) {
+            return Err(format!("invalid combination: {problem}"));
+        }
+        let v = motodyn::cycle::follower_vehicle(&sc, trace).map_err(|e| one_line(&e))?;
+        let opts = motodyn::cycle::ride_options(&sc, trace, CYCLE_ROW_INTERVAL_S);
+        let mut rows = Vec::new();
+        let summary = simulate_streaming(&v, &opts, |s| {
+            sink(s);
+            rows.push(*s);
+        })
+        .map_err(failed)?;
+        let report = CycleReport::from_run(&v, &rows, &summary);
+        Ok((summary, report))
     }
 
     /// Run the given cases in parallel on the current rayon pool; `progress` is called with the
@@ -493,9 +612,9 @@ impl Sweep {
                     return None;
                 }
                 let case = self.case(i);
-                let outcome = self.run_case(&case, |_| {});
+                let result = CaseResult::of(case, |c| self.run_case_with_cycle(c, |_| {}));
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                Some(CaseResult { case, outcome })
+                Some(result)
             })
             .collect();
         if stop.load(Ordering::Relaxed) {
@@ -509,9 +628,67 @@ impl Sweep {
         let mut h = vec!["case".to_string()];
         h.extend(self.axes.iter().map(|a| a.0.clone()));
         h.extend(summary_columns().iter().map(|s| s.to_string()));
+        if self.cycle.is_some() {
+            h.extend(CYCLE_COLUMNS.iter().map(|s| s.to_string()));
+        }
         h.push("status".into());
         h
     }
+}
+
+impl CaseResult {
+    /// The result of `case` run by `run` (a summary and, riding a cycle, its report).
+    pub fn of(
+        case: Case,
+        run: impl FnOnce(&Case) -> Result<(Summary, Option<CycleReport>), String>,
+    ) -> Self {
+        match run(&case) {
+            Ok((summary, cycle)) => Self {
+                case,
+                outcome: Ok(summary),
+                cycle,
+            },
+            Err(e) => Self {
+                case,
+                outcome: Err(e),
+                cycle: None,
+            },
+        }
+    }
+}
+
+/// Columns a sweep that rides a cycle adds after [`summary_columns`], from the cycle report
+/// (`summary.json`'s `following` of `motodyn cycle`, under the same names); empty where the
+/// vehicle has no such quantity (a range without a battery, fuel without a fuel model).
+pub const CYCLE_COLUMNS: [&str; 10] = [
+    "net_wh_per_km",
+    "drawn_wh_per_km",
+    "regenerated_wh_per_km",
+    "range_km",
+    "fuel_l_per_100km",
+    "co2_g_per_km",
+    "rows_outside",
+    "worst_speed_error_km_per_h",
+    "rms_speed_error_km_per_h",
+    "excursions_not_tolerated",
+];
+
+/// The cycle columns' values of a report.
+fn cycle_fields(r: &CycleReport) -> [String; 10] {
+    let e = &r.energy;
+    let opt = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x}"));
+    [
+        format!("{}", e.net_wh_per_km),
+        format!("{}", e.drawn_wh_per_km),
+        format!("{}", e.regenerated_wh_per_km),
+        opt(e.range_km),
+        opt(e.fuel_l_per_100km),
+        opt(e.co2_g_per_km),
+        r.rows_outside.to_string(),
+        format!("{}", r.worst_speed_error_km_per_h),
+        format!("{}", r.rms_speed_error_km_per_h),
+        r.excursions_not_tolerated.to_string(),
+    ]
 }
 
 /// Columns of a sweep row after the axes: the summary's scalar fields, then these.
@@ -531,32 +708,44 @@ pub fn summary_columns() -> Vec<&'static str> {
         .collect()
 }
 
-/// The CSV fields of a row.
-pub fn row(r: &CaseResult) -> Vec<String> {
-    let mut v = vec![r.case.index.to_string()];
-    v.extend(r.case.values.iter().cloned());
-    match &r.outcome {
-        Ok(s) => {
-            v.extend(
-                SCALAR_FIELDS
-                    .iter()
-                    .map(|f| s.scalar(f).map_or(String::new(), |x| format!("{x}"))),
-            );
-            v.extend([
-                format!("{:e}", s.energy.relative_residual),
-                s.lift_off.len().to_string(),
-                s.solver.steps.to_string(),
-                s.solver.rhs_evaluations.to_string(),
-            ]);
-            v.push("ok".into());
+impl Sweep {
+    /// The CSV fields of a result's row (as many as [`Sweep::header`] names).
+    pub fn row(&self, r: &CaseResult) -> Vec<String> {
+        let cycle_columns = if self.cycle.is_some() {
+            CYCLE_COLUMNS.len()
+        } else {
+            0
+        };
+        let mut v = vec![r.case.index.to_string()];
+        v.extend(r.case.values.iter().cloned());
+        match &r.outcome {
+            Ok(s) => {
+                v.extend(
+                    SCALAR_FIELDS
+                        .iter()
+                        .map(|f| s.scalar(f).map_or(String::new(), |x| format!("{x}"))),
+                );
+                v.extend([
+                    format!("{:e}", s.energy.relative_residual),
+                    s.lift_off.len().to_string(),
+                    s.solver.steps.to_string(),
+                    s.solver.rhs_evaluations.to_string(),
+                ]);
+                match (&r.cycle, cycle_columns) {
+                    (_, 0) => {}
+                    (Some(c), _) => v.extend(cycle_fields(c)),
+                    (None, n) => v.extend(std::iter::repeat_n(String::new(), n)),
+                }
+                v.push("ok".into());
+            }
+            Err(e) => {
+                v.extend(std::iter::repeat_n(
+                    String::new(),
+                    SCALAR_FIELDS.len() + EXTRA_COLUMNS.len() + cycle_columns,
+                ));
+                v.push(e.clone());
+            }
         }
-        Err(e) => {
-            v.extend(std::iter::repeat_n(
-                String::new(),
-                SCALAR_FIELDS.len() + EXTRA_COLUMNS.len(),
-            ));
-            v.push(e.clone());
-        }
+        v
     }
-    v
 }

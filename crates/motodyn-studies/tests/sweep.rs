@@ -299,3 +299,73 @@ fn a_sweep_stopped_from_its_progress_skips_the_cases_not_started() {
         "{ran:?} cases with {threads} threads"
     );
 }
+
+#[test]
+fn a_cycle_sweep_adds_the_cycle_columns_and_every_row_has_the_header_s_length() {
+    // the cycle columns come after the summary's and before the status, only when the sweep
+    // rides a cycle; a row is as long as the header whether its case ran, failed, or ran
+    // without a report
+    use motodyn_studies::sweep::{CaseResult, CYCLE_COLUMNS};
+    let plain = Sweep::parse(FILE, no_files).unwrap();
+    let riding = Sweep::parse(
+        "format = 1\n[base]\npreset = \"e-scooter-31kw\"\ncycle = \"wmtc-part1\"\n[axes]\nsurface = [\"dry\", \"wet\"]\n",
+        no_files,
+    )
+    .unwrap();
+    assert!(plain.cycle.is_none());
+    assert_eq!(riding.cycle.as_ref().unwrap().name, "wmtc-part1");
+    let h = riding.header();
+    assert_eq!(
+        h.len(),
+        1 + 1 + summary_columns().len() + CYCLE_COLUMNS.len() + 1
+    );
+    assert_eq!(
+        &h[h.len() - 1 - CYCLE_COLUMNS.len()..h.len() - 1],
+        &CYCLE_COLUMNS.map(String::from)[..]
+    );
+    assert!(!plain.header().iter().any(|c| c == "net_wh_per_km"));
+    let summary = {
+        let v = Vehicle::new(&preset("paper-em", "dry").unwrap()).unwrap();
+        let opts = motodyn::simulate::RunOptions {
+            duration_s: 1.0,
+            ..Default::default()
+        };
+        simulate(&v, &opts).unwrap().summary
+    };
+    for s in [&plain, &riding] {
+        for outcome in [
+            Ok(summary.clone()),
+            Err("invalid combination: x".to_string()),
+        ] {
+            let r = CaseResult {
+                case: s.case(0),
+                outcome,
+                cycle: None,
+            };
+            assert_eq!(s.row(&r).len(), s.header().len());
+        }
+    }
+    // a case that rode: its report in its row, under the report's names
+    let r = CaseResult::of(riding.case(1), |c| riding.run_case_with_cycle(c, |_| {}));
+    let report = r.cycle.as_ref().expect("a cycle case has its report");
+    let row = riding.row(&r);
+    let at = |name: &str| &row[h.iter().position(|c| c == name).unwrap()];
+    assert_eq!(at("surface"), "wet");
+    assert_eq!(at("status"), "ok");
+    assert_eq!(
+        at("net_wh_per_km").parse::<f64>().unwrap(),
+        report.energy.net_wh_per_km
+    );
+    assert_eq!(
+        at("range_km").parse::<f64>().unwrap(),
+        report.energy.range_km.unwrap()
+    );
+    assert_eq!(at("fuel_l_per_100km"), "");
+    assert_eq!(at("rows_outside"), &report.rows_outside.to_string());
+    // the ride is the trace's length, whatever run.duration_s says
+    assert_eq!(
+        at("distance_m").parse::<f64>().unwrap(),
+        r.outcome.as_ref().unwrap().distance_m
+    );
+    assert!((r.outcome.as_ref().unwrap().simulated_s - 600.0).abs() < 1e-9);
+}

@@ -5,11 +5,39 @@
 //! the time series shows: the band check per row, the intervals outside it with their cause,
 //! and the energy per distance from the ledger.
 
+use crate::error::ParamErrors;
 use crate::powertrain::battery::Battery;
-use crate::simulate::{Sample, Summary};
+use crate::rider::{Rider, SpeedTrace};
+use crate::road::RoadCondition;
+use crate::scenario::Scenario;
+use crate::simulate::{RunOptions, Sample, Summary};
 use crate::units::m_s_to_km_h;
 use crate::vehicle::{Powertrain, Vehicle};
 use serde::Serialize;
+
+/// The vehicle of scenario `sc` ridden over `trace` by the speed follower (`docs/model.md`
+/// §10.1) with the scenario's `[follower]` parameters, on the road the trace's grade column
+/// describes when it has one (on the scenario's surface), else on the scenario's own road.
+/// `motodyn cycle`, Python's `cycle()` and a sweep's cycle cases build it alike; the caller
+/// checks [`SpeedTrace::road_conflict`] first.
+pub fn follower_vehicle(sc: &Scenario, trace: &SpeedTrace) -> Result<Vehicle, ParamErrors> {
+    let mut setup = sc.setup();
+    if trace.has_grade() {
+        setup.route = trace.route(RoadCondition::of(&sc.params.surface));
+    }
+    setup.rider = Rider::follow(trace.clone(), sc.params.follower.clone());
+    Vehicle::build(&sc.params, setup)
+}
+
+/// The run options of a ride over `trace`: the scenario's, ending with the trace, with a row
+/// every `interval_s`.
+pub fn ride_options(sc: &Scenario, trace: &SpeedTrace, interval_s: f64) -> RunOptions {
+    RunOptions {
+        duration_s: trace.duration_s(),
+        output_interval_s: interval_s,
+        ..sc.run
+    }
+}
 
 /// A row counts as outside the band when it misses it by more than this, m/s: a vehicle held
 /// on its brakes at a stop on a climb creeps backwards at a few mm/s, the brakes' regularised

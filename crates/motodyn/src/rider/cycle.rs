@@ -88,6 +88,16 @@ impl SpeedTrace {
             .map(|c| Self::from_csv(c.0, c.2).expect("the built-in cycles are valid"))
     }
 
+    /// The problem of a cycle name that is neither a built-in cycle nor a file.
+    pub fn not_found(name: &str) -> TraceError {
+        let names: Vec<&str> = BUILTIN_CYCLES.iter().map(|c| c.0).collect();
+        TraceError(format!(
+            "cycle `{}`: neither a built-in cycle ({}) nor a file",
+            crate::error::printable(name),
+            names.join(", ")
+        ))
+    }
+
     /// Read a trace from CSV text with the columns `time_s`, `speed_km_per_h` and, optionally,
     /// `grade_percent` (others are refused by name); times rise strictly from 0, speeds are
     /// finite and ≥ 0, grades within ±100 % (45°).
