@@ -7,9 +7,13 @@ compile the same functions.
 States: i (armature current, A), ωm (motor speed, rad/s), q (charge, C), ωf, ωr (rad/s), vx (m/s),
 x (m) — the spec's "Paper EM states".
 """
-import math
+import math  # noqa: F401  (the namespace mu and slip are compiled in, bench/peers.py)
 
 import numpy as np
+
+# the tire, its slip and the body's geometry, drag and gravity are the ICEM's (the spec gives both
+# presets the same); bench/peers.py compiles mu and slip again in this module's namespace
+from scipy_paper_icem import A, BB, DRAG, G, H, JW, MF, R, VTH, mu, slip  # noqa: F401
 
 # --- parameters of the paper-em preset (scenarios/paper-em.toml) ---
 V0, CAP_AH, X1, V1, RB = 72.0, 60.0, 0.5, 68.9976, 0.05
@@ -21,27 +25,12 @@ KM, RA, LA, JM, BM = 0.02, 0.05, 1e-4, 0.01, 0.0
 NG = 10.0  # gearbox ratio, ideal
 GD = 4.0
 B = (1e-4, 0.0, 1e-5, 0.0, 1e-6)
-M, H, A, BB, G = 80.0, 0.5, 1.4, 1.6, 9.81
-DRAG = 0.5 * 0.4 * 1.18 * 3.0
-R, JW, VTH = 0.3, 0.5, 0.1
-MF = (10.0, 1.9, 1.0, 0.97)  # dry
+M = 80.0  # the EM's mass; the rest of the body is the ICEM's
 THROTTLE = 1.0
 
 # motodyn's state scales (absolute tolerance = rtol × scale): i 10, ωm 10, q 100, the rest 1
 SCALE = np.array([10.0, 10.0, 100.0, 1.0, 1.0, 1.0, 1.0])
 Y0 = np.array([0.0, 0.0, CAP_C, 0.0, 0.0, 0.0, 0.0])
-
-
-def mu(k):
-    b, c, d, e = MF
-    bk = b * k
-    return d * math.sin(c * math.atan(bk - e * (bk - math.atan(bk))))
-
-
-def slip(w, v):
-    av = abs(v)
-    vref = av if av >= VTH else 0.5 * (VTH + v * v / VTH)
-    return (R * w - v) / vref
 
 
 def derivatives(i, wm, q, wf, wr, vx):

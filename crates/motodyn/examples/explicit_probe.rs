@@ -6,8 +6,10 @@
 //! detection" direction, not a solver of motodyn: the run must have no events (checked).
 //!
 //! `cargo run --release -p motodyn --example explicit_probe -- [preset] [rtol]`
-use motodyn::solver::{OdeSystem, SolverOptions, Step};
-use motodyn::vehicle::{Running, Vehicle};
+use motodyn::solver::OdeSystem;
+use motodyn::vehicle::Running;
+
+mod probe;
 
 const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 7] = [
@@ -62,30 +64,8 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let p = match motodyn::presets::preset(&name, "dry") {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
-    let v = Vehicle::new(&p).expect("a shipped preset builds");
-    let y0 = v.initial_state();
-    let t_end = 20.0;
-    let options = SolverOptions {
-        rtol: 1e-10,
-        ..Default::default()
-    };
-    let mut reference: Vec<Step> = Vec::new();
-    let end = motodyn::simulate::drive(&v, 0.0, &y0, t_end, options, |s, _| {
-        reference.push(*s);
-        true
-    })
-    .expect("the reference run");
-    if end.stats.events > 0 {
-        eprintln!("{name}: the run has events; this probe integrates one mode only");
-        std::process::exit(2);
-    }
+    let (v, y0, reference) = probe::event_free_case(&name);
+    let t_end = probe::T_END;
     let sys = Running {
         vehicle: &v,
         mode: v.initial_mode(0.0, &y0),
@@ -98,9 +78,8 @@ fn main() {
     sys.rhs(t, &y, &mut k[0]);
     let (mut rhs, mut accepted, mut rejected) = (1usize, 0usize, 0usize);
     // the speed at each accepted step, and the reference's there
-    let (mut ours, mut theirs, mut steps) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ends, mut steps) = (Vec::new(), Vec::new());
     let (mut stage, mut at) = (vec![0.0; n], vec![0.0; n]);
-    let mut r = 0;
     while t < t_end {
         h = h.min(t_end - t);
         for s in 1..7 {
@@ -125,12 +104,7 @@ fn main() {
             k.swap(0, 6); // first same as last
             accepted += 1;
             steps.push(h);
-            while r + 1 < reference.len() && reference[r].t1() < t {
-                r += 1;
-            }
-            reference[r].interpolate(t, &mut at);
-            ours.push(y[vx]);
-            theirs.push(at[vx]);
+            ends.push((t, y[vx]));
         } else {
             rejected += 1;
         }
@@ -168,7 +142,7 @@ fn main() {
             v.idx.omega_front, v.idx.omega_rear, vx
         ));
     }
-    let worst = motodyn::simulate::worst_speed_error(&ours, &theirs);
+    let worst = probe::speed_error(&reference, n, vx, &ends);
     steps.sort_by(f64::total_cmp);
     println!(
         "{name}, Dormand-Prince 5(4) at rtol {rtol:e}: {accepted} steps ({rejected} rejected), \

@@ -18,8 +18,10 @@
 use std::time::Instant;
 
 use motodyn::solver::linalg::Lu;
-use motodyn::solver::{OdeSystem, Rosenbrock, SolverOptions, Step, MAX_DYN, MAX_STATES};
-use motodyn::vehicle::{Running, Vehicle};
+use motodyn::solver::{OdeSystem, Rosenbrock, SolverOptions, MAX_DYN, MAX_STATES};
+use motodyn::vehicle::Running;
+
+mod probe;
 
 /// ROS34PW2 in the untransformed form of the paper (and of PETSc's `TSROSWRA34PW2`):
 /// `(I − hγJ)·k_i = h·f(y + Σ α_ij·k_j) + h·J·Σ γ_ij·k_j`, `y1 = y + Σ b_i·k_i`, the embedded
@@ -276,56 +278,15 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let p = match motodyn::presets::preset(&name, "dry") {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(2);
-        }
-    };
-    let v = Vehicle::new(&p).expect("a shipped preset builds");
-    let y0 = v.initial_state();
-    let t_end = 20.0;
-    let mut reference: Vec<Step> = Vec::new();
-    let end = motodyn::simulate::drive(
-        &v,
-        0.0,
-        &y0,
-        t_end,
-        SolverOptions {
-            rtol: 1e-10,
-            ..Default::default()
-        },
-        |s, _| {
-            reference.push(*s);
-            true
-        },
-    )
-    .expect("the reference run");
-    if end.stats.events > 0 {
-        eprintln!("{name}: the run has events; this probe integrates one mode only");
-        std::process::exit(2);
-    }
+    let (v, y0, reference) = probe::event_free_case(&name);
+    let t_end = probe::T_END;
     let sys = Running {
         vehicle: &v,
         mode: v.initial_mode(0.0, &y0),
     };
     let n = sys.dim();
     let vx = v.idx.vx;
-    let speed_error = |ends: &[(f64, f64)]| {
-        let mut at = vec![0.0; n];
-        let mut r = 0;
-        let (mut ours, mut theirs) = (Vec::new(), Vec::new());
-        for &(t, speed) in ends {
-            while r + 1 < reference.len() && reference[r].t1() < t {
-                r += 1;
-            }
-            reference[r].interpolate(t, &mut at);
-            ours.push(speed);
-            theirs.push(at[vx]);
-        }
-        motodyn::simulate::worst_speed_error(&ours, &theirs)
-    };
+    let speed_error = |ends: &[(f64, f64)]| probe::speed_error(&reference, n, vx, ends);
 
     // motodyn's unit costs at t = 10 s of the reference run
     let mut y10 = vec![0.0; n];
