@@ -11,9 +11,11 @@ import math  # noqa: F401  (the namespace mu and slip are compiled in, bench/pee
 
 import numpy as np
 
-# the tire, its slip and the body's geometry, drag and gravity are the ICEM's (the spec gives both
-# presets the same); bench/peers.py compiles mu and slip again in this module's namespace
-from scipy_paper_icem import A, BB, DRAG, G, H, JW, MF, R, VTH, mu, slip  # noqa: F401
+# the damper, the tire, its slip and the body's geometry, drag and gravity are the ICEM's (the spec
+# gives both presets the same); bench/peers.py compiles those laws again in this module's namespace
+from scipy_paper_icem import (  # noqa: F401
+    A, B, BB, DRAG, G, H, JW, MF, R, VTH, damper, mu, slip, tire_forces,
+)
 
 # --- parameters of the paper-em preset (scenarios/paper-em.toml) ---
 V0, CAP_AH, X1, V1, RB = 72.0, 60.0, 0.5, 68.9976, 0.05
@@ -24,7 +26,6 @@ RON = 0.01
 KM, RA, LA, JM, BM = 0.02, 0.05, 1e-4, 0.01, 0.0
 NG = 10.0  # gearbox ratio, ideal
 GD = 4.0
-B = (1e-4, 0.0, 1e-5, 0.0, 1e-6)
 M = 80.0  # the EM's mass; the rest of the body is the ICEM's
 THROTTLE = 1.0
 
@@ -44,16 +45,8 @@ def derivatives(i, wm, q, wf, wr, vx):
     v_out = duty * v_term - RON * i
     di = (v_out - RA * i - KM * wm) / LA
     t_shaft = KM * i - BM * wm
-    dw = wm / NG - GD * 0.5 * (wf + wr)
-    a = abs(dw)
-    td = dw * (B[0] + a * (B[1] + a * (B[2] + a * (B[3] + a * B[4]))))
-    muf, mur = mu(slip(wf, vx)), mu(slip(wr, vx))
-    fd = DRAG * vx * abs(vx)
-    wgt = M * G
-    s = wgt * (muf * BB + mur * A) / (A + BB + H * (muf - mur))
-    fzf = (-H * s + BB * wgt) / (A + BB)
-    fzr = (H * s + A * wgt) / (A + BB)
-    fxf, fxr = fzf * muf, fzr * mur
+    td = damper(wm / NG - GD * 0.5 * (wf + wr))
+    fxf, fxr, fd = tire_forces(wf, wr, vx, M)
     return (
         di,
         (t_shaft - td / NG) / JM,

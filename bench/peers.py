@@ -247,9 +247,10 @@ def run_cvodes(model):
 
 
 MODELS = {
-    "paper-icem": Model("paper-icem", icem, ("interp", "mu", "slip", "converter_pos", "converter", "derivatives"),
+    "paper-icem": Model("paper-icem", icem, ("interp", "mu", "slip", "converter_pos", "converter", "damper",
+                                     "tire_forces", "derivatives"),
                         np.array([1.0, 10.0, 10.0, 1.0, 1.0, 1.0, 1.0]), ICEM_Y0, casadi_icem),
-    "paper-em": Model("paper-em", em, ("mu", "slip", "derivatives"), em.SCALE, em.Y0, casadi_em),
+    "paper-em": Model("paper-em", em, ("mu", "slip", "damper", "tire_forces", "derivatives"), em.SCALE, em.Y0, casadi_em),
 }
 
 

@@ -84,6 +84,24 @@ def converter(wi, wt):
     return converter_pos(wi, wt)
 
 
+def damper(dw):
+    """The nonlinear damper's torque at the speed difference dw across it (eq 15)."""
+    a = abs(dw)
+    return dw * (B[0] + a * (B[1] + a * (B[2] + a * (B[3] + a * B[4]))))
+
+
+def tire_forces(wf, wr, vx, m):
+    """Fxf, Fxr and the drag at one state of a body of mass m (eqs 17–23; no lift-off in the
+    paper cases, motodyn handles it)."""
+    muf, mur = mu(slip(wf, vx)), mu(slip(wr, vx))
+    fd = DRAG * vx * abs(vx)
+    wgt = m * G
+    s = wgt * (muf * BB + mur * A) / (A + BB + H * (muf - mur))
+    fzf = (-H * s + BB * wgt) / (A + BB)
+    fzr = (H * s + A * wgt) / (A + BB)
+    return fzf * muf, fzr * mur, fd
+
+
 def derivatives(u, we, wt, wf, wr, vx):
     """The seven derivatives (u, ωe, ωT, ωf, ωr, vx, x) of the model at one state."""
     w = we / W0
@@ -91,17 +109,8 @@ def derivatives(u, we, wt, wf, wr, vx):
     window = min(max((we - (WSTALL - WTHR)) / WTHR, 0.0), 1.0) * min(max(((WMAX + WTHR) - we) / WTHR, 0.0), 1.0)
     te = u * tmax * window
     ti, tt = converter(we, wt)
-    dw = wt / GFB - GD * 0.5 * (wf + wr)
-    a = abs(dw)
-    td = dw * (B[0] + a * (B[1] + a * (B[2] + a * (B[3] + a * B[4]))))
-    muf, mur = mu(slip(wf, vx)), mu(slip(wr, vx))
-    fd = DRAG * vx * abs(vx)
-    wgt = M * G
-    s = wgt * (muf * BB + mur * A) / (A + BB + H * (muf - mur))
-    fzf = (-H * s + BB * wgt) / (A + BB)
-    fzr = (H * s + A * wgt) / (A + BB)
-    # (no lift-off in this case; motodyn handles it)
-    fxf, fxr = fzf * muf, fzr * mur
+    td = damper(wt / GFB - GD * 0.5 * (wf + wr))
+    fxf, fxr, fd = tire_forces(wf, wr, vx, M)
     acc = (fxf + fxr - fd) / M
     return (
         (1.0 - u) / TAU,
