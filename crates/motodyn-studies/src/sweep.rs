@@ -180,14 +180,10 @@ fn read_cycle(
     if let Some(trace) = SpeedTrace::builtin(name) {
         return Ok(trace);
     }
-    let names: Vec<&str> = motodyn::rider::cycle::BUILTIN_CYCLES
-        .iter()
-        .map(|c| c.0)
-        .collect();
     let text = read(name).map_err(|e| {
         format!(
             "a built-in cycle ({}) or a readable cycle CSV file ({e})",
-            names.join(", ")
+            SpeedTrace::builtin_names()
         )
     })?;
     SpeedTrace::from_csv_file(std::path::Path::new(name), &text).map_err(|e| {
@@ -390,10 +386,10 @@ impl Sweep {
         // a cycle with a grade column is the road's grade: the base must not have one of its own
         // (then the axes are not probed against it, each would repeat the problem)
         let base_ok = base_ok && {
-            let problem = match (&cycle, scenario::parse(&base, &base_overrides)) {
-                (Some(_), Ok(sc)) => cycle_conflict(&cycle, &sc),
-                _ => None,
-            };
+            let problem = cycle.as_ref().and_then(|_| {
+                let sc = scenario::parse(&base, &base_overrides).ok()?;
+                cycle_conflict(&cycle, &sc)
+            });
             if let (Some(problem), Some(written)) = (&problem, &cycle_written) {
                 errors.push(err(
                     "base.cycle",

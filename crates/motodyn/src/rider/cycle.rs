@@ -88,13 +88,18 @@ impl SpeedTrace {
             .map(|c| Self::from_csv(c.0, c.2).expect("the built-in cycles are valid"))
     }
 
+    /// The built-in cycles' names, `wmtc-part1, wmtc-part2, wmtc-part3`.
+    pub fn builtin_names() -> String {
+        let names: Vec<&str> = BUILTIN_CYCLES.iter().map(|c| c.0).collect();
+        names.join(", ")
+    }
+
     /// The problem of a cycle name that is neither a built-in cycle nor a file.
     pub fn not_found(name: &str) -> TraceError {
-        let names: Vec<&str> = BUILTIN_CYCLES.iter().map(|c| c.0).collect();
         TraceError(format!(
             "cycle `{}`: neither a built-in cycle ({}) nor a file",
             crate::error::printable(name),
-            names.join(", ")
+            Self::builtin_names()
         ))
     }
 
