@@ -49,6 +49,10 @@ pub struct Sweep {
 /// Interval of the rows a cycle case's report is computed from, s (`motodyn cycle`'s default).
 pub const CYCLE_ROW_INTERVAL_S: f64 = 0.1;
 
+/// Most memory the rows a running cycle case keeps for its report may take, MB (each thread
+/// runs one case at a time).
+pub const MAX_CYCLE_CASE_MB: f64 = 500.0;
+
 /// One case of the product.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
@@ -186,9 +190,20 @@ fn read_cycle(
             SpeedTrace::builtin_names()
         )
     })?;
-    SpeedTrace::from_csv_file(std::path::Path::new(name), &text).map_err(|e| {
+    let trace = SpeedTrace::from_csv_file(std::path::Path::new(name), &text).map_err(|e| {
         format!("a cycle CSV file with the columns time_s, speed_km_per_h and optionally grade_percent ({e})")
-    })
+    })?;
+    // the report needs the case's rows: a day-long trace would hold gigabytes per thread
+    let row_mb = std::mem::size_of::<Sample>() as f64 / 1e6 / CYCLE_ROW_INTERVAL_S;
+    let mb = trace.duration_s() * row_mb;
+    if mb > MAX_CYCLE_CASE_MB {
+        return Err(format!(
+            "a cycle of at most {} s in a sweep (this one lasts {} s: its rows every {CYCLE_ROW_INTERVAL_S} s would take {mb:.0} MB per case while it runs; ride it with `motodyn cycle`)",
+            (MAX_CYCLE_CASE_MB / row_mb).floor(),
+            motodyn::error::num(trace.duration_s()),
+        ));
+    }
+    Ok(trace)
 }
 
 /// A range value without the noise of its arithmetic: rounded to 13 significant digits
