@@ -684,20 +684,28 @@ pub const CYCLE_COLUMNS: [&str; 10] = [
     "excursions_not_tolerated",
 ];
 
+/// The text of a number in a sweep's rows: the time series' (the shortest that round-trips, in
+/// exponent form when very small or large: `1.4918167161129305e-54`, not 57 digits of decimals).
+fn number(x: f64) -> String {
+    let mut text = Vec::new();
+    motodyn::output::NumberText::default().push(&mut text, x);
+    String::from_utf8(text).expect("numbers are ASCII")
+}
+
 /// The cycle columns' values of a report.
 fn cycle_fields(r: &CycleReport) -> [String; 10] {
     let e = &r.energy;
-    let opt = |x: Option<f64>| x.map_or(String::new(), |x| format!("{x}"));
+    let opt = |x: Option<f64>| x.map_or(String::new(), number);
     [
-        format!("{}", e.net_wh_per_km),
-        format!("{}", e.drawn_wh_per_km),
-        format!("{}", e.regenerated_wh_per_km),
+        number(e.net_wh_per_km),
+        number(e.drawn_wh_per_km),
+        number(e.regenerated_wh_per_km),
         opt(e.range_km),
         opt(e.fuel_l_per_100km),
         opt(e.co2_g_per_km),
         r.rows_outside.to_string(),
-        format!("{}", r.worst_speed_error_km_per_h),
-        format!("{}", r.rms_speed_error_km_per_h),
+        number(r.worst_speed_error_km_per_h),
+        number(r.rms_speed_error_km_per_h),
         r.excursions_not_tolerated.to_string(),
     ]
 }
@@ -734,7 +742,7 @@ impl Sweep {
                 v.extend(
                     SCALAR_FIELDS
                         .iter()
-                        .map(|f| s.scalar(f).map_or(String::new(), |x| format!("{x}"))),
+                        .map(|f| s.scalar(f).map_or(String::new(), number)),
                 );
                 v.extend([
                     format!("{:e}", s.energy.relative_residual),

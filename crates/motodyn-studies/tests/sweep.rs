@@ -362,6 +362,19 @@ fn a_cycle_sweep_adds_the_cycle_columns_and_every_row_has_the_header_s_length() 
     );
     assert_eq!(at("fuel_l_per_100km"), "");
     assert_eq!(at("rows_outside"), &report.rows_outside.to_string());
+    // every number as the time series writes it (the shortest text that round-trips: the
+    // speed at the cycle's end, ~1e-54 km/h, in exponent form, not as 57 decimals)
+    let mut numbers = motodyn::output::NumberText::default();
+    for (name, field) in h.iter().zip(&row) {
+        if let Ok(x) = field.parse::<f64>() {
+            if name == "energy_relative_residual" {
+                continue; // written `{:e}` on purpose
+            }
+            let mut shortest = Vec::new();
+            numbers.push(&mut shortest, x);
+            assert_eq!(field, &String::from_utf8(shortest).unwrap(), "{name}");
+        }
+    }
     // the ride is the trace's length, whatever run.duration_s says
     assert_eq!(
         at("distance_m").parse::<f64>().unwrap(),
