@@ -160,23 +160,12 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
                     let path = ts_dir.join(format!("case-{i:07}.csv"));
                     let file = std::fs::File::create(&path)
                         .map_err(|e| format!("{}: {e}", path.display()))?;
-                    let kind = {
-                        let mut o = sweep.base_overrides.clone();
-                        o.extend(
-                            sweep
-                                .axes
-                                .iter()
-                                .zip(&case.values)
-                                .map(|((k, _), v)| format!("{k}={v}")),
-                        );
-                        motodyn::scenario::parse(&sweep.base, &o).map(|s| s.params.powertrain)
-                    };
-                    match kind {
+                    match sweep.scenario_of(&case).map(|s| s.params.powertrain) {
                         Ok(kind) => {
                             let mut w = TimeSeriesWriter::new(kind, BufWriter::new(file))
                                 .map_err(|e| e.to_string())?;
                             let mut werr = None;
-                            let out = sweep.run_case_with_cycle(&case, |s| {
+                            let out = sweep.run_case(&case, |s| {
                                 if werr.is_none() {
                                     werr = w.write(s).err();
                                 }
@@ -187,16 +176,13 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
                             w.finish().map_err(|e| e.to_string())?;
                             out
                         }
-                        Err(e) => Err(format!(
-                            "invalid combination: {}",
-                            e.to_string().replace('\n', "; ")
-                        )),
+                        Err(e) => Err(e),
                     }
                 } else {
-                    sweep.run_case_with_cycle(&case, |_| {})
+                    sweep.run_case(&case, |_| {})
                 };
                 bar.inc(1);
-                Ok(CaseResult::of(case, |_| outcome))
+                Ok(CaseResult::new(case, outcome))
             })
             .collect()
     });

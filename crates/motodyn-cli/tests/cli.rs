@@ -2672,6 +2672,28 @@ fn a_sweep_rides_its_base_cycle_in_every_case_as_the_cycle_command_does() {
     ] {
         let rows = cases(preset, preset);
         assert_eq!(rows.len(), 4);
+        // with --timeseries each case writes the ride's rows: 60 s every 0.1 s, 601 and a header
+        let toml = format!("sw/{preset}.toml");
+        let o = motodyn(
+            &[
+                "sweep",
+                &toml,
+                "--out",
+                "with-rows",
+                "--timeseries",
+                "--force",
+            ],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        for i in 0..4 {
+            let ts = std::fs::read_to_string(
+                dir.path()
+                    .join(format!("with-rows/timeseries/case-{i:07}.csv")),
+            )
+            .unwrap();
+            assert_eq!(ts.lines().count(), 602, "case {i}");
+        }
         for (i, row) in rows.iter().enumerate() {
             assert_eq!(row["status"], "ok");
             let (surface, mass) = (&row["surface"], &row["body.mass_kg"]);

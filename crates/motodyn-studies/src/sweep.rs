@@ -557,15 +557,11 @@ impl Sweep {
             .map_err(|e| format!("invalid combination: {}", e.to_string().replace('\n', "; ")))
     }
 
-    /// Run one case, streaming its rows to `sink`.
-    pub fn run_case<F: FnMut(&Sample)>(&self, case: &Case, sink: F) -> Result<Summary, String> {
-        self.run_case_with_cycle(case, sink).map(|(s, _)| s)
-    }
-
-    /// [`Sweep::run_case`] with the cycle report of a sweep that rides a cycle: the case's
-    /// scenario ridden over the cycle by the speed follower (as `motodyn cycle` rides it, rows
-    /// every [`CYCLE_ROW_INTERVAL_S`]), its report computed from those rows.
-    pub fn run_case_with_cycle<F: FnMut(&Sample)>(
+    /// Run one case, streaming its rows to `sink`: its summary, and the cycle report of a
+    /// sweep that rides a cycle (the case's scenario ridden over the cycle by the speed
+    /// follower as `motodyn cycle` rides it, rows every [`CYCLE_ROW_INTERVAL_S`], the report
+    /// computed from those rows).
+    pub fn run_case<F: FnMut(&Sample)>(
         &self,
         case: &Case,
         mut sink: F,
@@ -623,9 +619,9 @@ impl Sweep {
                     return None;
                 }
                 let case = self.case(i);
-                let result = CaseResult::of(case, |c| self.run_case_with_cycle(c, |_| {}));
+                let outcome = self.run_case(&case, |_| {});
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-                Some(result)
+                Some(CaseResult::new(case, outcome))
             })
             .collect();
         if stop.load(Ordering::Relaxed) {
@@ -648,12 +644,9 @@ impl Sweep {
 }
 
 impl CaseResult {
-    /// The result of `case` run by `run` (a summary and, riding a cycle, its report).
-    pub fn of(
-        case: Case,
-        run: impl FnOnce(&Case) -> Result<(Summary, Option<CycleReport>), String>,
-    ) -> Self {
-        match run(&case) {
+    /// The result of `case` from what [`Sweep::run_case`] gave.
+    pub fn new(case: Case, outcome: Result<(Summary, Option<CycleReport>), String>) -> Self {
+        match outcome {
             Ok((summary, cycle)) => Self {
                 case,
                 outcome: Ok(summary),

@@ -346,7 +346,7 @@ fn a_cycle_sweep_adds_the_cycle_columns_and_every_row_has_the_header_s_length() 
         }
     }
     // a case that rode: its report in its row, under the report's names
-    let r = CaseResult::of(riding.case(1), |c| riding.run_case_with_cycle(c, |_| {}));
+    let r = CaseResult::new(riding.case(1), riding.run_case(&riding.case(1), |_| {}));
     let report = r.cycle.as_ref().expect("a cycle case has its report");
     let row = riding.row(&r);
     let at = |name: &str| &row[h.iter().position(|c| c == name).unwrap()];
