@@ -360,7 +360,7 @@ fn run(
 /// `motodyn cycle` does: the run and the cycle report (JSON); on a route (`route_text`, CSV
 /// when `route_csv`) as `cycle --route` rides it.
 #[pyfunction]
-#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), interval_s=0.1, route_text=None, route_path=None, route_csv=false))]
+#[pyo3(signature = (cycle, cycle_csv=None, preset=None, toml_text=None, table=None, toml_path=None, set=Vec::new(), interval_s=motodyn::cycle::DEFAULT_ROW_INTERVAL_S, route_text=None, route_path=None, route_csv=false))]
 #[allow(clippy::too_many_arguments)]
 fn cycle(
     py: Python<'_>,

@@ -34,7 +34,7 @@ pub struct CycleArgs {
     #[command(flatten)]
     output: OutputArgs,
     /// Interval of the written rows, s (default 0.1).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = motodyn::cycle::DEFAULT_ROW_INTERVAL_S)]
     interval: f64,
 }
 
@@ -80,8 +80,7 @@ pub fn cycle_cmd(a: &CycleArgs) -> Result<(), CliError> {
     }
     // the report and the figures keep every written row: refuse before running what would
     // not fit (a day-long trace at a millisecond)
-    let rows = (trace.duration_s() / a.interval).ceil() + 1.0;
-    let mb = rows * std::mem::size_of::<Sample>() as f64 / 1e6;
+    let (rows, mb) = motodyn::cycle::kept_rows(trace.duration_s(), a.interval);
     if mb > MAX_CYCLE_ROWS_MB {
         return Err(CliError::Input(format!(
             "--interval {}: {} s of trace would keep {rows:.0} rows ({mb:.0} MB) in memory for the report; expected an interval of at least {} s",

@@ -95,7 +95,7 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
             if let Ok(sc) = sweep.scenario_of(&sweep.case(i)) {
                 // a cycle case writes the cycle's rows
                 let (duration, interval) = match &sweep.cycle {
-                    Some(t) => (t.duration_s(), motodyn_studies::sweep::CYCLE_ROW_INTERVAL_S),
+                    Some(t) => (t.duration_s(), motodyn::cycle::DEFAULT_ROW_INTERVAL_S),
                     None => (sc.run.duration_s, sc.run.output_interval_s),
                 };
                 total += crate::run::estimated_output_mb(

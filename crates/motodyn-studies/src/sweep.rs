@@ -18,7 +18,7 @@
 //! cycle as `motodyn cycle` does, and its row adds the cycle report's columns
 //! ([`CYCLE_COLUMNS`]: energy per distance, range, fuel, how well the trace was followed).
 
-use motodyn::cycle::CycleReport;
+use motodyn::cycle::{kept_rows, CycleReport, DEFAULT_ROW_INTERVAL_S};
 use motodyn::error::{ParamError, ParamErrors};
 use motodyn::rider::SpeedTrace;
 use motodyn::scenario::{self, FORMAT_VERSION};
@@ -45,9 +45,6 @@ pub struct Sweep {
     /// The drive cycle every case rides (`[base] cycle`), if any.
     pub cycle: Option<SpeedTrace>,
 }
-
-/// Interval of the rows a cycle case's report is computed from, s (`motodyn cycle`'s default).
-pub const CYCLE_ROW_INTERVAL_S: f64 = 0.1;
 
 /// Most memory the rows a running cycle case keeps for its report may take, MB (each thread
 /// runs one case at a time).
@@ -194,12 +191,14 @@ fn read_cycle(
         format!("a cycle CSV file with the columns time_s, speed_km_per_h and optionally grade_percent ({e})")
     })?;
     // the report needs the case's rows: a day-long trace would hold gigabytes per thread
-    let row_mb = std::mem::size_of::<Sample>() as f64 / 1e6 / CYCLE_ROW_INTERVAL_S;
-    let mb = trace.duration_s() * row_mb;
+    let (_, mb) = kept_rows(trace.duration_s(), DEFAULT_ROW_INTERVAL_S);
     if mb > MAX_CYCLE_CASE_MB {
+        // the longest trace whose rows fit: (rows − 1) intervals
+        let per_row_mb = std::mem::size_of::<Sample>() as f64 / 1e6;
+        let longest = ((MAX_CYCLE_CASE_MB / per_row_mb).floor() - 1.0) * DEFAULT_ROW_INTERVAL_S;
         return Err(format!(
-            "a cycle of at most {} s in a sweep (this one lasts {} s: its rows every {CYCLE_ROW_INTERVAL_S} s would take {mb:.0} MB per case while it runs; ride it with `motodyn cycle`)",
-            (MAX_CYCLE_CASE_MB / row_mb).floor(),
+            "a cycle of at most {} s in a sweep (this one lasts {} s: its rows every {DEFAULT_ROW_INTERVAL_S} s would take {mb:.0} MB per case while it runs; ride it with `motodyn cycle`)",
+            motodyn::error::num(longest.floor()),
             motodyn::error::num(trace.duration_s()),
         ));
     }
@@ -559,7 +558,7 @@ impl Sweep {
 
     /// Run one case, streaming its rows to `sink`: its summary, and the cycle report of a
     /// sweep that rides a cycle (the case's scenario ridden over the cycle by the speed
-    /// follower as `motodyn cycle` rides it, rows every [`CYCLE_ROW_INTERVAL_S`], the report
+    /// follower as `motodyn cycle` rides it, rows every [`DEFAULT_ROW_INTERVAL_S`], the report
     /// computed from those rows).
     pub fn run_case<F: FnMut(&Sample)>(
         &self,
@@ -581,7 +580,7 @@ impl Sweep {
             return Err(format!("invalid combination: {problem}"));
         }
         let v = motodyn::cycle::follower_vehicle(&sc, trace).map_err(|e| one_line(&e))?;
-        let opts = motodyn::cycle::ride_options(&sc, trace, CYCLE_ROW_INTERVAL_S);
+        let opts = motodyn::cycle::ride_options(&sc, trace, DEFAULT_ROW_INTERVAL_S);
         let mut rows = Vec::new();
         let summary = simulate_streaming(&v, &opts, |s| {
             sink(s);

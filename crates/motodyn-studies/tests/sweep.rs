@@ -386,19 +386,25 @@ fn a_cycle_sweep_adds_the_cycle_columns_and_every_row_has_the_header_s_length() 
 #[test]
 fn a_cycle_too_long_for_a_sweep_s_memory_is_refused_at_base_cycle() {
     // a case keeps its rows for the report (0.1 s apart): 1e6 s of trace would be gigabytes
-    // per thread; a day fits, and the limit is the memory bound over the row's size
-    use motodyn_studies::sweep::{CYCLE_ROW_INTERVAL_S, MAX_CYCLE_CASE_MB};
+    // per thread and is refused; a day fits; the bound the message states is the boundary
+    // (a trace that long is taken, one second longer refused)
     let spec = "format = 1\n[base]\ncycle = \"t.csv\"\n[axes]\nsurface = [\"dry\"]\n";
     let trace = |end_s: f64| move |_: &str| Ok(format!("time_s,speed_km_per_h\n0,0\n{end_s},0\n"));
-    let row_mb = std::mem::size_of::<motodyn::simulate::Sample>() as f64 / 1e6;
-    let longest = (MAX_CYCLE_CASE_MB / (row_mb / CYCLE_ROW_INTERVAL_S)).floor();
-    assert!(longest > 86_400.0, "a day of trace fits: {longest} s");
-    assert!(Sweep::parse(spec, trace(longest)).is_ok());
-    let e = Sweep::parse(spec, trace(1e6)).unwrap_err().to_string();
     assert!(
-        e.contains(&format!(
-            "base.cycle = \"t.csv\": expected a cycle of at most {longest} s in a sweep (this one lasts 1e6 s"
-        )),
-        "{e}"
+        Sweep::parse(spec, trace(86_400.0)).is_ok(),
+        "a day of trace fits"
+    );
+    let e = Sweep::parse(spec, trace(1e6)).unwrap_err().to_string();
+    let stated = "base.cycle = \"t.csv\": expected a cycle of at most ";
+    let at = e.find(stated).unwrap_or_else(|| panic!("{e}")) + stated.len();
+    let longest: f64 = e[at..].split(' ').next().unwrap().parse().unwrap();
+    assert!(e.contains("s in a sweep (this one lasts 1e6 s"), "{e}");
+    assert!(
+        Sweep::parse(spec, trace(longest)).is_ok(),
+        "{longest} s is within the bound"
+    );
+    assert!(
+        Sweep::parse(spec, trace(longest + 1.0)).is_err(),
+        "{longest} + 1 s is not"
     );
 }

@@ -29,6 +29,17 @@ pub fn follower_vehicle(sc: &Scenario, trace: &SpeedTrace) -> Result<Vehicle, Pa
     Vehicle::build(&sc.params, setup)
 }
 
+/// Interval of a ride's rows when none is asked for, s: `motodyn cycle`'s, Python's `cycle()`
+/// and a sweep's cycle cases.
+pub const DEFAULT_ROW_INTERVAL_S: f64 = 0.1;
+
+/// The rows a ride over `duration_s` with a row every `interval_s` writes (the first at 0), and
+/// the memory they take when kept for the report, MB.
+pub fn kept_rows(duration_s: f64, interval_s: f64) -> (f64, f64) {
+    let rows = (duration_s / interval_s).ceil() + 1.0;
+    (rows, rows * std::mem::size_of::<Sample>() as f64 / 1e6)
+}
+
 /// The run options of a ride over `trace`: the scenario's, ending with the trace, with a row
 /// every `interval_s`.
 pub fn ride_options(sc: &Scenario, trace: &SpeedTrace, interval_s: f64) -> RunOptions {
