@@ -105,6 +105,16 @@ fn transformed() -> Transformed {
         t.m[i] = (0..4).map(|l| B[l] * inv[l][i]).sum();
         t.e[i] = (0..4).map(|l| (B[l] - B_HAT[l]) * inv[l][i]).sum();
     }
+    // the typed coefficients against the method's own properties: both solutions consistent
+    // (Σb = Σb̂ = 1), stiffly accurate (b_j = α_4j + γ_4j), which the transformation must keep
+    // (y1 is the last stage's point plus its u: m_j = a_4j, m_4 = 1)
+    let near = |a: f64, b: f64| (a - b).abs() < 1e-14;
+    assert!(near(B.iter().sum(), 1.0) && near(B_HAT.iter().sum(), 1.0));
+    for j in 0..4 {
+        assert!(near(B[j], ALPHA[3][j] + GAMMA[3][j]), "b{j}");
+        let last = if j == 3 { 1.0 } else { t.a[3][j] };
+        assert!(near(t.m[j], last), "m{j} = {} against {last}", t.m[j]);
+    }
     t
 }
 
