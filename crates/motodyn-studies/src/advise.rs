@@ -483,49 +483,53 @@ pub fn advise_route_until(
     let use_ = p.look_ahead.curve_friction_use;
     let g = p.body.gravity_m_s2;
     let reaction = p.manoeuvre.reaction_time_s;
-    let route_point =
-        |x: f64, guesses: &mut [Option<u32>]| -> Result<Option<RoutePoint>, SimError> {
-            if stop.load(Ordering::Relaxed) {
-                return Ok(None);
-            }
-            let seg = route.segment(route.index_at(x));
-            let mu = seg.peak_friction;
-            let curved = seg.curvature_per_m != 0.0;
-            let curve = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, use_, mu, g)));
-            let grip = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, 1.0, mu, g)));
-            let limit = seg
-                .speed_limit_m_s
-                .is_finite()
-                .then(|| m_s_to_km_h(seg.speed_limit_m_s));
-            let mut stop = Vec::new();
-            let mut suitable = Vec::new();
-            let mut set_by = Vec::new();
-            for (&d, guess) in sight_m.iter().zip(guesses.iter_mut()) {
-                let v = motodyn::stopping::safe_speed_near(&veh, x, d, reaction, accuracy, *guess)?;
-                *guess = Some(v);
-                let v = v as f64;
-                let mut best = (v, "sight distance");
-                for (c, why) in [(curve, "curve"), (limit, "speed limit")] {
-                    if let Some(c) = c {
-                        if c < best.0 {
-                            best = (c, why);
-                        }
+    let route_point = |x: f64,
+                       guesses: &mut [Option<u32>]|
+     -> Result<Option<RoutePoint>, SimError> {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
+        let seg = route.segment(route.index_at(x));
+        let mu = seg.peak_friction;
+        let curved = seg.curvature_per_m != 0.0;
+        let curve = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, use_, mu, g)));
+        let grip = curved.then(|| m_s_to_km_h(curve_speed(seg.curvature_per_m, 1.0, mu, g)));
+        let limit = seg
+            .speed_limit_m_s
+            .is_finite()
+            .then(|| m_s_to_km_h(seg.speed_limit_m_s));
+        let mut stop = Vec::new();
+        let mut suitable = Vec::new();
+        let mut set_by = Vec::new();
+        // the sights' searches share the stops they simulate
+        let longest = sight_m.iter().copied().fold(0.0, f64::max);
+        let mut stops = motodyn::stopping::StopsSeenAt::new(&veh, x, reaction, accuracy, longest);
+        for (&d, guess) in sight_m.iter().zip(guesses.iter_mut()) {
+            let v = stops.safe_speed(d, *guess)?;
+            *guess = Some(v);
+            let v = v as f64;
+            let mut best = (v, "sight distance");
+            for (c, why) in [(curve, "curve"), (limit, "speed limit")] {
+                if let Some(c) = c {
+                    if c < best.0 {
+                        best = (c, why);
                     }
                 }
-                stop.push(v);
-                suitable.push(best.0);
-                set_by.push(best.1);
             }
-            Ok(Some(RoutePoint {
-                distance_m: x,
-                curve_km_per_h: curve,
-                curve_grip_limit_km_per_h: grip,
-                speed_limit_km_per_h: limit,
-                stop_km_per_h: stop,
-                suitable_km_per_h: suitable,
-                set_by,
-            }))
-        };
+            stop.push(v);
+            suitable.push(best.0);
+            set_by.push(best.1);
+        }
+        Ok(Some(RoutePoint {
+            distance_m: x,
+            curve_km_per_h: curve,
+            curve_grip_limit_km_per_h: grip,
+            speed_limit_km_per_h: limit,
+            stop_km_per_h: stop,
+            suitable_km_per_h: suitable,
+            set_by,
+        }))
+    };
     // The points in runs of neighbours, each run in order. A run's first search starts from
     // 1 km/h upwards, and each next one at its predecessor's answer (`safe_speed_near`; 2–3
     // simulated stops where the road ahead does not change, against bisection's 10). On a

@@ -337,13 +337,7 @@ pub fn safe_speed_from(
 }
 
 /// [`safe_speed_from`], the search started at `guess` km/h when one is given (a neighbouring
-/// point's answer along a route): from the guess if its stop fits, from the speed below it if
-/// that one's does (then that is the answer), and else from 1 km/h, the bracket is widened
-/// upwards by 1, 1, 2, 4 … km/h until a stop that fits and one that does not enclose the
-/// answer, then bisected. The right guess costs 2 simulated stops, one 1 km/h off 2 or 3,
-/// instead of bisection's 10 on 1…300 km/h; any guess gives
-/// the same answer as bisection wherever a stop that fits from a speed also fits from every
-/// lower one (test `a_guessed_search_finds_what_bisection_finds`).
+/// point's answer along a route): [`StopsSeenAt::safe_speed`] for one sight distance.
 pub fn safe_speed_near(
     veh: &Vehicle,
     seen_at_m: f64,
@@ -352,24 +346,112 @@ pub fn safe_speed_near(
     accuracy: impl Into<Accuracy>,
     guess: Option<u32>,
 ) -> Result<u32, SimError> {
-    let accuracy: Accuracy = accuracy.into();
-    let fits = |v: u32| -> Result<bool, SimError> {
-        // a stop that has not ended within the sight distance is abandoned there
-        let braking_room = sight_m - km_h_to_m_s(v as f64) * reaction;
-        if braking_room <= 0.0 {
+    StopsSeenAt::new(veh, seen_at_m, reaction, accuracy, sight_m).safe_speed(sight_m, guess)
+}
+
+/// The emergency stops of `veh` seen at one point of its route, from whole speeds: each
+/// speed's stop is simulated at most once, on the road ahead up to the longest sight distance
+/// asked, so that the searches for several sight distances at the point share their stops (a
+/// stop that ends within a shorter sight is the same trajectory).
+pub struct StopsSeenAt<'a> {
+    veh: &'a Vehicle,
+    seen_at_m: f64,
+    reaction: f64,
+    accuracy: Accuracy,
+    longest_sight_m: f64,
+    /// By speed, km/h: whether the stop ended within the longest sight, and its distance, m.
+    done: Vec<Option<(bool, f64)>>,
+}
+
+impl<'a> StopsSeenAt<'a> {
+    /// The stops seen at `seen_at_m` (the centre of gravity's distance along the route) by a
+    /// rider reacting in `reaction` s, for sight distances up to `longest_sight_m`.
+    pub fn new(
+        veh: &'a Vehicle,
+        seen_at_m: f64,
+        reaction: f64,
+        accuracy: impl Into<Accuracy>,
+        longest_sight_m: f64,
+    ) -> Self {
+        Self {
+            veh,
+            seen_at_m,
+            reaction,
+            accuracy: accuracy.into(),
+            longest_sight_m,
+            done: vec![None; MAX_SEARCH_KM_H as usize + 1],
+        }
+    }
+
+    /// Whether the stop from `v` km/h ends within `within_m` (at most the longest sight): a
+    /// stop that has not ended at the longest sight is abandoned there.
+    fn fits(&mut self, v: u32, within_m: f64) -> Result<bool, SimError> {
+        let reaction_m = km_h_to_m_s(v as f64) * self.reaction;
+        if within_m - reaction_m <= 0.0 {
             return Ok(false);
         }
-        let r = simulate_stop_from(
-            veh,
-            v as f64,
-            reaction,
-            accuracy,
-            braking_room + 1.0,
-            seen_at_m,
-        )?;
-        Ok(r.stopped && r.total_distance_m <= sight_m)
-    };
-    search_largest(fits, guess)
+        let (stopped, distance_m) = match self.done[v as usize] {
+            Some(d) => d,
+            None => {
+                let r = simulate_stop_from(
+                    self.veh,
+                    v as f64,
+                    self.reaction,
+                    self.accuracy,
+                    self.longest_sight_m - reaction_m + 1.0,
+                    self.seen_at_m,
+                )?;
+                self.done[v as usize] = Some((r.stopped, r.total_distance_m));
+                (r.stopped, r.total_distance_m)
+            }
+        };
+        Ok(stopped && distance_m <= within_m)
+    }
+
+    /// The largest whole speed, km/h, up to which every stop ends within `sight_m` (at most
+    /// the longest sight): the speed below the lowest whose stop does not (0 when the stop
+    /// from 1 km/h does not).
+    ///
+    /// The search starts at `guess` when one is given (a neighbouring point's answer): from
+    /// the guess if its stop fits, from the speed below it if that one's does, and else from
+    /// 1 km/h, the bracket is widened upwards by 1, 1, 2, 4 … km/h until a stop that fits and
+    /// one that does not enclose the answer, then bisected (without a guess: bisection over
+    /// 1…300 km/h). The right guess costs 2 simulated stops, one 1 km/h off 2 or 3, instead of
+    /// bisection's 10. That answer is exact wherever a stop that fits from a speed fits from
+    /// every lower one (test `a_guessed_search_finds_what_bisection_finds`): on straight road.
+    ///
+    /// Where a stop can reach a bend it is not: stops from middling speeds slide in the bend
+    /// while faster ones brake past it, and a band of speeds that slide can lie below a speed
+    /// that stops — narrower than the search's steps, or below the guess it started from
+    /// (measured: the e-scooter-31kw braking with a grip margin, a 20 km/h band below the
+    /// neighbour's answer, docs/decisions.md). There every speed below the answer is
+    /// simulated, from the lowest whose stop could reach the bend: the speeds whose stops end
+    /// before it are on straight road and found by bisection.
+    pub fn safe_speed(&mut self, sight_m: f64, guess: Option<u32>) -> Result<u32, SimError> {
+        let sight_m = sight_m.min(self.longest_sight_m);
+        let answer = search_largest(|v| self.fits(v, sight_m), guess)?;
+        let x = self.seen_at_m;
+        let Some(bend_m) = self
+            .veh
+            .route
+            .first_curve_from(x)
+            .filter(|&c| c < x + sight_m)
+        else {
+            return Ok(answer);
+        };
+        let before_bend_m = bend_m - x;
+        let straight = if before_bend_m > 0.0 {
+            search_largest(|v| Ok(v <= answer && self.fits(v, before_bend_m)?), None)?
+        } else {
+            0
+        };
+        for v in straight + 1..=answer {
+            if !self.fits(v, sight_m)? {
+                return Ok(v - 1);
+            }
+        }
+        Ok(answer)
+    }
 }
 
 /// The largest whole speed in 1…[`MAX_SEARCH_KM_H`] for which `fits` holds (0 when it holds

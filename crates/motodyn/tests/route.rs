@@ -678,3 +678,24 @@ fn a_route_conflicts_with_a_surface_or_a_grade_among_the_overrides() {
         None
     );
 }
+
+#[test]
+fn the_first_curve_from_a_point_is_the_point_itself_in_a_bend_or_the_next_bends_start() {
+    // straight to 100 m, a bend 100–150 m, straight, a bend from 300 m to the end
+    let inf = f64::INFINITY;
+    let r = route(&[
+        (0.0, "dry", inf, inf),
+        (100.0, "dry", 40.0, inf),
+        (150.0, "wet", inf, inf),
+        (300.0, "dry", 80.0, inf),
+    ]);
+    assert_eq!(r.first_curve_from(-20.0), Some(100.0));
+    assert_eq!(r.first_curve_from(99.9), Some(100.0));
+    assert_eq!(r.first_curve_from(100.0), Some(100.0));
+    assert_eq!(r.first_curve_from(120.0), Some(120.0));
+    assert_eq!(r.first_curve_from(150.0), Some(300.0));
+    assert_eq!(r.first_curve_from(1e6), Some(1e6));
+    let straight = route(&[(0.0, "dry", inf, inf), (50.0, "wet", inf, inf)]);
+    assert_eq!(straight.first_curve_from(0.0), None);
+    assert_eq!(straight.first_curve_from(60.0), None);
+}

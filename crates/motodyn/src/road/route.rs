@@ -183,6 +183,19 @@ impl Route {
         self.segments.iter().any(|s| s.curvature_per_m != 0.0)
     }
 
+    /// Where, from distance `s` on, the road first curves: `s` itself on a curved segment, else
+    /// the start of the next curved one (`None`: straight from `s` to the end).
+    pub fn first_curve_from(&self, s: f64) -> Option<f64> {
+        let i = self.index_at(s);
+        if self.segments[i].curvature_per_m != 0.0 {
+            return Some(s);
+        }
+        self.segments[i + 1..]
+            .iter()
+            .find(|g| g.curvature_per_m != 0.0)
+            .map(|g| g.start_m)
+    }
+
     /// Start of the segment after `i` (`+∞` for the last).
     #[inline]
     pub fn next_start(&self, i: usize) -> f64 {
