@@ -5,17 +5,49 @@ use motodyn::simulate::RunOptions;
 use motodyn_studies::advise::{advise_route_until, advise_until, RouteQuestion};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// `scenarios/route-bends.csv` under the naked-650 of `p`.
-fn bends_route(p: &motodyn::vehicle::ModelParams) -> motodyn::road::Route {
-    let text = std::fs::read_to_string(concat!(
+/// The text of `scenarios/route-bends.csv`.
+fn bends_csv() -> String {
+    std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/route-bends.csv"
     ))
-    .unwrap();
-    let mut sc = motodyn::scenario::parse("format = 2\npreset = \"naked-650\"", &[]).unwrap();
+    .unwrap()
+}
+
+/// The preset `preset` with the `--set` overrides `sets`, and the route file `csv` under it.
+fn on_route(
+    preset: &str,
+    sets: &[&str],
+    csv: &str,
+) -> (motodyn::vehicle::ModelParams, motodyn::road::Route) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let mut sc =
+        motodyn::scenario::parse(&format!("format = 2\npreset = \"{preset}\""), &sets).unwrap();
+    let p = sc.params.clone();
     sc.sections.route =
-        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
-    sc.setup().route.unwrap()
+        Some(motodyn::scenario::sections::read_route(csv, true, &p.surface).unwrap());
+    (p, sc.setup().route.unwrap())
+}
+
+/// `scenarios/route-bends.csv` under the naked-650.
+fn bends_route() -> motodyn::road::Route {
+    on_route("naked-650", &[], &bends_csv()).1
+}
+
+/// The route advice of `p` along `route` for `sight` every 10 m to `to_m`, without ABS.
+fn advise_every_10_m(
+    p: &motodyn::vehicle::ModelParams,
+    route: &motodyn::road::Route,
+    sight: &[f64],
+    to_m: f64,
+) -> motodyn_studies::advise::RouteAdvice {
+    let question = RouteQuestion {
+        sight_m: sight,
+        step_m: 10.0,
+        to_m,
+        abs: false,
+    };
+    motodyn_studies::advise::advise_route(p, route, &question, &RunOptions::default()).unwrap()
 }
 
 #[test]
@@ -27,7 +59,7 @@ fn the_advice_stopped_from_another_thread_gives_up_with_none() {
     assert!(advice.is_none());
     // stopped 0.1 s into the advice along a route (81 points, about 3 s in release and
     // several times that in a debug build, whole): the points not begun are skipped
-    let route = bends_route(&p);
+    let route = bends_route();
     let stop = AtomicBool::new(false);
     let along = std::thread::scope(|s| {
         s.spawn(|| {
@@ -106,16 +138,9 @@ fn the_route_stop_speed_is_the_lower_boundary_of_the_speeds_that_stop() {
     // the speed up to which every whole km/h stops within the sight distance (checked here one
     // by one), and the next one does not
     let p = motodyn::presets::preset("naked-650", "dry").unwrap();
-    let route = bends_route(&p);
-    let run = RunOptions::default();
+    let route = bends_route();
     let sight = [50.0, 100.0, 150.0];
-    let question = RouteQuestion {
-        sight_m: &sight,
-        step_m: 10.0,
-        to_m: 450.0,
-        abs: false,
-    };
-    let advice = motodyn_studies::advise::advise_route(&p, &route, &question, &run).unwrap();
+    let advice = advise_every_10_m(&p, &route, &sight, 450.0);
     let at = [280.0, 370.0, 380.0, 390.0, 400.0, 410.0];
     assert_eq!(check_lower_boundary(&p, &route, &advice, &sight, &at), 18);
     // bisection answered 79, 124 and 162 km/h at 400 m, above a band of speeds that slide
@@ -141,54 +166,17 @@ fn a_band_of_speeds_that_slide_below_the_neighbours_answer_is_found() {
     let text = "distance_m,surface,grade_percent,curve_radius_m\n\
                 0,dry,0,\n100,dry,0,30\n125,dry,0,\n200,dry,0,60\n230,dry,0,\n\
                 300,wet,0,25\n315,wet,0,\n400,dry,-6,50\n440,dry,0,\n";
-    let mut sc = motodyn::scenario::parse(
-        "format = 2\npreset = \"e-scooter-31kw\"",
-        &["manoeuvre.curve_grip_use=0.9".to_string()],
-    )
-    .unwrap();
-    let p = sc.params.clone();
-    sc.sections.route =
-        Some(motodyn::scenario::sections::read_route(text, true, &p.surface).unwrap());
-    let route = sc.setup().route.unwrap();
+    let (p, route) = on_route("e-scooter-31kw", &["manoeuvre.curve_grip_use=0.9"], text);
     let sight = [30.0, 80.0, 150.0];
-    let question = RouteQuestion {
-        sight_m: &sight,
-        step_m: 10.0,
-        to_m: 390.0,
-        abs: false,
-    };
-    let advice =
-        motodyn_studies::advise::advise_route(&p, &route, &question, &RunOptions::default())
-            .unwrap();
+    let advice = advise_every_10_m(&p, &route, &sight, 390.0);
     let at = [190.0, 200.0, 370.0, 380.0];
     assert_eq!(check_lower_boundary(&p, &route, &advice, &sight, &at), 12);
     // and on route-bends.csv, the naked-650 with the same margin: at 280 m, 20 m before the
     // bend, every stop from 52 to 64 km/h slides in it; the search alone advised 70, 90 and
     // 97 km/h there
-    let mut sc = motodyn::scenario::parse(
-        "format = 2\npreset = \"naked-650\"",
-        &["manoeuvre.curve_grip_use=0.9".to_string()],
-    )
-    .unwrap();
-    let p = sc.params.clone();
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/route-bends.csv"
-    ))
-    .unwrap();
-    sc.sections.route =
-        Some(motodyn::scenario::sections::read_route(&text, true, &p.surface).unwrap());
-    let route = sc.setup().route.unwrap();
+    let (p, route) = on_route("naked-650", &["manoeuvre.curve_grip_use=0.9"], &bends_csv());
     let sight = [50.0, 100.0, 150.0];
-    let question = RouteQuestion {
-        sight_m: &sight,
-        step_m: 10.0,
-        to_m: 300.0,
-        abs: false,
-    };
-    let advice =
-        motodyn_studies::advise::advise_route(&p, &route, &question, &RunOptions::default())
-            .unwrap();
+    let advice = advise_every_10_m(&p, &route, &sight, 300.0);
     assert_eq!(
         check_lower_boundary(&p, &route, &advice, &sight, &[280.0]),
         3
