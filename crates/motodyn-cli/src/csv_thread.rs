@@ -262,10 +262,15 @@ mod tests {
             accepted += 1;
         }
         // the run goes on past the failing row by at most the rows in flight: the rest of
-        // the batch being written, the batches queued and the one being filled
+        // the batch being written, the batches queued, the one the sender has formatted and
+        // waits to queue, and the one being filled — and two batches more where the sender
+        // formatted some (the machine busy): the writing thread then takes a batch's text at
+        // once, so its buffer spills (at 64 KiB) up to a batch later each time, and the
+        // spill that fails comes later (measured on a loaded 2-core machine: the writer failing
+        // at row 284, 575 rows accepted)
         assert!(accepted > fails_at, "{accepted} {fails_at}");
         assert!(
-            accepted <= fails_at + (IN_FLIGHT + 2) * BATCH,
+            accepted <= fails_at + (IN_FLIGHT + 5) * BATCH,
             "{accepted} rows accepted, the writer fails at {fails_at}"
         );
         match threaded.finish() {

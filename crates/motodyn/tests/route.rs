@@ -699,3 +699,53 @@ fn the_first_curve_from_a_point_is_the_point_itself_in_a_bend_or_the_next_bends_
     assert_eq!(straight.first_curve_from(0.0), None);
     assert_eq!(straight.first_curve_from(60.0), None);
 }
+
+/// The look-ahead rider reads his sight-distance speeds in runs on several threads, each run's
+/// search starting from 1 km/h; the plan is the one read in a single run along the route, each
+/// search starting at the previous reading's answer (oracle: that sequential reading, done
+/// here with the same stops). Route: route-bends' first bend, then wet.
+#[test]
+fn the_look_ahead_plan_read_on_threads_is_the_plan_read_in_one_run() {
+    use motodyn::rider::look_ahead::rider_for;
+    use motodyn::rider::RoutePlan;
+    let p = crate::common::scenario_params("electric-35kw");
+    let inf = f64::INFINITY;
+    let rt = route(&[
+        (0.0, "dry", inf, inf),
+        (300.0, "dry", 80.0, inf),
+        (420.0, "dry", inf, inf),
+        (600.0, "wet", inf, inf),
+    ]);
+    let (plan, _) = rider_for(&rt, &p, None, 1e-6);
+    let veh = motodyn::stopping::stop_vehicle_on(&p, false, Some(rt.clone())).unwrap();
+    let la = &p.look_ahead;
+    let one_run = |xs: &[f64]| -> Vec<f64> {
+        let mut guess = Some(1);
+        xs.iter()
+            .map(|&x| {
+                let k = motodyn::stopping::safe_speed_near(
+                    &veh,
+                    x,
+                    la.sight_distance_m,
+                    la.reaction_time_s,
+                    1e-6,
+                    guess,
+                )
+                .unwrap();
+                guess = Some(k);
+                k as f64 / 3.6
+            })
+            .collect()
+    };
+    let sequential = RoutePlan::with_sight_speeds(
+        &rt,
+        la,
+        (p.body.cg_to_front_axle_m, p.body.cg_to_rear_axle_m),
+        p.body.gravity_m_s2,
+        0.0,
+        &one_run,
+    );
+    assert_eq!(plan, sequential);
+    // (more than one run where the machine has more than one thread; the bend is slower)
+    assert!(plan.stretches[1].speed_m_s < plan.stretches[0].speed_m_s);
+}

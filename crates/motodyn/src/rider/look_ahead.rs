@@ -96,6 +96,10 @@ pub const SIGHT_STEP_M: f64 = 25.0;
 /// How far into a segment the sight-distance speed is read, m (the last reading holds beyond).
 pub const SIGHT_SPAN_M: f64 = 2000.0;
 
+/// Sight readings per run of neighbours read on one thread ([`rider_for`]): within a run each
+/// search starts at the previous reading's answer (2–3 stops on straight road).
+const SIGHT_RUN: usize = 8;
+
 /// How an interface names the look-ahead ride's options, for [`ride_span`]'s messages: the
 /// option that asks for the ride (`--look-ahead`, `look_ahead=True`), the end's (`--to`,
 /// `to_m`) and how a route is given (`--route FILE`, `route=`).
@@ -151,22 +155,62 @@ pub fn rider_for(
     // (read in order along the route: each search starts at the previous reading's answer,
     // the first from 1 km/h upwards, as the route advice's, so that in a bend the speed is the
     // one below which every stop fits, docs/model.md §17.1)
+    // The readings are read in runs of neighbours (SIGHT_RUN) on every thread the machine
+    // has, each run's search from 1 km/h: the answer does not depend on the search's starting
+    // guess (bisection's where the stop is monotone in the speed, every speed simulated where
+    // a bend is in sight), so the plan is the one read in a single run.
     let stop_veh = crate::stopping::stop_vehicle_on(p, false, Some(route.clone())).ok();
-    let guess = std::cell::Cell::new(Some(1));
-    let sight = |x: f64| -> f64 {
-        let Some(veh) = &stop_veh else { return 0.0 };
-        let found = crate::stopping::safe_speed_near(
-            veh,
-            x,
-            la.sight_distance_m,
-            la.reaction_time_s,
-            accuracy,
-            guess.get(),
-        );
-        if let Ok(k) = found {
-            guess.set(Some(k));
-        }
-        found.map_or(0.0, |k| k as f64 / 3.6)
+    let run_of = |xs: &[f64]| -> Vec<f64> {
+        let Some(veh) = &stop_veh else {
+            return vec![0.0; xs.len()];
+        };
+        let mut guess = Some(1);
+        xs.iter()
+            .map(|&x| {
+                let found = crate::stopping::safe_speed_near(
+                    veh,
+                    x,
+                    la.sight_distance_m,
+                    la.reaction_time_s,
+                    accuracy,
+                    guess,
+                );
+                if let Ok(k) = found {
+                    guess = Some(k);
+                }
+                found.map_or(0.0, |k| k as f64 / 3.6)
+            })
+            .collect()
+    };
+    let sights = |xs: &[f64]| -> Vec<f64> {
+        // runs of a few readings, taken in turn by each thread as it becomes free: the
+        // readings in sight of a bend cost tens of stops each, those on straight road two or
+        // three, so long runs would leave one thread with the bends
+        let runs: Vec<&[f64]> = xs.chunks(SIGHT_RUN).collect();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(runs.len());
+        let mut done: Vec<(usize, Vec<f64>)> = std::thread::scope(|s| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    s.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(run) = runs.get(k) else { break mine };
+                            mine.push((k, run_of(run)));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("a sight reading's thread panicked"))
+                .collect()
+        });
+        done.sort_by_key(|&(k, _)| k);
+        done.into_iter().flat_map(|(_, v)| v).collect()
     };
     let plan = RoutePlan::with_sight_speeds(
         route,
@@ -174,7 +218,7 @@ pub fn rider_for(
         (p.body.cg_to_front_axle_m, p.body.cg_to_rear_axle_m),
         p.body.gravity_m_s2,
         0.0,
-        &sight,
+        &sights,
     );
     let mut rider =
         crate::rider::Rider::look_ahead(&plan, p.follower.clone(), la.comfort_decel_m_per_s2);
@@ -343,22 +387,26 @@ impl RoutePlan {
             (front_m, rear_m),
             gravity_m_s2,
             start_speed_m_s,
-            &|x: f64| {
-                let seg = route.segment(route.index_at(x));
-                let mu = seg.peak_friction;
-                stop_within(
-                    p.sight_distance_m,
-                    p.reaction_time_s,
-                    grip_use * mu * gravity_m_s2,
-                )
+            &|xs: &[f64]| {
+                xs.iter()
+                    .map(|&x| {
+                        let seg = route.segment(route.index_at(x));
+                        stop_within(
+                            p.sight_distance_m,
+                            p.reaction_time_s,
+                            grip_use * seg.peak_friction * gravity_m_s2,
+                        )
+                    })
+                    .collect()
             },
         )
     }
 
-    /// [`RoutePlan::new`] with the sight-distance speed for an obstacle seen with the centre
-    /// of gravity at `x` given by `sight(x)`, m/s (used only with `p.sight_distance_m` > 0),
-    /// read every [`SIGHT_STEP_M`] along each segment (up to [`SIGHT_SPAN_M`] into it); each
-    /// holds to the next reading. [`rider_for`] gives the speeds from which simulated emergency
+    /// [`RoutePlan::new`] with the sight-distance speeds for an obstacle seen with the centre
+    /// of gravity at each of the distances `xs` (in order along the route) given by
+    /// `sights(xs)`, m/s (used only with `p.sight_distance_m` > 0), read every
+    /// [`SIGHT_STEP_M`] along each segment (up to [`SIGHT_SPAN_M`] into it); each holds to the
+    /// next reading. [`rider_for`] gives the speeds from which simulated emergency
     /// stops end within the sight distance.
     pub fn with_sight_speeds(
         route: &Route,
@@ -366,11 +414,11 @@ impl RoutePlan {
         (front_m, rear_m): (f64, f64),
         gravity_m_s2: f64,
         start_speed_m_s: f64,
-        sight: &dyn Fn(f64) -> f64,
+        sights: &dyn Fn(&[f64]) -> Vec<f64>,
     ) -> Self {
         let cruise = p.cruise_speed_km_per_h / 3.6;
-        // the sight readings of each segment: (x, next x, speed)
-        let readings: Vec<Vec<(f64, f64, f64)>> = (0..route.len())
+        // where each segment is read: (x, next x)
+        let places: Vec<Vec<(f64, f64)>> = (0..route.len())
             .map(|i| {
                 if p.sight_distance_m <= 0.0 {
                     return Vec::new();
@@ -387,7 +435,20 @@ impl RoutePlan {
                     xs.push(next);
                 }
                 (0..xs.len())
-                    .map(|k| (xs[k], xs.get(k + 1).copied().unwrap_or(end), sight(xs[k])))
+                    .map(|k| (xs[k], xs.get(k + 1).copied().unwrap_or(end)))
+                    .collect()
+            })
+            .collect();
+        // all read at once, in order, then handed back to their segments: (x, next x, speed)
+        let xs: Vec<f64> = places.iter().flatten().map(|&(x, _)| x).collect();
+        let speeds = sights(&xs);
+        debug_assert_eq!(speeds.len(), xs.len(), "one sight speed per reading");
+        let mut speeds = speeds.into_iter();
+        let readings: Vec<Vec<(f64, f64, f64)>> = places
+            .iter()
+            .map(|seg| {
+                seg.iter()
+                    .map(|&(x, next)| (x, next, speeds.next().unwrap_or(0.0)))
                     .collect()
             })
             .collect();
