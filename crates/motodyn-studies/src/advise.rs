@@ -483,6 +483,8 @@ pub fn advise_route_until(
     let use_ = p.look_ahead.curve_friction_use;
     let g = p.body.gravity_m_s2;
     let reaction = p.manoeuvre.reaction_time_s;
+    // a point's sight distances share the stops they simulate, each to the longest
+    let longest = sight_m.iter().copied().fold(0.0, f64::max);
     let route_point = |x: f64,
                        guesses: &mut [Option<u32>]|
      -> Result<Option<RoutePoint>, SimError> {
@@ -501,8 +503,6 @@ pub fn advise_route_until(
         let mut stop = Vec::new();
         let mut suitable = Vec::new();
         let mut set_by = Vec::new();
-        // the sights' searches share the stops they simulate
-        let longest = sight_m.iter().copied().fold(0.0, f64::max);
         let mut stops = motodyn::stopping::StopsSeenAt::new(&veh, x, reaction, accuracy, longest);
         for (&d, guess) in sight_m.iter().zip(guesses.iter_mut()) {
             let v = stops.safe_speed(d, *guess)?;

@@ -719,23 +719,21 @@ fn the_look_ahead_plan_read_on_threads_is_the_plan_read_in_one_run() {
     let (plan, _) = rider_for(&rt, &p, None, 1e-6);
     let veh = motodyn::stopping::stop_vehicle_on(&p, false, Some(rt.clone())).unwrap();
     let la = &p.look_ahead;
-    let one_run = |xs: &[f64]| -> Vec<f64> {
+    let one_run = |xs: &[f64], speeds: &mut [f64]| {
         let mut guess = Some(1);
-        xs.iter()
-            .map(|&x| {
-                let k = motodyn::stopping::safe_speed_near(
-                    &veh,
-                    x,
-                    la.sight_distance_m,
-                    la.reaction_time_s,
-                    1e-6,
-                    guess,
-                )
-                .unwrap();
-                guess = Some(k);
-                k as f64 / 3.6
-            })
-            .collect()
+        for (&x, v) in xs.iter().zip(speeds) {
+            let k = motodyn::stopping::safe_speed_near(
+                &veh,
+                x,
+                la.sight_distance_m,
+                la.reaction_time_s,
+                1e-6,
+                guess,
+            )
+            .unwrap();
+            guess = Some(k);
+            *v = k as f64 / 3.6;
+        }
     };
     let sequential = RoutePlan::with_sight_speeds(
         &rt,

@@ -152,65 +152,52 @@ pub fn rider_for(
     // simulated emergency stop seen there ends within the sight distance, on the road ahead
     // (the lever ramp, the brakes' lag, a wheel that locks, a stop that runs onto a wetter
     // segment or into a curve all count)
-    // (read in order along the route: each search starts at the previous reading's answer,
-    // the first from 1 km/h upwards, as the route advice's, so that in a bend the speed is the
-    // one below which every stop fits, docs/model.md §17.1)
-    // The readings are read in runs of neighbours (SIGHT_RUN) on every thread the machine
-    // has, each run's search from 1 km/h: the answer does not depend on the search's starting
-    // guess (bisection's where the stop is monotone in the speed, every speed simulated where
-    // a bend is in sight), so the plan is the one read in a single run.
+    // (each search starts at the previous reading's answer, the first of a run from 1 km/h
+    // upwards, as the route advice's, so that in a bend the speed is the one below which every
+    // stop fits, docs/model.md §17.1). The readings are read in runs of SIGHT_RUN neighbours,
+    // taken in turn by every thread the machine has as it becomes free: those in sight of a
+    // bend cost tens of stops each, those on straight road two or three, so long runs would
+    // leave one thread with the bends. The answer does not depend on where a search starts
+    // (bisection's where the stop is monotone in the speed, every speed simulated where a
+    // bend is in sight), so the plan is the one read in a single run. Written with the
+    // standard library's scoped threads: this crate has no thread pool.
     let stop_veh = crate::stopping::stop_vehicle_on(p, false, Some(route.clone())).ok();
-    let run_of = |xs: &[f64]| -> Vec<f64> {
+    let read_run = |xs: &[f64], speeds: &mut [f64]| {
         let Some(veh) = &stop_veh else {
-            return vec![0.0; xs.len()];
+            speeds.fill(0.0);
+            return;
         };
         let mut guess = Some(1);
-        xs.iter()
-            .map(|&x| {
-                let found = crate::stopping::safe_speed_near(
-                    veh,
-                    x,
-                    la.sight_distance_m,
-                    la.reaction_time_s,
-                    accuracy,
-                    guess,
-                );
-                if let Ok(k) = found {
-                    guess = Some(k);
-                }
-                found.map_or(0.0, |k| k as f64 / 3.6)
-            })
-            .collect()
+        for (&x, v) in xs.iter().zip(speeds) {
+            let found = crate::stopping::safe_speed_near(
+                veh,
+                x,
+                la.sight_distance_m,
+                la.reaction_time_s,
+                accuracy,
+                guess,
+            );
+            if let Ok(k) = found {
+                guess = Some(k);
+            }
+            *v = found.map_or(0.0, |k| k as f64 / 3.6);
+        }
     };
-    let sights = |xs: &[f64]| -> Vec<f64> {
-        // runs of a few readings, taken in turn by each thread as it becomes free: the
-        // readings in sight of a bend cost tens of stops each, those on straight road two or
-        // three, so long runs would leave one thread with the bends
-        let runs: Vec<&[f64]> = xs.chunks(SIGHT_RUN).collect();
-        let next = std::sync::atomic::AtomicUsize::new(0);
+    let sights = |xs: &[f64], speeds: &mut [f64]| {
+        let runs = std::sync::Mutex::new(xs.chunks(SIGHT_RUN).zip(speeds.chunks_mut(SIGHT_RUN)));
         let threads = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
-            .min(runs.len());
-        let mut done: Vec<(usize, Vec<f64>)> = std::thread::scope(|s| {
-            let workers: Vec<_> = (0..threads)
-                .map(|_| {
-                    s.spawn(|| {
-                        let mut mine = Vec::new();
-                        loop {
-                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(run) = runs.get(k) else { break mine };
-                            mine.push((k, run_of(run)));
-                        }
-                    })
-                })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().expect("a sight reading's thread panicked"))
-                .collect()
+            .min(xs.len().div_ceil(SIGHT_RUN));
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(|| loop {
+                    // the lock is held only to take the next run
+                    let next = runs.lock().unwrap_or_else(|e| e.into_inner()).next();
+                    let Some((run, out)) = next else { break };
+                    read_run(run, out);
+                });
+            }
         });
-        done.sort_by_key(|&(k, _)| k);
-        done.into_iter().flat_map(|(_, v)| v).collect()
     };
     let plan = RoutePlan::with_sight_speeds(
         route,
@@ -387,24 +374,22 @@ impl RoutePlan {
             (front_m, rear_m),
             gravity_m_s2,
             start_speed_m_s,
-            &|xs: &[f64]| {
-                xs.iter()
-                    .map(|&x| {
-                        let seg = route.segment(route.index_at(x));
-                        stop_within(
-                            p.sight_distance_m,
-                            p.reaction_time_s,
-                            grip_use * seg.peak_friction * gravity_m_s2,
-                        )
-                    })
-                    .collect()
+            &|xs: &[f64], speeds: &mut [f64]| {
+                for (&x, v) in xs.iter().zip(speeds) {
+                    let seg = route.segment(route.index_at(x));
+                    *v = stop_within(
+                        p.sight_distance_m,
+                        p.reaction_time_s,
+                        grip_use * seg.peak_friction * gravity_m_s2,
+                    );
+                }
             },
         )
     }
 
     /// [`RoutePlan::new`] with the sight-distance speeds for an obstacle seen with the centre
-    /// of gravity at each of the distances `xs` (in order along the route) given by
-    /// `sights(xs)`, m/s (used only with `p.sight_distance_m` > 0), read every
+    /// of gravity at each of the distances `xs` (in order along the route) written by
+    /// `sights(xs, speeds)` into `speeds` (one per distance, 0 before the call), m/s (used only with `p.sight_distance_m` > 0), read every
     /// [`SIGHT_STEP_M`] along each segment (up to [`SIGHT_SPAN_M`] into it); each holds to the
     /// next reading. [`rider_for`] gives the speeds from which simulated emergency
     /// stops end within the sight distance.
@@ -414,7 +399,7 @@ impl RoutePlan {
         (front_m, rear_m): (f64, f64),
         gravity_m_s2: f64,
         start_speed_m_s: f64,
-        sights: &dyn Fn(&[f64]) -> Vec<f64>,
+        sights: &dyn Fn(&[f64], &mut [f64]),
     ) -> Self {
         let cruise = p.cruise_speed_km_per_h / 3.6;
         // where each segment is read: (x, next x)
@@ -441,14 +426,15 @@ impl RoutePlan {
             .collect();
         // all read at once, in order, then handed back to their segments: (x, next x, speed)
         let xs: Vec<f64> = places.iter().flatten().map(|&(x, _)| x).collect();
-        let speeds = sights(&xs);
-        debug_assert_eq!(speeds.len(), xs.len(), "one sight speed per reading");
+        let mut speeds = vec![0.0; xs.len()];
+        sights(&xs, &mut speeds);
         let mut speeds = speeds.into_iter();
         let readings: Vec<Vec<(f64, f64, f64)>> = places
             .iter()
             .map(|seg| {
                 seg.iter()
-                    .map(|&(x, next)| (x, next, speeds.next().unwrap_or(0.0)))
+                    .zip(&mut speeds)
+                    .map(|(&(x, next), v)| (x, next, v))
                     .collect()
             })
             .collect();
