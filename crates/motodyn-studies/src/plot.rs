@@ -503,21 +503,62 @@ pub fn render<F: Figure>(
     };
     let tree = resvg::usvg::Tree::from_str(&crisp_lines(&paint_opacity(&text)), &opt)
         .map_err(draw_err(&png))?;
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.0, size.1).ok_or_else(|| PlotError {
+    let cannot = || PlotError {
         path: png.display().to_string(),
         message: format!(
             "a figure of {}×{} pixels cannot be allocated",
             size.0, size.1
         ),
-    })?;
-    resvg::render(
-        &tree,
-        resvg::tiny_skia::Transform::default(),
-        &mut pixmap.as_mut(),
-    );
-    let bytes = encode_png(&pixmap).map_err(draw_err(&png))?;
+    };
+    let len = (size.0 as usize)
+        .checked_mul(size.1 as usize)
+        .and_then(|n| n.checked_mul(4))
+        .ok_or_else(cannot)?;
+    let mut canvas = Canvas::new(len);
+    let mut pixmap = resvg::tiny_skia::PixmapMut::from_bytes(canvas.bytes(), size.0, size.1)
+        .ok_or_else(cannot)?;
+    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap);
+    let bytes = encode_png(pixmap.as_ref()).map_err(draw_err(&png))?;
     std::fs::write(&png, bytes).map_err(io_err(&png))?;
     Ok(vec![png, svg])
+}
+
+/// The pixels of one figure while it is rasterised (premultiplied RGBA, zeroed: transparent).
+/// On Linux an anonymous mapping advised for transparent huge pages: the three figures of a
+/// run are 13 MB of fresh memory, and touching it page by page was 3 µs a 4-KiB page on the
+/// development VM, about 9 ms of a run's CPU time, against 0.2 ms a 2-MiB page
+/// (docs/performance.md). Where huge pages are off the advice changes nothing; where a
+/// mapping cannot be made, a vector.
+enum Canvas {
+    #[cfg(target_os = "linux")]
+    Mapped(memmap2::MmapMut, usize),
+    Heap(Vec<u8>),
+}
+
+impl Canvas {
+    fn new(len: usize) -> Self {
+        #[cfg(target_os = "linux")]
+        {
+            // whole huge pages, so that the kernel places and backs all of it with them
+            const HUGE: usize = 2 << 20;
+            if let Some(mapped) = len.checked_next_multiple_of(HUGE) {
+                if let Ok(map) = memmap2::MmapMut::map_anon(mapped) {
+                    // advice only: without it (THP off) the pages are ordinary ones
+                    let _ = map.advise(memmap2::Advice::HugePage);
+                    return Canvas::Mapped(map, len);
+                }
+            }
+        }
+        Canvas::Heap(vec![0; len])
+    }
+
+    fn bytes(&mut self) -> &mut [u8] {
+        match self {
+            #[cfg(target_os = "linux")]
+            Canvas::Mapped(map, len) => &mut map[..*len],
+            Canvas::Heap(v) => v,
+        }
+    }
 }
 
 /// plotters writes each element's transparency as `opacity`, which SVG defines as a group
@@ -551,19 +592,22 @@ fn paint_opacity(svg: &str) -> String {
     out
 }
 
-/// For the raster copy: every horizontal or vertical `<line>` (the grid, the axes, the ticks:
-/// plotters draws them on whole pixels) with `shape-rendering="crispEdges"`, so that a 1-px
-/// line covers one row or column of pixels instead of two half-shaded ones, and is drawn
-/// without anti-aliasing, which is cheaper. Slanted lines and curves keep it.
+/// For the raster copy: every horizontal or vertical `<line>` (the grid), every `<polyline>`
+/// whose segments are all horizontal or vertical (the axes and the ticks) and every `<rect>`
+/// (the legend's box) with `shape-rendering="crispEdges"`: plotters draws them on whole
+/// pixels, so a 1-px line covers one row or column of pixels instead of two half-shaded ones,
+/// and is drawn without anti-aliasing, which is cheaper. Slanted lines and curves keep it.
 fn crisp_lines(svg: &str) -> String {
-    const KEY: &str = "<line ";
+    const CRISP: &str = "shape-rendering=\"crispEdges\" ";
     let mut out = String::with_capacity(svg.len() + svg.len() / 16);
     let mut rest = svg;
-    while let Some(i) = rest.find(KEY) {
-        let start = i + KEY.len();
+    while let Some(i) = rest.find('<') {
+        let start = i + 1;
         out.push_str(&rest[..start]);
         rest = &rest[start..];
-        let element = &rest[..rest.find('>').unwrap_or(rest.len())];
+        let name_end = rest.find([' ', '>', '/']).unwrap_or(rest.len());
+        let (name, tail) = rest.split_at(name_end);
+        let element = &tail[..tail.find('>').unwrap_or(tail.len())];
         let attr = |name: &str| {
             let key = format!(" {name}=\"");
             element
@@ -571,34 +615,60 @@ fn crisp_lines(svg: &str) -> String {
                 .map(|j| &element[j + key.len()..])
                 .and_then(|v| v.split('"').next())
         };
-        let straight = matches!((attr("x1"), attr("x2")), (Some(a), Some(b)) if a == b)
-            || matches!((attr("y1"), attr("y2")), (Some(a), Some(b)) if a == b);
-        if straight {
-            out.push_str("shape-rendering=\"crispEdges\" ");
+        let crisp = match name {
+            "line" => {
+                matches!((attr("x1"), attr("x2")), (Some(a), Some(b)) if a == b)
+                    || matches!((attr("y1"), attr("y2")), (Some(a), Some(b)) if a == b)
+            }
+            "polyline" => attr("points").is_some_and(axis_aligned),
+            "rect" => true,
+            _ => false,
+        };
+        if crisp && tail.starts_with(' ') {
+            out.push_str(name);
+            out.push(' ');
+            out.push_str(CRISP);
+            rest = &tail[1..];
         }
     }
     out.push_str(rest);
     out
 }
 
+/// Whether an SVG `points` list of two or more points has only horizontal and vertical
+/// segments (each point shares its x or its y with the one before, written the same way).
+fn axis_aligned(points: &str) -> bool {
+    let mut pairs = points.split_whitespace().map(|p| p.split_once(','));
+    let Some(Some(mut last)) = pairs.next() else {
+        return false;
+    };
+    let mut segments = 0;
+    for pair in pairs {
+        let Some(p) = pair else { return false };
+        if p.0 != last.0 && p.1 != last.1 {
+            return false;
+        }
+        last = p;
+        segments += 1;
+    }
+    segments > 0
+}
+
+/// A premultiplied RGBA pixel over white: c + (255 − α) in each of the three low bytes at
+/// once, without a carry between them since c ≤ α.
+fn over_white(px: [u8; 4]) -> [u8; 3] {
+    let v = u32::from_le_bytes(px);
+    let cover = 255 - (v >> 24);
+    let [r, g, b, _] = (v + cover * 0x01_01_01).to_le_bytes();
+    [r, g, b]
+}
+
 /// The figure as an 8-bit RGB PNG, composited over white (the figures are drawn on white, so
 /// every pixel is opaque and this changes nothing), lightly compressed: tiny-skia's own
 /// `encode_png` (RGBA, balanced compression) was 37 % of a whole `motodyn run` with its
-/// figures (docs/performance.md).
-fn encode_png(pixmap: &resvg::tiny_skia::Pixmap) -> Result<Vec<u8>, png::EncodingError> {
-    // written in place, the three colours in one addition (a push of three saturated bytes
-    // per pixel was 84 M instructions of a run's three figures, this 39 M)
-    let mut rgb = vec![0u8; pixmap.data().len() / 4 * 3];
-    let (pixels, _) = pixmap.data().as_chunks::<4>();
-    let (out, _) = rgb.as_chunks_mut::<3>();
-    for (o, px) in out.iter_mut().zip(pixels) {
-        // premultiplied colour over white: c + (255 − α) in each of the three low bytes at
-        // once, without a carry between them since c ≤ α
-        let v = u32::from_le_bytes(*px);
-        let cover = 255 - (v >> 24);
-        let [r, g, b, _] = (v + cover * 0x01_01_01).to_le_bytes();
-        *o = [r, g, b];
-    }
+/// figures (docs/performance.md). The rows are converted one at a time into a row buffer and
+/// streamed to the encoder (a whole RGB copy was 3.9 MB of fresh memory per figure).
+fn encode_png(pixmap: resvg::tiny_skia::PixmapRef<'_>) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     {
         let mut encoder = png::Encoder::new(&mut out, pixmap.width(), pixmap.height());
@@ -611,7 +681,18 @@ fn encode_png(pixmap: &resvg::tiny_skia::Pixmap) -> Result<Vec<u8>, png::Encodin
         encoder.set_deflate_compression(png::DeflateCompression::Level(1));
         encoder.set_filter(png::Filter::Up);
         let mut writer = encoder.write_header()?;
-        writer.write_image_data(&rgb)?;
+        let width = pixmap.width() as usize;
+        let mut stream = writer.stream_writer_with_size(1 << 16)?;
+        let mut row = vec![0u8; 3 * width];
+        for line in pixmap.data().chunks_exact(4 * width.max(1)) {
+            let (pixels, _) = line.as_chunks::<4>();
+            let (colours, _) = row.as_chunks_mut::<3>();
+            for (o, px) in colours.iter_mut().zip(pixels) {
+                *o = over_white(*px);
+            }
+            std::io::Write::write_all(&mut stream, &row)?;
+        }
+        stream.finish()?;
     }
     Ok(out)
 }
@@ -888,19 +969,60 @@ mod style_tests {
 
     #[test]
     fn the_raster_copy_draws_straight_lines_crisp_and_slanted_ones_smooth() {
-        let svg = concat!(
-            "<svg>\n",
-            "<line opacity=\"0.1\" stroke=\"#000000\" x1=\"254\" y1=\"719\" x2=\"254\" y2=\"52\"/>\n",
-            "<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"5\"/>\n",
-            "<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"50\"/>\n",
-            "<polyline points=\"0,0 1,1\"/>\n",
-            "</svg>\n"
-        );
         let crisp = "shape-rendering=\"crispEdges\" ";
-        assert_eq!(
-            super::crisp_lines(svg),
-            svg.replacen("<line ", &format!("<line {crisp}"), 2)
-        );
+        // (element, drawn crisp?): a vertical and a horizontal grid line, a slanted line; an
+        // axis, a tick, an axis-aligned staircase; a slanted polyline, a curve that turns, a
+        // single point; the legend's box; a text and a polygon
+        let cases = [
+            ("<line opacity=\"0.1\" stroke=\"#000000\" x1=\"254\" y1=\"719\" x2=\"254\" y2=\"52\"/>", true),
+            ("<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"5\"/>", true),
+            ("<line x1=\"10\" y1=\"5\" x2=\"90\" y2=\"50\"/>", false),
+            ("<polyline fill=\"none\" stroke-width=\"1\" points=\"109,50 109,469 \"/>", true),
+            ("<polyline points=\"104,452 109,452 \"/>", true),
+            ("<polyline points=\"0,0 5,0 5,7 9,7\"/>", true),
+            ("<polyline points=\"0,0 1,1\"/>", false),
+            ("<polyline points=\"0,0 5,0 9,7\"/>", false),
+            ("<polyline points=\"3,4 \"/>", false),
+            ("<rect x=\"1081\" y=\"55\" width=\"94\" height=\"65\" fill=\"none\" stroke=\"#000000\"/>", true),
+            ("<text x=\"1\" y=\"2\">line</text>", false),
+            ("<polygon points=\"0,0 5,0 5,7\"/>", false),
+        ];
+        for (element, expected) in cases {
+            let svg = format!("<svg>\n{element}\n</svg>\n");
+            let want = if expected {
+                let name_end = element.find(' ').unwrap() + 1;
+                format!(
+                    "<svg>\n{}{crisp}{}\n</svg>\n",
+                    &element[..name_end],
+                    &element[name_end..]
+                )
+            } else {
+                svg.clone()
+            };
+            assert_eq!(super::crisp_lines(&svg), want, "{element}");
+        }
+    }
+
+    #[test]
+    fn a_canvas_is_as_long_as_asked_zeroed_and_writable() {
+        // a figure's size (mapped on Linux, in whole huge pages), a length that is not a
+        // whole number of pages, and the vector used where no mapping can be made
+        for mut canvas in [
+            super::Canvas::new(1200 * 1100 * 4),
+            super::Canvas::new(4 * 1001),
+            super::Canvas::Heap(vec![0; 4 * 1001]),
+        ] {
+            let len = canvas.bytes().len();
+            assert!(len == 1200 * 1100 * 4 || len == 4 * 1001, "{len}");
+            assert!(canvas.bytes().iter().all(|&b| b == 0));
+            canvas.bytes()[len - 1] = 7;
+            assert_eq!(canvas.bytes()[len - 1], 7);
+        }
+        #[cfg(target_os = "linux")]
+        assert!(matches!(
+            super::Canvas::new(64),
+            super::Canvas::Mapped(_, 64)
+        ));
     }
 
     #[test]
@@ -910,7 +1032,7 @@ mod style_tests {
         pixmap
             .data_mut()
             .copy_from_slice(&[0, 0, 0, 0, 100, 50, 0, 128, 10, 20, 30, 255]);
-        let png = super::encode_png(&pixmap).unwrap();
+        let png = super::encode_png(pixmap.as_ref()).unwrap();
         let mut reader = png::Decoder::new(std::io::Cursor::new(png))
             .read_info()
             .unwrap();
