@@ -401,8 +401,11 @@ impl Figure for Curve3Chart<'_> {
         chart
             .configure_axes()
             .label_style(("sans-serif", 18))
-            .light_grid_style(RGBColor(230, 230, 230))
-            .max_light_lines(3)
+            // no light grid lines: plotters' panes are black at 10 % opacity over the white
+            // figure (229 grey), so lines of 230 grey were one level lighter than the pane,
+            // invisible, and a third of the figure's anti-aliased line drawing
+            // (docs/performance.md)
+            .max_light_lines(0)
             .z_formatter(&depth_label)
             .draw()
             .map_err(&e)?;
@@ -933,7 +936,67 @@ mod tests {
 
 #[cfg(test)]
 mod style_tests {
-    use super::{render, LineChart, Series, PALETTE};
+    use super::{render, Curve3Chart, LineChart, Series, Series3, PALETTE};
+
+    #[test]
+    fn every_line_of_a_3d_figure_shows_on_its_panes() {
+        let dir = std::env::temp_dir().join(format!("motodyn-panes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let points = (0..50)
+            .map(|i| (i as f64, 2.0 * i as f64, (i as f64 / 7.0).sin()))
+            .collect();
+        let series = [Series3 {
+            label: "a".into(),
+            points,
+            color: PALETTE[0],
+        }];
+        let chart = Curve3Chart {
+            title: "t",
+            labels: ("x", "y", "z"),
+            series: &series,
+            z_range: None,
+        };
+        render(&dir.join("c"), (800, 600), &chart).unwrap();
+        let svg = std::fs::read_to_string(dir.join("c.svg")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let attr = |element: &str, name: &str| -> Option<String> {
+            let key = format!(" {name}=\"");
+            let i = element.find(&key)? + key.len();
+            Some(element[i..].split('"').next()?.to_string())
+        };
+        // a grey `#RRGGBB` at opacity `a` over a grey `under`, as a grey level
+        let over = |colour: &str, opacity: &str, under: f64| -> Option<f64> {
+            let c = u8::from_str_radix(colour.get(1..3)?, 16).ok()? as f64;
+            let grey = colour[1..3] == colour[3..5] && colour[3..5] == colour[5..7];
+            let a: f64 = opacity.parse().ok()?;
+            grey.then_some(under + a * (c - under))
+        };
+        let mut panes = Vec::new();
+        for element in svg.lines().filter(|l| l.starts_with("<polygon")) {
+            let fill = attr(element, "fill").unwrap();
+            let opacity = attr(element, "opacity").unwrap();
+            panes.push(over(&fill, &opacity, 255.0).expect("a grey pane"));
+        }
+        assert_eq!(panes.len(), 3, "{svg}");
+        let mut lines = 0;
+        for element in svg.lines().filter(|l| l.starts_with("<polyline")) {
+            let (Some(stroke), Some(opacity)) = (attr(element, "stroke"), attr(element, "opacity"))
+            else {
+                continue;
+            };
+            for &pane in &panes {
+                if let Some(drawn) = over(&stroke, &opacity, pane) {
+                    lines += 1;
+                    // 8 grey levels at least: a line one level off its pane cannot be seen
+                    assert!(
+                        (drawn - pane).abs() >= 8.0,
+                        "{element}: {drawn} on a pane of {pane}"
+                    );
+                }
+            }
+        }
+        assert!(lines > 30, "{lines} grey lines");
+    }
 
     #[test]
     fn a_dashed_series_is_drawn_in_dashes_and_reads_apart_from_a_solid_one() {
