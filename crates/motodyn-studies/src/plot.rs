@@ -1067,16 +1067,46 @@ mod style_tests {
     }
 
     #[test]
+    fn a_png_of_many_rows_is_the_pixmap_over_white_row_by_row() {
+        // 300×100 premultiplied pixels (90 kB of RGB: more than one of the stream's 64 KiB
+        // chunks), each row and column different, some transparent or half covered: the
+        // decoded picture is every row in its place, composited channel by channel
+        let (w, h) = (300u32, 100u32);
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h).unwrap();
+        for (i, px) in pixmap.data_mut().chunks_exact_mut(4).enumerate() {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            let a = [255u8, 128, 0, 200][(x + y) as usize % 4];
+            let c = |k: u32| ((x * 31 + y * 7 + k * 50) % 256) as u8 % (a.max(1));
+            px.copy_from_slice(&[c(0), c(1), c(2), a]);
+        }
+        let expected: Vec<u8> = pixmap
+            .data()
+            .chunks_exact(4)
+            .flat_map(|p| {
+                let cover = 255 - p[3];
+                [p[0] + cover, p[1] + cover, p[2] + cover]
+            })
+            .collect();
+        let png = super::encode_png(pixmap.as_ref()).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
+        let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut rgb).unwrap();
+        assert_eq!((info.width, info.height), (w, h));
+        assert_eq!(rgb, expected);
+    }
+
+    #[test]
     fn a_canvas_is_as_long_as_asked_zeroed_and_writable() {
         // a figure's size (mapped on Linux, in whole huge pages), a length that is not a
         // whole number of pages, and the vector used where no mapping can be made
-        for mut canvas in [
-            super::Canvas::new(1200 * 1100 * 4),
-            super::Canvas::new(4 * 1001),
-            super::Canvas::Heap(vec![0; 4 * 1001]),
+        for (mut canvas, len) in [
+            (super::Canvas::new(1200 * 1100 * 4), 1200 * 1100 * 4),
+            (super::Canvas::new(4 * 1001), 4 * 1001),
+            (super::Canvas::Heap(vec![0; 4 * 1001]), 4 * 1001),
         ] {
-            let len = canvas.bytes().len();
-            assert!(len == 1200 * 1100 * 4 || len == 4 * 1001, "{len}");
+            assert_eq!(canvas.bytes().len(), len);
             assert!(canvas.bytes().iter().all(|&b| b == 0));
             canvas.bytes()[len - 1] = 7;
             assert_eq!(canvas.bytes()[len - 1], 7);
