@@ -285,6 +285,40 @@ fn general_load_transfer_reduces_to_the_closed_form_without_load_sensitivity() {
 }
 
 #[test]
+fn a_tire_force_from_its_friction_is_the_force_from_its_slip() {
+    // hand values of Fx and ∂Fx/∂Fz from a friction coefficient μ = 0.5: the surface law
+    // Fz·μ and μ; the load-sensitive law (Fz0 = 1000 N, s = 0.2) at 1500 N:
+    // 1500·0.5·(1 − 0.2·500/1000) = 675 N and 0.5·(1 − 0.2·(3000 − 1000)/1000) = 0.3
+    let sensitive = TireLaw::LinearLoadSensitivity {
+        nominal_load_n: 1000.0,
+        sensitivity: 0.2,
+    };
+    close(TireLaw::Surface.force_at(0.5, 1200.0).0, 600.0, 1e-15);
+    close(TireLaw::Surface.force_at(0.5, 1200.0).1, 0.5, 1e-15);
+    close(sensitive.force_at(0.5, 1500.0).0, 675.0, 1e-15);
+    close(sensitive.force_at(0.5, 1500.0).1, 0.3, 1e-15);
+    // a wheel off the ground carries nothing
+    assert_eq!(sensitive.force_at(0.5, 0.0), (0.0, 0.0));
+    assert_eq!(TireLaw::Surface.force_at(0.5, -3.0), (0.0, 0.0));
+    // and from the slip the same numbers bit for bit (the contact computes the friction once
+    // per slip and varies the load)
+    for surface in ["dry", "wet", "snow", "ice"] {
+        let r = road(surface);
+        for law in [TireLaw::Surface, sensitive] {
+            for kappa in [-0.8, -0.1, 0.0, 0.03, 0.2, 1.0] {
+                for fz in [0.0, 400.0, 1000.0, 2500.0] {
+                    assert_eq!(
+                        law.force(kappa, fz, &r),
+                        law.force_at(law.friction(kappa, &r), fz),
+                        "{surface} κ {kappa} Fz {fz}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn general_load_transfer_solves_the_loop_for_a_load_sensitive_tire() {
     // peak friction falling 20 % per nominal load: Fx = Fz·μ(κ)·(1 − 0.2·(Fz − Fz0)/Fz0)
     let b = body();

@@ -136,51 +136,53 @@ pub fn contact<S: Real>(
         (zero, zero, zero)
     };
     let (kpf, kpr) = ground.peak_slip;
-    let peak = |k: f64, fz: S, road: &RoadCondition| law.force(S::cst(k), fz, road);
+    // the road's friction at each slip, once: it does not depend on the load, which the load
+    // transfer's iterations vary (each was a Magic Formula evaluation per iteration)
+    let mu_front = law.friction(kf_force, ground.front);
+    let mu_rear = law.friction(kr_force, ground.rear);
     let lt = if ground.curvature_per_m != 0.0 {
-        body.solve_load_transfer_general(
+        let peak_front = law.friction(S::cst(kpf), ground.front);
+        let peak_rear = law.friction(S::cst(kpr), ground.rear);
+        let lt = body.solve_load_transfer_general(
             |fz| {
                 cornering::ellipse(
-                    law.force(kf_force, fz, ground.front),
-                    peak(kpf, fz, ground.front),
+                    law.force_at(mu_front, fz),
+                    law.force_at(peak_front, fz),
                     fy_front,
                 )
             },
             |fz| {
                 cornering::ellipse(
-                    law.force(kr_force, fz, ground.rear),
-                    peak(kpr, fz, ground.rear),
+                    law.force_at(mu_rear, fz),
+                    law.force_at(peak_rear, fz),
                     fy_rear,
                 )
             },
             drag,
             ground.grade,
             ground.lift,
-        )
+        );
+        (lt, Some((peak_front, peak_rear)))
     } else if law.load_independent() {
-        body.solve_load_transfer(
-            law.friction(kf_force, ground.front),
-            law.friction(kr_force, ground.rear),
-            drag,
-            ground.grade,
-            ground.lift,
-        )
+        let lt = body.solve_load_transfer(mu_front, mu_rear, drag, ground.grade, ground.lift);
+        (lt, None)
     } else {
-        body.solve_load_transfer_general(
-            |fz| law.force(kf_force, fz, ground.front),
-            |fz| law.force(kr_force, fz, ground.rear),
+        let lt = body.solve_load_transfer_general(
+            |fz| law.force_at(mu_front, fz),
+            |fz| law.force_at(mu_rear, fz),
             drag,
             ground.grade,
             ground.lift,
-        )
+        );
+        (lt, None)
     };
-    let (use_front, use_rear) = if ground.curvature_per_m != 0.0 {
-        (
-            cornering::lateral_use(fy_front, peak(kpf, lt.fz_front_n, ground.front).0),
-            cornering::lateral_use(fy_rear, peak(kpr, lt.fz_rear_n, ground.rear).0),
-        )
-    } else {
-        (zero, zero)
+    let (lt, peaks) = lt;
+    let (use_front, use_rear) = match peaks {
+        Some((peak_front, peak_rear)) => (
+            cornering::lateral_use(fy_front, law.force_at(peak_front, lt.fz_front_n).0),
+            cornering::lateral_use(fy_rear, law.force_at(peak_rear, lt.fz_rear_n).0),
+        ),
+        None => (zero, zero),
     };
     Contact {
         slip_front: kf,

@@ -150,7 +150,18 @@ impl TireLaw {
         if fz.re() <= 0.0 {
             return (S::cst(0.0), S::cst(0.0));
         }
-        let mu = self.friction(kappa, road);
+        self.force_at(self.friction(kappa, road), fz)
+    }
+
+    /// [`TireLaw::force`] from the road's friction coefficient `mu` at the slip
+    /// ([`TireLaw::friction`], which does not depend on the load): the load transfer's Newton
+    /// iterations vary the load at one slip, and evaluate the Magic Formula once, not once per
+    /// iteration (the same numbers bit for bit).
+    #[inline]
+    pub fn force_at<S: Real>(&self, mu: S, fz: S) -> (S, S) {
+        if fz.re() <= 0.0 {
+            return (S::cst(0.0), S::cst(0.0));
+        }
         match *self {
             TireLaw::Surface => (fz * mu, mu),
             TireLaw::LinearLoadSensitivity {
