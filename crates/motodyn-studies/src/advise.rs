@@ -8,8 +8,8 @@ use motodyn::error::SimError;
 use motodyn::road::{Surface, SURFACE_NAMES};
 use motodyn::simulate::{simulate_streaming, RunOptions};
 use motodyn::stopping::{
-    safe_speed_km_per_h, simulate_stop, Accuracy, StopResult, MAX_BRAKING_DISTANCE_M,
-    MAX_SEARCH_KM_H,
+    safe_speed_km_per_h, simulate_stop, stop_distance_from, stop_vehicle, Accuracy, StopResult,
+    MAX_BRAKING_DISTANCE_M, MAX_SEARCH_KM_H,
 };
 
 /// A safe speed as shown: `≥300` at the search limit (not a real value), else the number.
@@ -159,17 +159,19 @@ fn advise_surface(
             suitable_without_abs_km_per_h: (without as f64).min(summary.final_speed_km_per_h),
         });
     }
+    // the figure's curves: distances only (no lock-up samples), on one vehicle each
+    let (with_abs, without_abs) = (stop_vehicle(&p, true)?, stop_vehicle(&p, false)?);
+    let distance = |veh: &motodyn::vehicle::Vehicle, v: f64| {
+        let reaction = p.manoeuvre.reaction_time_s;
+        stop_distance_from(veh, v, reaction, accuracy, MAX_BRAKING_DISTANCE_M, 0.0).map(|r| r.1)
+    };
     let mut curve = Vec::new();
     for v in (10..=150).step_by(10) {
         if stopped() {
             return Ok(None);
         }
         let v = v as f64;
-        curve.push((
-            v,
-            simulate_stop(&p, v, true, accuracy)?.total_distance_m,
-            simulate_stop(&p, v, false, accuracy)?.total_distance_m,
-        ));
+        curve.push((v, distance(&with_abs, v)?, distance(&without_abs, v)?));
     }
     Ok(Some(SurfaceAdvice {
         surface: surface.label(),

@@ -234,7 +234,53 @@ pub fn simulate_stop_from(
     max_braking_m: f64,
     seen_at_m: f64,
 ) -> Result<StopResult, SimError> {
-    let accuracy: Accuracy = accuracy.into();
+    stop_from(
+        veh,
+        speed_km_per_h,
+        reaction_s,
+        accuracy.into(),
+        max_braking_m,
+        seen_at_m,
+        true,
+    )
+}
+
+/// Whether the stop of [`simulate_stop_from`] ends (`stopped`) and its total distance, m
+/// (reaction + braking, `∞` when not stopped): the same integration, without the 2-ms samples
+/// that record its lock-ups, lift-offs and peak deceleration (each a full evaluation of the
+/// vehicle, as many as the solver's right-hand sides; the route advice and the look-ahead
+/// rider ask only this).
+pub fn stop_distance_from(
+    veh: &Vehicle,
+    speed_km_per_h: f64,
+    reaction_s: f64,
+    accuracy: impl Into<Accuracy>,
+    max_braking_m: f64,
+    seen_at_m: f64,
+) -> Result<(bool, f64), SimError> {
+    let r = stop_from(
+        veh,
+        speed_km_per_h,
+        reaction_s,
+        accuracy.into(),
+        max_braking_m,
+        seen_at_m,
+        false,
+    )?;
+    Ok((r.stopped, r.total_distance_m))
+}
+
+/// [`simulate_stop_from`]; `track`: record the lock-ups, lift-offs and peak deceleration at
+/// every [`SAMPLE_S`] (without it they stay empty and 0).
+fn stop_from(
+    veh: &Vehicle,
+    speed_km_per_h: f64,
+    reaction_s: f64,
+    accuracy: Accuracy,
+    max_braking_m: f64,
+    seen_at_m: f64,
+    track: bool,
+) -> Result<StopResult, SimError> {
     let v0 = km_h_to_m_s(speed_km_per_h);
     let onset = seen_at_m + v0 * reaction_s;
     let mut y0 = veh.cruise_state(v0);
@@ -258,7 +304,7 @@ pub fn simulate_stop_from(
         peak_decel: 0.0,
     };
     tr.push(0.0, &s0.obs);
-    let mut next_sample = SAMPLE_S;
+    let mut next_sample = if track { SAMPLE_S } else { f64::INFINITY };
     let mut buf = [0.0; MAX_STATES];
     let (stats, stopped, t_stop, y_stop, mode_stop) = if v0 <= STOP_SPEED_M_S {
         let mut b = [0.0; MAX_STATES];
@@ -393,7 +439,7 @@ impl<'a> StopsSeenAt<'a> {
         let (stopped, distance_m) = match self.done[v as usize] {
             Some(d) => d,
             None => {
-                let r = simulate_stop_from(
+                let r = stop_distance_from(
                     self.veh,
                     v as f64,
                     self.reaction,
@@ -401,8 +447,8 @@ impl<'a> StopsSeenAt<'a> {
                     self.longest_sight_m - reaction_m + 1.0,
                     self.seen_at_m,
                 )?;
-                self.done[v as usize] = Some((r.stopped, r.total_distance_m));
-                (r.stopped, r.total_distance_m)
+                self.done[v as usize] = Some(r);
+                r
             }
         };
         Ok(stopped && distance_m <= within_m)

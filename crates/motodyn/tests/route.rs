@@ -217,6 +217,40 @@ fn a_stop_that_runs_from_dry_onto_wet_is_between_the_dry_and_the_wet_stop() {
 }
 
 #[test]
+fn a_stop_asked_for_its_distance_only_is_the_full_stop() {
+    // the route advice's stops (no lock-up samples) against the full stop, on a bend where
+    // middling speeds slide and on the straight, with and without ABS, seen before the bend
+    // and in it: the same end and the same distance, bit for bit
+    use motodyn::stopping::{simulate_stop_from, stop_distance_from, stop_vehicle_on};
+    let mut p = motodyn::presets::preset("naked-650", "wet").unwrap();
+    p.manoeuvre.curve_grip_use = 0.9;
+    let bend = || {
+        route(&[
+            (0.0, "wet", f64::INFINITY, f64::INFINITY),
+            (60.0, "wet", 80.0, f64::INFINITY),
+        ])
+    };
+    let mut slid = 0;
+    for abs in [false, true] {
+        let veh = stop_vehicle_on(&p, abs, Some(bend())).unwrap();
+        for seen_at in [0.0, 70.0] {
+            for v in [20.0, 45.0, 60.0, 75.0, 110.0] {
+                let full = simulate_stop_from(&veh, v, 1.0, 1e-6, 300.0, seen_at).unwrap();
+                let distance = stop_distance_from(&veh, v, 1.0, 1e-6, 300.0, seen_at).unwrap();
+                assert_eq!(
+                    distance,
+                    (full.stopped, full.total_distance_m),
+                    "ABS {abs}, seen at {seen_at} m, {v} km/h"
+                );
+                slid += usize::from(!full.stopped);
+            }
+        }
+    }
+    // both outcomes among the cases
+    assert!(slid > 0 && slid < 20, "{slid} of 20 did not stop");
+}
+
+#[test]
 fn an_emergency_stop_in_a_curve_with_a_grip_margin_keeps_the_rear_within_it() {
     use motodyn::chassis::cornering::curve_brake_deceleration;
     use motodyn::stopping::{simulate_stop_from, stop_vehicle_on};
