@@ -1066,6 +1066,17 @@ mod style_tests {
         }
     }
 
+    /// `encode_png` of `pixmap`, decoded again: the frame's header and its bytes.
+    fn encoded_and_decoded(pixmap: &resvg::tiny_skia::Pixmap) -> (png::OutputInfo, Vec<u8>) {
+        let png = super::encode_png(pixmap.as_ref()).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
+        let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut rgb).unwrap();
+        (info, rgb)
+    }
+
     #[test]
     fn a_png_of_many_rows_is_the_pixmap_over_white_row_by_row() {
         // 300×100 premultiplied pixels (90 kB of RGB: more than one of the stream's 64 KiB
@@ -1087,12 +1098,7 @@ mod style_tests {
                 [p[0] + cover, p[1] + cover, p[2] + cover]
             })
             .collect();
-        let png = super::encode_png(pixmap.as_ref()).unwrap();
-        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
-            .read_info()
-            .unwrap();
-        let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut rgb).unwrap();
+        let (info, rgb) = encoded_and_decoded(&pixmap);
         assert_eq!((info.width, info.height), (w, h));
         assert_eq!(rgb, expected);
     }
@@ -1125,12 +1131,7 @@ mod style_tests {
         pixmap
             .data_mut()
             .copy_from_slice(&[0, 0, 0, 0, 100, 50, 0, 128, 10, 20, 30, 255]);
-        let png = super::encode_png(pixmap.as_ref()).unwrap();
-        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
-            .read_info()
-            .unwrap();
-        let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut rgb).unwrap();
+        let (info, rgb) = encoded_and_decoded(&pixmap);
         assert_eq!(info.color_type, png::ColorType::Rgb);
         // c + (255 − α): white, 100 + 127, 50 + 127, 0 + 127, and the opaque pixel itself
         assert_eq!(rgb, [255, 255, 255, 227, 177, 127, 10, 20, 30]);

@@ -234,15 +234,8 @@ pub fn simulate_stop_from(
     max_braking_m: f64,
     seen_at_m: f64,
 ) -> Result<StopResult, SimError> {
-    stop_from(
-        veh,
-        speed_km_per_h,
-        reaction_s,
-        accuracy.into(),
-        max_braking_m,
-        seen_at_m,
-        true,
-    )
+    let stop = (veh, speed_km_per_h, reaction_s, accuracy.into());
+    stop_from(stop, max_braking_m, seen_at_m, true)
 }
 
 /// Whether the stop of [`simulate_stop_from`] ends (`stopped`) and its total distance, m
@@ -258,25 +251,16 @@ pub fn stop_distance_from(
     max_braking_m: f64,
     seen_at_m: f64,
 ) -> Result<(bool, f64), SimError> {
-    let r = stop_from(
-        veh,
-        speed_km_per_h,
-        reaction_s,
-        accuracy.into(),
-        max_braking_m,
-        seen_at_m,
-        false,
-    )?;
+    let stop = (veh, speed_km_per_h, reaction_s, accuracy.into());
+    let r = stop_from(stop, max_braking_m, seen_at_m, false)?;
     Ok((r.stopped, r.total_distance_m))
 }
 
-/// [`simulate_stop_from`]; `track`: record the lock-ups, lift-offs and peak deceleration at
-/// every [`SAMPLE_S`] (without it they stay empty and 0).
+/// [`simulate_stop_from`] of the stop (vehicle, speed km/h, reaction time s, accuracy);
+/// `track`: record the lock-ups, lift-offs and peak deceleration at every [`SAMPLE_S`]
+/// (without it they stay empty and 0).
 fn stop_from(
-    veh: &Vehicle,
-    speed_km_per_h: f64,
-    reaction_s: f64,
-    accuracy: Accuracy,
+    (veh, speed_km_per_h, reaction_s, accuracy): (&Vehicle, f64, f64, Accuracy),
     max_braking_m: f64,
     seen_at_m: f64,
     track: bool,
