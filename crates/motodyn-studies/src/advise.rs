@@ -8,7 +8,7 @@ use motodyn::error::SimError;
 use motodyn::road::{Surface, SURFACE_NAMES};
 use motodyn::simulate::{simulate_streaming, RunOptions};
 use motodyn::stopping::{
-    safe_speed_km_per_h, simulate_stop, stop_distance_from, stop_vehicle, Accuracy, StopResult,
+    simulate_stop_of, stop_distance_from, stop_vehicle, Accuracy, StopResult, StopsSeenAt,
     MAX_BRAKING_DISTANCE_M, MAX_SEARCH_KM_H,
 };
 
@@ -133,6 +133,10 @@ fn advise_surface(
         Err(f) => return Err(f.0),
     };
     let (peak_slip, peak_friction) = surface.coefficients.peak();
+    // one stopping vehicle each with and without ABS for the table, the safe speeds and the
+    // figure's curves
+    let (with_abs, without_abs) = (stop_vehicle(&p, true)?, stop_vehicle(&p, false)?);
+    let reaction = p.manoeuvre.reaction_time_s;
     let mut stops = Vec::new();
     for v in TABLE_SPEEDS_KM_H {
         if stopped() {
@@ -140,17 +144,21 @@ fn advise_surface(
         }
         stops.push(StopPair {
             from_km_per_h: v,
-            with_abs: simulate_stop(&p, v, true, accuracy)?,
-            without_abs: simulate_stop(&p, v, false, accuracy)?,
+            with_abs: simulate_stop_of(&with_abs, v, reaction, accuracy)?,
+            without_abs: simulate_stop_of(&without_abs, v, reaction, accuracy)?,
         });
     }
+    // the sight distances share their simulated stops (each to the longest), as along a route
+    let longest = sight.iter().copied().fold(0.0, f64::max);
+    let mut seen_with = StopsSeenAt::new(&with_abs, 0.0, reaction, accuracy, longest);
+    let mut seen_without = StopsSeenAt::new(&without_abs, 0.0, reaction, accuracy, longest);
     let mut safe = Vec::new();
     for &s in sight {
         if stopped() {
             return Ok(None);
         }
-        let with = safe_speed_km_per_h(&p, s, true, accuracy)?;
-        let without = safe_speed_km_per_h(&p, s, false, accuracy)?;
+        let with = seen_with.safe_speed(s, None)?;
+        let without = seen_without.safe_speed(s, None)?;
         safe.push(SafeSpeed {
             sight_distance_m: s,
             with_abs_km_per_h: with,
@@ -159,10 +167,8 @@ fn advise_surface(
             suitable_without_abs_km_per_h: (without as f64).min(summary.final_speed_km_per_h),
         });
     }
-    // the figure's curves: distances only (no lock-up samples), on one vehicle each
-    let (with_abs, without_abs) = (stop_vehicle(&p, true)?, stop_vehicle(&p, false)?);
+    // the figure's curves: distances only (no lock-up samples)
     let distance = |veh: &motodyn::vehicle::Vehicle, v: f64| {
-        let reaction = p.manoeuvre.reaction_time_s;
         stop_distance_from(veh, v, reaction, accuracy, MAX_BRAKING_DISTANCE_M, 0.0).map(|r| r.1)
     };
     let mut curve = Vec::new();

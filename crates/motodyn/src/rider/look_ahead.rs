@@ -387,12 +387,12 @@ impl RoutePlan {
         )
     }
 
-    /// [`RoutePlan::new`] with the sight-distance speeds for an obstacle seen with the centre
-    /// of gravity at each of the distances `xs` (in order along the route) written by
-    /// `sights(xs, speeds)` into `speeds` (one per distance, 0 before the call), m/s (used only with `p.sight_distance_m` > 0), read every
-    /// [`SIGHT_STEP_M`] along each segment (up to [`SIGHT_SPAN_M`] into it); each holds to the
-    /// next reading. [`rider_for`] gives the speeds from which simulated emergency
-    /// stops end within the sight distance.
+    /// [`RoutePlan::new`] with the sight-distance speeds, m/s, for an obstacle seen with the
+    /// centre of gravity at each of the distances `xs` (in order along the route), which
+    /// `sights(xs, speeds)` writes into `speeds` (one per distance, 0 before the call; used
+    /// only with `p.sight_distance_m` > 0). The distances are every [`SIGHT_STEP_M`] along each
+    /// segment (up to [`SIGHT_SPAN_M`] into it); each reading holds to the next. [`rider_for`]
+    /// gives the speeds from which simulated emergency stops end within the sight distance.
     pub fn with_sight_speeds(
         route: &Route,
         p: &LookAheadParams,
