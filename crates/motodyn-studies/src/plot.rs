@@ -465,7 +465,10 @@ fn font_db() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
         std::sync::OnceLock::new();
     DB.get_or_init(|| {
         let mut db = resvg::usvg::fontdb::Database::new();
-        db.load_font_data(FONT.to_vec());
+        // the embedded bytes themselves, not a copy (700 kB of fresh pages, docs/performance.md)
+        db.load_font_source(resvg::usvg::fontdb::Source::Binary(std::sync::Arc::new(
+            FONT,
+        )));
         db.set_sans_serif_family("DejaVu Sans");
         std::sync::Arc::new(db)
     })
@@ -488,6 +491,12 @@ pub fn render<F: Figure>(
     size: (u32, u32),
     fig: &F,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    draw(stem, size, fig)?.finish()
+}
+
+/// The first part of [`render`]: `stem.svg` written and the figure rasterised, its PNG not yet
+/// encoded ([`Drawn::finish`]). [`render_all`] schedules the two parts apart.
+pub fn draw<F: Figure>(stem: &Path, size: (u32, u32), fig: &F) -> Result<Drawn, PlotError> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -521,9 +530,35 @@ pub fn render<F: Figure>(
     let mut pixmap = resvg::tiny_skia::PixmapMut::from_bytes(canvas.bytes(), size.0, size.1)
         .ok_or_else(cannot)?;
     resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap);
-    let bytes = encode_png(pixmap.as_ref()).map_err(draw_err(&png))?;
-    std::fs::write(&png, bytes).map_err(io_err(&png))?;
-    Ok(vec![png, svg])
+    Ok(Drawn {
+        png,
+        svg,
+        size,
+        canvas,
+    })
+}
+
+/// A figure whose SVG is written and whose pixels are drawn, before its PNG is encoded.
+pub struct Drawn {
+    png: PathBuf,
+    svg: PathBuf,
+    size: (u32, u32),
+    canvas: Canvas,
+}
+
+impl Drawn {
+    /// Encode and write the PNG; returns the figure's two files, PNG first.
+    pub fn finish(mut self) -> Result<Vec<PathBuf>, PlotError> {
+        let (w, h) = self.size;
+        let pixmap = resvg::tiny_skia::PixmapMut::from_bytes(self.canvas.bytes(), w, h)
+            .ok_or_else(|| PlotError {
+                path: self.png.display().to_string(),
+                message: format!("a figure of {w}×{h} pixels cannot be allocated"),
+            })?;
+        let bytes = encode_png(pixmap.as_ref()).map_err(draw_err(&self.png))?;
+        std::fs::write(&self.png, bytes).map_err(io_err(&self.png))?;
+        Ok(vec![self.png, self.svg])
+    }
 }
 
 /// The pixels of one figure while it is rasterised (premultiplied RGBA, zeroed: transparent).
@@ -666,6 +701,55 @@ fn over_white(px: [u8; 4]) -> [u8; 3] {
     [r, g, b]
 }
 
+/// A row of premultiplied RGBA pixels (`4n` bytes) over white into `rgb` (`3n` bytes), each
+/// pixel as [`over_white`]. On x86-64 with SSSE3 (every x86-64 processor since 2006–2011)
+/// four pixels at a time with two byte shuffles: the pixel-by-pixel loop was 39 M of the 326 M
+/// instructions of a run with its figures (docs/performance.md).
+fn over_white_row(rgba: &[u8], rgb: &mut [u8]) {
+    let (pixels, _) = rgba.as_chunks::<4>();
+    let (colours, _) = rgb.as_chunks_mut::<3>();
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("ssse3") {
+        // SAFETY: the processor has SSSE3, checked just above
+        done = unsafe { over_white_ssse3(pixels, colours) };
+    }
+    for (o, px) in colours[done..].iter_mut().zip(&pixels[done..]) {
+        *o = over_white(*px);
+    }
+}
+
+/// [`over_white_row`] four pixels at a time while four are left; returns how many pixels it
+/// composited. Per byte c + (255 − α), the sum of [`over_white`] without carries (c ≤ α in a
+/// premultiplied pixel, so no byte overflows and the two agree bit for bit).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "ssse3")]
+fn over_white_ssse3(pixels: &[[u8; 4]], colours: &mut [[u8; 3]]) -> usize {
+    use std::arch::x86_64::{
+        __m128i, _mm_add_epi8, _mm_loadu_si128, _mm_set1_epi8, _mm_setr_epi8, _mm_shuffle_epi8,
+        _mm_storeu_si128, _mm_xor_si128,
+    };
+    let n = pixels.len().min(colours.len());
+    // each pixel's α in its four bytes; the three colour bytes of each pixel packed (−1: zero)
+    let alphas = _mm_setr_epi8(3, 3, 3, 3, 7, 7, 7, 7, 11, 11, 11, 11, 15, 15, 15, 15);
+    let pack = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+    let ones = _mm_set1_epi8(-1);
+    let (quads, _) = pixels[..n].as_chunks::<4>();
+    let (outs, _) = colours[..n].as_chunks_mut::<4>();
+    for (q, o) in quads.iter().zip(outs.iter_mut()) {
+        let mut packed = [0u8; 16];
+        // SAFETY: 16-byte unaligned load and store of arrays of 16 bytes
+        unsafe {
+            let v = _mm_loadu_si128(q.as_ptr().cast::<__m128i>());
+            let cover = _mm_xor_si128(_mm_shuffle_epi8(v, alphas), ones);
+            let sum = _mm_shuffle_epi8(_mm_add_epi8(v, cover), pack);
+            _mm_storeu_si128(packed.as_mut_ptr().cast::<__m128i>(), sum);
+        }
+        o.as_flattened_mut().copy_from_slice(&packed[..12]);
+    }
+    4 * quads.len().min(outs.len())
+}
+
 /// The figure as an 8-bit RGB PNG, composited over white (the figures are drawn on white, so
 /// every pixel is opaque and this changes nothing), lightly compressed: tiny-skia's own
 /// `encode_png` (RGBA, balanced compression) was 37 % of a whole `motodyn run` with its
@@ -688,11 +772,7 @@ fn encode_png(pixmap: resvg::tiny_skia::PixmapRef<'_>) -> Result<Vec<u8>, png::E
         let mut stream = writer.stream_writer_with_size(1 << 16)?;
         let mut row = vec![0u8; 3 * width];
         for line in pixmap.data().chunks_exact(4 * width.max(1)) {
-            let (pixels, _) = line.as_chunks::<4>();
-            let (colours, _) = row.as_chunks_mut::<3>();
-            for (o, px) in colours.iter_mut().zip(pixels) {
-                *o = over_white(*px);
-            }
+            over_white_row(line, &mut row);
             std::io::Write::write_all(&mut stream, &row)?;
         }
         stream.finish()?;
@@ -724,7 +804,7 @@ pub fn run_figures(
         })
         .collect();
     let speed_figure = || {
-        render(
+        draw(
             &dir.join("speed"),
             SIZE,
             &LineChart {
@@ -784,7 +864,7 @@ pub fn run_figures(
     let top_title = format!("Wheel slip ratio (axis fitted to t >= {settle_from:.2} s)");
     let bottom_title = format!("Wheel slip ratio, first {early_end:.2} s (full range)");
     let slip_figure = || {
-        render(
+        draw(
             &dir.join("slip"),
             (SIZE.0, SIZE.1 + 300),
             &Stack(&[
@@ -833,7 +913,7 @@ pub fn run_figures(
     }
     let title3 = format!("Slip ratio vs speed through time (t >= {settle_from:.2} s)");
     let surface_figure = || {
-        render(
+        draw(
             &dir.join("slip_speed_time_3d"),
             SIZE,
             &Curve3Chart {
@@ -844,35 +924,100 @@ pub fn run_figures(
             },
         )
     };
-    render_all(&[&speed_figure, &slip_figure, &surface_figure], &mut files)?;
+    // the costliest first (render_all): 12.6, 10.9 and 8.7 ms of one core on the development VM
+    render_all(&[&slip_figure, &surface_figure, &speed_figure], &mut files)?;
     Ok(files)
 }
 
-/// A figure to render: its closure returns the files it wrote.
-pub type Job<'a> = &'a (dyn Fn() -> Result<Vec<PathBuf>, PlotError> + Sync);
+/// A figure to render: its closure draws it ([`draw`]), [`render_all`] encodes its PNG.
+pub type Job<'a> = &'a (dyn Fn() -> Result<Drawn, PlotError> + Sync);
 
-/// Render independent figures at once, each on a thread of its own (the last on this one),
-/// and append their files to `files` in the order given; the first error in that order is
-/// returned. Rasterising and compressing the figures is most of a run's cost with figures,
-/// and they share nothing (docs/performance.md).
+/// Render independent figures at once and append their files to `files` in the order given;
+/// the first error in that order is returned. Rasterising and compressing the figures is most
+/// of a run's cost with figures, and they share nothing (docs/performance.md).
+///
+/// As many workers as cores (this thread one of them), each taking the next figure to draw in
+/// the order given, and a drawn figure's PNG to encode only when no figure is left to draw:
+/// callers list the costliest figure first. One thread per figure left the scheduling to the
+/// operating system, which kept two of a run's three figures on one of two cores and the third
+/// alone on the other, whichever it was.
 pub fn render_all(jobs: &[Job], files: &mut Vec<PathBuf>) -> Result<(), PlotError> {
-    let Some((last, rest)) = jobs.split_last() else {
-        return Ok(());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = cores.min(jobs.len());
+    let work = Work {
+        jobs,
+        state: std::sync::Mutex::new(Queue {
+            next: 0,
+            drawn: Vec::new(),
+            done: (0..jobs.len()).map(|_| None).collect(),
+        }),
     };
-    let results: Vec<Result<Vec<PathBuf>, PlotError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = rest.iter().map(|&job| s.spawn(job)).collect();
-        let mine = last();
-        let mut out: Vec<_> = handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect();
-        out.push(mine);
-        out
+    std::thread::scope(|s| {
+        let helpers: Vec<_> = (1..workers).map(|_| s.spawn(|| work.run())).collect();
+        work.run();
+        for h in helpers {
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        }
     });
-    for r in results {
-        files.extend(r?);
+    let state = work.state.into_inner().unwrap_or_else(|p| p.into_inner());
+    for r in state.done {
+        // every job ends in `done` once the workers have stopped
+        files.extend(r.expect("a figure left undone")?);
     }
     Ok(())
+}
+
+/// The figures of one [`render_all`] and how far they are.
+struct Work<'a, 'j> {
+    jobs: &'a [Job<'j>],
+    state: std::sync::Mutex<Queue>,
+}
+
+struct Queue {
+    /// The next job to draw.
+    next: usize,
+    /// Drawn figures waiting for their PNG, by job.
+    drawn: Vec<(usize, Drawn)>,
+    /// Each job's files or error.
+    done: Vec<Option<Result<Vec<PathBuf>, PlotError>>>,
+}
+
+enum Task {
+    Draw(usize),
+    Encode(usize, Drawn),
+}
+
+impl Work<'_, '_> {
+    /// One worker: draw figures while any is left, then encode drawn ones, until none is left.
+    fn run(&self) {
+        while let Some(task) = self.take() {
+            match task {
+                Task::Draw(i) => match (self.jobs[i])() {
+                    Ok(drawn) => self.lock().drawn.push((i, drawn)),
+                    Err(e) => self.lock().done[i] = Some(Err(e)),
+                },
+                Task::Encode(i, drawn) => {
+                    let r = drawn.finish();
+                    self.lock().done[i] = Some(r);
+                }
+            }
+        }
+    }
+
+    fn take(&self) -> Option<Task> {
+        let mut q = self.lock();
+        if q.next < self.jobs.len() {
+            q.next += 1;
+            Some(Task::Draw(q.next - 1))
+        } else {
+            q.drawn.pop().map(|(i, d)| Task::Encode(i, d))
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Queue> {
+        // a worker that panicked held no figure half-updated: the queue is whole
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 #[cfg(test)]
@@ -901,6 +1046,91 @@ mod tests {
             "{msg}"
         );
         assert!(msg.contains("No such file or directory"), "{msg}");
+    }
+
+    #[test]
+    fn figures_rendered_together_are_the_figures_rendered_one_by_one_in_the_order_given() {
+        use super::{draw, render, render_all, Job, LineChart, Series, PALETTE};
+        let dir = std::env::temp_dir().join(format!("motodyn-all-{}", std::process::id()));
+        let (one, all) = (dir.join("one"), dir.join("all"));
+        std::fs::create_dir_all(&one).unwrap();
+        std::fs::create_dir_all(&all).unwrap();
+        // five different figures (more than this machine's workers, on any machine with
+        // fewer than five cores), each a sine of its own period
+        let series: Vec<Vec<Series>> = (0..5)
+            .map(|k| {
+                let pts = (0..300)
+                    .map(|i| (i as f64, (i as f64 / (5.0 + 7.0 * k as f64)).sin()))
+                    .collect();
+                vec![Series::line("s", pts, PALETTE[k % PALETTE.len()])]
+            })
+            .collect();
+        let chart = |k: usize| LineChart {
+            title: "t",
+            x_label: "x",
+            y_label: "y",
+            series: &series[k],
+            y_range: None,
+            x_range: None,
+            legend: None,
+        };
+        let name = |k: usize| format!("f{k}");
+        let jobs: Vec<Box<dyn Fn() -> Result<super::Drawn, super::PlotError> + Sync>> = (0..5)
+            .map(|k| {
+                let (all, chart) = (&all, &chart);
+                Box::new(move || draw(&all.join(name(k)), (400, 300), &chart(k)))
+                    as Box<dyn Fn() -> _ + Sync>
+            })
+            .collect();
+        let refs: Vec<Job> = jobs.iter().map(|j| j.as_ref() as Job).collect();
+        let mut files = vec![dir.join("already-there")];
+        render_all(&refs, &mut files).unwrap();
+        // the files of each job in the jobs' order, PNG then SVG, after those already listed
+        let mut expected = vec![dir.join("already-there")];
+        for k in 0..5 {
+            let alone = render(&one.join(name(k)), (400, 300), &chart(k)).unwrap();
+            for (a, b) in alone.iter().zip(&files[1 + 2 * k..]) {
+                assert_eq!(a.file_name(), b.file_name());
+                // byte for byte what the figure rendered alone writes
+                assert!(
+                    std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+                    "{b:?}"
+                );
+            }
+            expected.push(all.join(format!("f{k}.png")));
+            expected.push(all.join(format!("f{k}.svg")));
+        }
+        assert_eq!(files, expected);
+        // the figures differ, so the comparison above compares something
+        assert!(
+            std::fs::read(all.join("f0.png")).unwrap()
+                != std::fs::read(all.join("f1.png")).unwrap()
+        );
+
+        // two figures that cannot be written: the error of the first in the order given, the
+        // files of the jobs before it appended (as they are on disk), none after it
+        let bad = dir.join("missing");
+        let jobs: Vec<Box<dyn Fn() -> Result<super::Drawn, super::PlotError> + Sync>> = (0..4)
+            .map(|k| {
+                let (all, bad, chart) = (&all, &bad, &chart);
+                let stem = if k == 1 || k == 3 {
+                    bad.join(format!("x{k}"))
+                } else {
+                    all.join(name(k))
+                };
+                Box::new(move || draw(&stem, (400, 300), &chart(k))) as Box<dyn Fn() -> _ + Sync>
+            })
+            .collect();
+        let refs: Vec<Job> = jobs.iter().map(|j| j.as_ref() as Job).collect();
+        let mut files = Vec::new();
+        let e = render_all(&refs, &mut files).unwrap_err();
+        assert!(e.to_string().contains("missing/x1.svg"), "{e}");
+        assert_eq!(files, [all.join("f0.png"), all.join("f0.svg")]);
+        // no jobs: nothing to do
+        files.clear();
+        render_all(&[], &mut files).unwrap();
+        assert!(files.is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
@@ -1125,6 +1355,46 @@ mod style_tests {
     }
 
     #[test]
+    fn a_row_over_white_is_each_pixel_over_white_at_every_length() {
+        // premultiplied pixels (each colour byte at most α) from a fixed pseudo-random
+        // sequence, with the extremes: transparent, opaque white, opaque black, c = α
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 24) as u8
+        };
+        let mut pixels = vec![[0, 0, 0, 0], [255; 4], [0, 0, 0, 255], [77, 77, 77, 77]];
+        while pixels.len() < 4099 {
+            let a = next();
+            let c = |v: u8| {
+                if a == 0 {
+                    0
+                } else {
+                    (u16::from(v) % (u16::from(a) + 1)) as u8
+                }
+            };
+            pixels.push([c(next()), c(next()), c(next()), a]);
+        }
+        // every length up to 41 pixels (the four-at-a-time part and every tail), and all
+        for len in (0..=41).chain([pixels.len()]) {
+            let rgba: Vec<u8> = pixels[..len].iter().flatten().copied().collect();
+            let mut rgb = vec![0xAB; 3 * len];
+            super::over_white_row(&rgba, &mut rgb);
+            for (k, px) in pixels[..len].iter().enumerate() {
+                // c + (255 − α), channel by channel in 16 bits
+                let want: Vec<u8> = (0..3)
+                    .map(|j| (u16::from(px[j]) + 255 - u16::from(px[3])) as u8)
+                    .collect();
+                assert_eq!(
+                    rgb[3 * k..3 * k + 3],
+                    want[..],
+                    "pixel {k} of {len}: {px:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn the_png_is_the_pixmap_over_white() {
         // premultiplied RGBA pixels: transparent, half-covered, opaque
         let mut pixmap = resvg::tiny_skia::Pixmap::new(3, 1).unwrap();
@@ -1293,7 +1563,7 @@ pub fn cycle_figures(
         trace.name, report.rows_outside, report.rows
     );
     let speed_figure = || {
-        render(
+        draw(
             &dir.join("cycle_speed"),
             (1600, 700),
             &LineChart {
@@ -1339,7 +1609,7 @@ pub fn cycle_figures(
         trace.name, report.energy.net_wh_per_km
     );
     let energy_figure = || {
-        render(
+        draw(
             &dir.join("cycle_energy"),
             SIZE,
             &LineChart {
@@ -1364,7 +1634,7 @@ pub fn cycle_figures(
         .collect();
     let title = format!("{}: energy ledger per km", trace.name);
     let ledger_figure = || {
-        render(
+        draw(
             &dir.join("cycle_ledger"),
             SIZE,
             &BarChart {
@@ -1380,7 +1650,7 @@ pub fn cycle_figures(
         PALETTE[2],
     )];
     let soc_figure = || {
-        render(
+        draw(
             &dir.join("cycle_soc"),
             SIZE,
             &LineChart {
@@ -1436,7 +1706,7 @@ pub fn route_figures(
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let speed_figure = || {
-        render(
+        draw(
             &dir.join("route_speed"),
             SIZE,
             &LineChart {
@@ -1481,7 +1751,7 @@ pub fn route_figures(
         ),
     ];
     let friction_figure = || {
-        render(
+        draw(
             &dir.join("route_friction"),
             SIZE,
             &LineChart {
@@ -1503,7 +1773,7 @@ pub fn route_figures(
         PALETTE[0],
     )];
     let lean_figure = || {
-        render(
+        draw(
             &dir.join("route_lean"),
             SIZE,
             &LineChart {
@@ -1517,6 +1787,7 @@ pub fn route_figures(
             },
         )
     };
-    render_all(&[&speed_figure, &friction_figure, &lean_figure], &mut files)?;
+    // the costliest first (render_all): the friction figure's two panels, then the speed
+    render_all(&[&friction_figure, &speed_figure, &lean_figure], &mut files)?;
     Ok(files)
 }
