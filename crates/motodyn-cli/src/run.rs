@@ -488,9 +488,15 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Input(e.to_string()))?;
         // the rows are formatted on a second core while the solver computes the next ones
         let mut writer = CsvThread::spawn(header).map_err(|e| CliError::Input(e.to_string()))?;
-        let mut rows = Vec::new();
         let total_rows = (sc.run.duration_s / sc.run.output_interval_s).ceil() as usize + 1;
         let stride = total_rows.div_ceil(20_000).max(1);
+        // the rows the figures keep, allocated once (grown by doubling, the 2001 rows of a
+        // 20 s run were three moves of up to 1.1 MB by `mremap`)
+        let mut rows = Vec::with_capacity(if a.output.no_plots {
+            0
+        } else {
+            total_rows.div_ceil(stride) + 1
+        });
         let mut n_rows = 0usize;
         let mut last_row = None;
         let bar = progress(sc.run.duration_s);
