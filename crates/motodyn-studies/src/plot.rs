@@ -708,12 +708,15 @@ fn over_white(px: [u8; 4]) -> [u8; 3] {
 fn over_white_row(rgba: &[u8], rgb: &mut [u8]) {
     let (pixels, _) = rgba.as_chunks::<4>();
     let (colours, _) = rgb.as_chunks_mut::<3>();
-    let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("ssse3") {
+    let done = if std::arch::is_x86_feature_detected!("ssse3") {
         // SAFETY: the processor has SSSE3, checked just above
-        done = unsafe { over_white_ssse3(pixels, colours) };
-    }
+        unsafe { over_white_ssse3(pixels, colours) }
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
     for (o, px) in colours[done..].iter_mut().zip(&pixels[done..]) {
         *o = over_white(*px);
     }
