@@ -179,7 +179,7 @@ pub fn sweep_cmd(a: &SweepArgs) -> Result<(), CliError> {
                         Err(e) => Err(e),
                     }
                 } else {
-                    sweep.run_case(&case, |_| {})
+                    sweep.summarize_case(&case)
                 };
                 bar.inc(1);
                 Ok(CaseResult::new(case, outcome))

@@ -563,7 +563,22 @@ impl Sweep {
     pub fn run_case<F: FnMut(&Sample)>(
         &self,
         case: &Case,
-        mut sink: F,
+        sink: F,
+    ) -> Result<(Summary, Option<CycleReport>), String> {
+        self.case_with(case, Some(sink))
+    }
+
+    /// [`Sweep::run_case`] when the rows go nowhere: a case that rides no cycle is summarised
+    /// without computing its output rows ([`motodyn::simulate::summarize`], the same summary
+    /// to the bit); a cycle's report needs its rows.
+    pub fn summarize_case(&self, case: &Case) -> Result<(Summary, Option<CycleReport>), String> {
+        self.case_with(case, None::<fn(&Sample)>)
+    }
+
+    fn case_with<F: FnMut(&Sample)>(
+        &self,
+        case: &Case,
+        mut sink: Option<F>,
     ) -> Result<(Summary, Option<CycleReport>), String> {
         let sc = self.scenario_of(case)?;
         let one_line = |e: &dyn std::fmt::Display| e.to_string().replace('\n', "; ");
@@ -571,9 +586,11 @@ impl Sweep {
             |b: Box<(motodyn::error::SimError, Summary)>| format!("solver failed: {}", b.0);
         let Some(trace) = &self.cycle else {
             let v = sc.vehicle().map_err(|e| one_line(&e))?;
-            return simulate_streaming(&v, &sc.run, sink)
-                .map(|s| (s, None))
-                .map_err(failed);
+            let summary = match sink {
+                Some(sink) => simulate_streaming(&v, &sc.run, sink),
+                None => motodyn::simulate::summarize(&v, &sc.run),
+            };
+            return summary.map(|s| (s, None)).map_err(failed);
         };
         // axes that give the road a grade or a route together (each alone was checked)
         if let Some(problem) = cycle_conflict(&self.cycle, &sc) {
@@ -583,7 +600,9 @@ impl Sweep {
         let opts = motodyn::cycle::ride_options(&sc, trace, DEFAULT_ROW_INTERVAL_S);
         let mut rows = Vec::new();
         let summary = simulate_streaming(&v, &opts, |s| {
-            sink(s);
+            if let Some(sink) = sink.as_mut() {
+                sink(s);
+            }
             rows.push(*s);
         })
         .map_err(failed)?;
@@ -618,7 +637,7 @@ impl Sweep {
                     return None;
                 }
                 let case = self.case(i);
-                let outcome = self.run_case(&case, |_| {});
+                let outcome = self.summarize_case(&case);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                 Some(CaseResult::new(case, outcome))
             })

@@ -52,6 +52,19 @@ fn rows_equal_single_runs_and_heavier_is_slower() {
     };
     let single = simulate(&Vehicle::new(&p).unwrap(), &opts).unwrap().summary;
     assert_eq!(res[2].outcome.as_ref().unwrap(), &single);
+    // every case: the sweep summarises without the rows (Sweep::summarize_case), and that is
+    // the summary of the case run with its 501 rows
+    for r in &res {
+        let mut rows = 0;
+        let (with_rows, _) = s.run_case(&r.case, |_| rows += 1).unwrap();
+        assert_eq!(rows, 501, "{:?}", r.case.values);
+        assert_eq!(
+            r.outcome.as_ref().unwrap(),
+            &with_rows,
+            "{:?}",
+            r.case.values
+        );
+    }
     // heavier → slower at 5 s on dry and wet (power-limited there; on ice more weight is more
     // grip, docs/decisions.md). The mass axis has stride 2 (the gearbox axis varies fastest).
     let mut compared = 0;
@@ -345,8 +358,12 @@ fn a_cycle_sweep_adds_the_cycle_columns_and_every_row_has_the_header_s_length() 
             assert_eq!(s.row(&r).len(), s.header().len());
         }
     }
-    // a case that rode: its report in its row, under the report's names
+    // a case that rode: its report in its row, under the report's names; summarised as the
+    // sweep does, it still rides its rows (the report is computed from them)
     let r = CaseResult::new(riding.case(1), riding.run_case(&riding.case(1), |_| {}));
+    let summarised = riding.summarize_case(&riding.case(1)).unwrap();
+    assert_eq!(r.outcome.as_ref().unwrap(), &summarised.0);
+    assert!(summarised.1.is_some());
     let report = r.cycle.as_ref().expect("a cycle case has its report");
     let row = riding.row(&r);
     let at = |name: &str| &row[h.iter().position(|c| c == name).unwrap()];

@@ -879,6 +879,22 @@ pub fn simulate_streaming<F: FnMut(&Sample)>(
     })
 }
 
+/// The summary of a run without its output rows: the summary comes from the solver's steps,
+/// not from the rows (docs/model.md §16), so it is [`simulate_streaming`]'s to the bit, and the
+/// rows between the first and the last are not computed (in a 20 s run at 0.01 s, 2001 rows of
+/// every observable were a third of the time; docs/performance.md). What a sweep without
+/// per-case time series needs.
+pub fn summarize(
+    vehicle: &Vehicle,
+    opts: &RunOptions,
+) -> Result<Summary, Box<(SimError, Summary)>> {
+    let only_the_ends = RunOptions {
+        output_interval_s: opts.duration_s,
+        ..*opts
+    };
+    simulate_streaming(vehicle, &only_the_ends, |_| {})
+}
+
 /// [`simulate_streaming`] whose sink may stop the run by returning `false` (e.g. at the first
 /// write error): the integration ends at that row and the summary says `complete = false`.
 pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(

@@ -4,7 +4,7 @@
 
 use motodyn::presets::preset;
 use motodyn::rider::{Phase, Rider, Trigger};
-use motodyn::simulate::{simulate_streaming, RunOptions, Summary};
+use motodyn::simulate::{simulate_streaming, summarize, RunOptions, Summary};
 use motodyn::vehicle::{Setup, Vehicle};
 
 fn summary(v: &Vehicle, interval: f64, rtol: f64) -> Summary {
@@ -60,6 +60,40 @@ fn the_summary_does_not_depend_on_the_output_interval() {
             );
         }
     }
+}
+
+#[test]
+fn a_summary_without_the_rows_is_the_summary_with_them() {
+    // the vehicles above, a six-speed launch (shifts, clutch locks) and a scenario with a
+    // rider schedule and a route (surface and grade change along the way)
+    let mut cases = vehicles();
+    let naked = preset("naked-650", "dry").unwrap();
+    cases.push(("naked-650 dry".into(), Vehicle::new(&naked).unwrap()));
+    for file in ["route-dry-then-wet", "throttle-brake-throttle"] {
+        let path = format!("{}/../../scenarios/{file}.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let sc = motodyn::scenario::parse(&text, &[]).unwrap();
+        cases.push((file.into(), sc.vehicle().unwrap()));
+    }
+    for (name, v) in cases {
+        let opts = RunOptions::default();
+        let mut rows = 0;
+        let with = simulate_streaming(&v, &opts, |_| rows += 1).unwrap();
+        assert_eq!(rows, 2001, "{name}");
+        assert_eq!(summarize(&v, &opts).unwrap(), with, "{name}");
+    }
+    // a run that fails: the same failure and the same partial summary
+    let p = preset("paper-icem", "dry").unwrap();
+    let v = Vehicle::new(&p).unwrap();
+    let opts = RunOptions {
+        max_steps: 40,
+        ..Default::default()
+    };
+    let with = simulate_streaming(&v, &opts, |_| {}).unwrap_err();
+    let without = summarize(&v, &opts).unwrap_err();
+    assert_eq!(without.0.to_string(), with.0.to_string());
+    assert!(!with.1.complete);
+    assert_eq!(without.1, with.1);
 }
 
 #[test]
