@@ -6,7 +6,7 @@
 use crate::plot::{self, LineChart, PlotError, Series, PALETTE};
 use motodyn::error::SimError;
 use motodyn::road::{Surface, SURFACE_NAMES};
-use motodyn::simulate::{simulate_streaming, RunOptions};
+use motodyn::simulate::{summarize, RunOptions};
 use motodyn::stopping::{
     simulate_stop_of, stop_distance_from, stop_vehicle, Accuracy, StopResult, StopsSeenAt,
     MAX_BRAKING_DISTANCE_M, MAX_SEARCH_KM_H,
@@ -127,8 +127,8 @@ fn advise_surface(
     let mut p = base.clone();
     p.surface = surface.clone();
     let vehicle = Vehicle::new(&p).map_err(|_| SimError::NonFinite { time_s: 0.0 })?;
-    // the summary only: rows are not kept, so memory does not grow with the duration
-    let summary = match simulate_streaming(&vehicle, run, |_| {}) {
+    // the summary only, without computing the rows (simulate::summarize)
+    let summary = match summarize(&vehicle, run) {
         Ok(s) => s,
         Err(f) => return Err(f.0),
     };
