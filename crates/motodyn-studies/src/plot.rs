@@ -533,7 +533,7 @@ pub fn draw<F: Figure>(stem: &Path, size: (u32, u32), fig: &F) -> Result<Drawn, 
     Ok(Drawn {
         png,
         svg,
-        size,
+        width: size.0,
         canvas,
     })
 }
@@ -542,20 +542,15 @@ pub fn draw<F: Figure>(stem: &Path, size: (u32, u32), fig: &F) -> Result<Drawn, 
 pub struct Drawn {
     png: PathBuf,
     svg: PathBuf,
-    size: (u32, u32),
+    /// Pixels per row of `canvas`.
+    width: u32,
     canvas: Canvas,
 }
 
 impl Drawn {
     /// Encode and write the PNG; returns the figure's two files, PNG first.
     pub fn finish(mut self) -> Result<Vec<PathBuf>, PlotError> {
-        let (w, h) = self.size;
-        let pixmap = resvg::tiny_skia::PixmapMut::from_bytes(self.canvas.bytes(), w, h)
-            .ok_or_else(|| PlotError {
-                path: self.png.display().to_string(),
-                message: format!("a figure of {w}×{h} pixels cannot be allocated"),
-            })?;
-        let bytes = encode_png(pixmap.as_ref()).map_err(draw_err(&self.png))?;
+        let bytes = encode_png(self.width, self.canvas.bytes()).map_err(draw_err(&self.png))?;
         std::fs::write(&self.png, bytes).map_err(io_err(&self.png))?;
         Ok(vec![self.png, self.svg])
     }
@@ -757,11 +752,15 @@ fn over_white_ssse3(pixels: &[[u8; 4]], colours: &mut [[u8; 3]]) -> usize {
 /// every pixel is opaque and this changes nothing), lightly compressed: tiny-skia's own
 /// `encode_png` (RGBA, balanced compression) was 37 % of a whole `motodyn run` with its
 /// figures (docs/performance.md). The rows are converted one at a time into a row buffer and
-/// streamed to the encoder (a whole RGB copy was 3.9 MB of fresh memory per figure).
-fn encode_png(pixmap: resvg::tiny_skia::PixmapRef<'_>) -> Result<Vec<u8>, png::EncodingError> {
+/// streamed to the encoder (a whole RGB copy was 3.9 MB of fresh memory per figure). `rgba`:
+/// the pixmap's premultiplied rows, `width` pixels each.
+fn encode_png(width: u32, rgba: &[u8]) -> Result<Vec<u8>, png::EncodingError> {
+    let row_bytes = 4 * (width as usize).max(1);
+    // the canvas is width × height pixels of a u32 height (draw)
+    let height = (rgba.len() / row_bytes) as u32;
     let mut out = Vec::new();
     {
-        let mut encoder = png::Encoder::new(&mut out, pixmap.width(), pixmap.height());
+        let mut encoder = png::Encoder::new(&mut out, width, height);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         // DEFLATE level 1 with the Up filter: 3.3 ms and 100 kB for the slip figure, against
@@ -771,10 +770,9 @@ fn encode_png(pixmap: resvg::tiny_skia::PixmapRef<'_>) -> Result<Vec<u8>, png::E
         encoder.set_deflate_compression(png::DeflateCompression::Level(1));
         encoder.set_filter(png::Filter::Up);
         let mut writer = encoder.write_header()?;
-        let width = pixmap.width() as usize;
         let mut stream = writer.stream_writer_with_size(1 << 16)?;
-        let mut row = vec![0u8; 3 * width];
-        for line in pixmap.data().chunks_exact(4 * width.max(1)) {
+        let mut row = vec![0u8; 3 * width as usize];
+        for line in rgba.chunks_exact(row_bytes) {
             over_white_row(line, &mut row);
             std::io::Write::write_all(&mut stream, &row)?;
         }
@@ -1301,7 +1299,7 @@ mod style_tests {
 
     /// `encode_png` of `pixmap`, decoded again: the frame's header and its bytes.
     fn encoded_and_decoded(pixmap: &resvg::tiny_skia::Pixmap) -> (png::OutputInfo, Vec<u8>) {
-        let png = super::encode_png(pixmap.as_ref()).unwrap();
+        let png = super::encode_png(pixmap.width(), pixmap.data()).unwrap();
         let mut reader = png::Decoder::new(std::io::Cursor::new(png))
             .read_info()
             .unwrap();
