@@ -17,7 +17,7 @@ use motodyn::vehicle::Mode;
 
 const MAGIC: &[u8; 16] = b"motodyn FMUstate";
 /// Version of the layout.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// What a serialised state holds.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,6 +123,8 @@ pub fn encode(s: &Saved) -> Vec<u8> {
     put_opt_f64(&mut out, m.shift_end_s);
     put_opt_f64(&mut out, m.ramp_end_s);
     put_u8(&mut out, m.downshift as u8);
+    put_u64(&mut out, m.converter as u64);
+    put_u64(&mut out, m.window as u64);
     put_f64(&mut out, co.next_step_s);
     put_f64(&mut out, co.rtol);
     let st = &co.stats;
@@ -296,6 +298,8 @@ pub fn decode(bytes: &[u8]) -> Result<Saved, String> {
         shift_end_s: r.opt_f64("the shift's end")?,
         ramp_end_s: r.opt_f64("the ramp's end")?,
         downshift: r.flag("the last shift's direction")?,
+        converter: r.usize("the converter's piece")?,
+        window: r.usize("the engine's speed-window piece")?,
     };
     let next_step_s = r.f64("the next step")?;
     let rtol = r.f64("the tolerance in use")?;
@@ -388,6 +392,8 @@ mod tests {
                     shift_end_s: Some(2.05),
                     ramp_end_s: None,
                     downshift: true,
+                    converter: 7,
+                    window: 3,
                 },
                 next_step_s: 1.5e-3,
                 rtol: 1e-8,
@@ -420,11 +426,11 @@ mod tests {
         let bytes = encode(&s);
         // 16 magic + 4 version + 4 + 38 GUID + 2 + 9 tolerance + 8 start + 4 + 3 × 10 params
         // + 56 inputs + 8 layout + 8 t + 4 + 4 × 8 y + 1 + 24 + 8 + 8 + 8 + 9 + 1 + 1 + 8 + 8
-        // + 48 stats
+        // + 8 + 8 + 48 stats
         // + 56 inputs + 40 commands + 17 road
         let fields = [
-            16, 4, 4, 38, 2, 9, 8, 4, 30, 56, 8, 8, 4, 32, 1, 24, 8, 8, 8, 9, 1, 1, 8, 8, 48, 56,
-            40, 17,
+            16, 4, 4, 38, 2, 9, 8, 4, 30, 56, 8, 8, 4, 32, 1, 24, 8, 8, 8, 9, 1, 1, 8, 8, 8, 8, 48,
+            56, 40, 17,
         ];
         assert_eq!(bytes.len(), fields.iter().sum::<usize>());
         let back = decode(&bytes).unwrap();
@@ -456,7 +462,7 @@ mod tests {
         other[16..20].copy_from_slice(&1u32.to_le_bytes());
         assert_eq!(
             decode(&other).unwrap_err(),
-            "a state of layout version 1: this FMU reads version 2"
+            "a state of layout version 1: this FMU reads version 3"
         );
         // a flag that is neither 0 nor 1 (the `dirty` byte after the GUID and the phase)
         let mut flag = bytes.clone();

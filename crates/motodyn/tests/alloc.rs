@@ -63,7 +63,7 @@ fn rhs_and_solver_steps_do_not_allocate() {
             vehicle: &v,
             mode: v.initial_mode(0.0, &y0),
         };
-        let mut g = [0.0; 16];
+        let mut g = [0.0; motodyn::vehicle::event::COUNT];
         let before = allocations();
         for _ in 0..1000 {
             sys.rhs(0.0, &y0, &mut dy);

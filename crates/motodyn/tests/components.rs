@@ -228,6 +228,62 @@ fn engine_coefficients_must_satisfy_eqs_4_5() {
     assert_eq!(errs[0].key, "engine.power_coefficients");
 }
 
+#[test]
+fn engine_speed_window_pieces_are_the_window_inside_and_its_lines_past_a_kink() {
+    let e = engine();
+    // the paper's engine: stall 200 rpm, fade 20 rpm, maximum 7000 rpm
+    let k = [180.0, 200.0, 7000.0, 7020.0].map(rpm_to_rad_s);
+    for (a, b) in e.window_kinks().into_iter().zip(k) {
+        close(a, b, 1e-15);
+    }
+    let k = e.window_kinks();
+    let rpm = rpm_to_rad_s;
+    // inside every piece the piece's line is the window, to the bit
+    for (j, w) in [
+        (0, 100.0),
+        (1, 185.0),
+        (1, 199.0),
+        (2, 3000.0),
+        (3, 7005.0),
+        (3, 7019.0),
+        (4, 8000.0),
+    ] {
+        assert_eq!(e.window_piece_at(rpm(w)), j);
+        assert!(e.window_holds(j, rpm(w)));
+        assert_eq!(
+            e.speed_window_on(rpm(w), j),
+            e.speed_window(rpm(w)),
+            "{w} rpm"
+        );
+        let (down, up) = e.window_events(j, rpm(w));
+        assert!(down < 0.0 && up < 0.0, "{w} rpm: {down} {up}");
+    }
+    // a kink belongs to both of its pieces, with its events zero there
+    assert_eq!(e.window_piece_at(k[2]), 2);
+    assert!(e.window_holds(2, k[2]) && e.window_holds(3, k[2]));
+    assert_eq!(e.window_events(2, k[2]).1, 0.0);
+    assert_eq!(e.window_events(3, k[2]).0, 0.0);
+    assert!(!e.window_holds(2, rpm(7010.0)));
+    // past a kink each piece goes on along its line: full torque at 7010 rpm on piece 2
+    // (the window itself: (7020 − 7010)/20 = ½), (7020 − 6990)/20 = 1.5 on the fade-out
+    // piece at 6990 rpm, (210 − 180)/20 = 1.5 on the fade-in piece at 210 rpm
+    assert_eq!(e.speed_window_on(rpm(7010.0), 2), 1.0);
+    close(e.speed_window(rpm(7010.0)), 0.5, 1e-9);
+    close(e.speed_window_on(rpm(6990.0), 3), 1.5, 1e-9);
+    close(e.speed_window_on(rpm(210.0), 1), 1.5, 1e-9);
+    assert_eq!(e.speed_window_on(rpm(190.0), 0), 0.0);
+    // beyond the neighbouring pieces a piece reads the window as a whole
+    close(e.speed_window_on(rpm(7010.0), 1), 0.5, 1e-9);
+    assert_eq!(e.speed_window_on(rpm(100.0), 2), 0.0);
+    // the torque on a piece is u·Tmax·(that piece's window)
+    let w = rpm(7010.0);
+    close(
+        e.torque_on(w, 0.5, 2),
+        0.5 * e.full_throttle_torque(w),
+        1e-15,
+    );
+}
+
 fn converter() -> TorqueConverter {
     TorqueConverter::new(&TorqueConverterParams::default())
 }
@@ -265,6 +321,88 @@ fn converter_coast_mode_is_a_fluid_coupling() {
     // mirror symmetry for both shafts reversed
     let m = c.torques(-90.0, -100.0);
     close(m.turbine_n_m, -t.turbine_n_m, 1e-12);
+}
+
+#[test]
+fn converter_kinks_of_the_paper_table() {
+    let c = converter();
+    // drive: the grid points below 1; then 1 (drive ↔ coast); then coast, where the ratio
+    // ωI/ωT = 1/Rw crosses the inner grid points 0.97 … 0.5
+    let mut want = vec![0.0, 0.5, 0.6, 0.7, 0.8, 0.87, 0.92, 0.94, 0.96, 0.97, 1.0];
+    want.extend([0.97, 0.96, 0.94, 0.92, 0.87, 0.8, 0.7, 0.6, 0.5].map(|x: f64| 1.0 / x));
+    assert_eq!(c.kinks(), &want[..]);
+    // piece j lies between kinks j − 1 and j: Rw = 0.965 is on piece 9, 0.985 on 10
+    assert_eq!(c.piece_at(100.0, 96.5), 9);
+    assert_eq!(c.piece_at(100.0, 98.5), 10);
+    assert_eq!(c.piece_at(95.0, 100.0), 13);
+    assert_eq!(c.piece_at(10.0, 100.0), 20);
+    assert_eq!(c.piece_at(100.0, -5.0), 0);
+    // a kink belongs to both of its pieces; its events are zero there
+    assert_eq!(c.piece_at(100.0, 97.0), 9);
+    assert!(c.holds(9, 100.0, 97.0) && c.holds(10, 100.0, 97.0));
+    assert!(!c.holds(9, 100.0, 98.5) && !c.holds(11, 100.0, 98.5));
+    assert_eq!(c.piece_events(10, 100.0, 97.0).0, 0.0);
+    assert_eq!(c.piece_events(9, 100.0, 97.0).1, 0.0);
+    // a state a cut step left on a kink (from a run at rtol 1e-11): 0.97·ωI − ωT is 0 to the
+    // bit while ωT/ωI rounds to 0.9700000000000001; the pieces are read in the events' terms,
+    // so both pieces hold and the lower one is the state's (a division would have put it
+    // past piece 9 and sent the run back and forth across the kink for ever)
+    let (wi, wt) = (84.946_215_014_822_39, 82.397_828_564_377_72);
+    assert!(wt / wi > 0.97 && 0.97 * wi - wt == 0.0);
+    assert_eq!(c.piece_at(wi, wt), 9);
+    assert!(c.holds(9, wi, wt) && c.holds(10, wi, wt));
+    // inside a piece both events are negative; past a kink its event is positive
+    let (down, up) = c.piece_events(10, 100.0, 98.5);
+    close(down, 97.0 - 98.5, 1e-12);
+    close(up, 98.5 - 100.0, 1e-12);
+    assert!(c.piece_events(9, 100.0, 98.5).1 > 0.0);
+    // the first and last pieces have one kink each
+    assert_eq!(c.piece_events(0, 100.0, -5.0).0, -1.0);
+    assert_eq!(c.piece_events(20, 10.0, 100.0).1, -1.0);
+}
+
+#[test]
+fn converter_pieces_are_the_law_inside_and_its_linear_extension_past_a_kink() {
+    let c = converter();
+    let k = c.kinks().to_vec();
+    // inside every piece, both branches: the piece's law is the law, to the bit
+    for j in 0..=k.len() {
+        let (lo, hi) = (
+            if j == 0 { k[0] - 0.5 } else { k[j - 1] },
+            if j == k.len() { k[j - 1] + 1.0 } else { k[j] },
+        );
+        for f in [0.0, 0.1, 0.37, 0.5, 0.9, 1.0] {
+            let rw: f64 = lo + f * (hi - lo);
+            // ωI = 120 rad/s, or ωT = 120 rad/s on the coast side
+            let (wi, wt) = if rw <= 1.0 {
+                (120.0, 120.0 * rw)
+            } else {
+                (120.0 / rw, 120.0)
+            };
+            let (a, b) = (c.torques(wi, wt), c.torques_on(wi, wt, j));
+            if f > 0.0 && f < 1.0 {
+                assert_eq!(a, b, "piece {j}, Rw {rw}");
+            } else {
+                // on a kink the neighbouring interval's end: equal to rounding
+                close(b.impeller_n_m, a.impeller_n_m, 1e-12);
+                close(b.turbine_n_m, a.turbine_n_m, 1e-12);
+            }
+        }
+    }
+    // drive piece 9 (0.96 ≤ Rw ≤ 0.97) read at Rw = 0.975, past its upper kink: 1/K² extended
+    // from 1/29.9986² and 1/50² at 1.5 of the interval: 4.439 258 896e-5, times ωI² = 1e4,
+    // TT = 0.9983·TI (the law itself, on 0.97 … 1, gives 1e4·(5/6)/2500 = 10/3 there)
+    let t = c.torques_on(100.0, 97.5, 9);
+    close(t.impeller_n_m, 0.443_925_889_627_369_56, 1e-12);
+    close(t.turbine_n_m, 0.443_171_215_615_003, 1e-12);
+    close(c.torques(100.0, 97.5).impeller_n_m, 10.0 / 3.0, 1e-12);
+    // coast piece 12 (ωI/ωT between 0.96 and 0.97) at ωI/ωT = 0.955: −ωT²/K² extended below 0.96
+    let t = c.torques_on(95.5, 100.0, 12);
+    close(t.impeller_n_m, -14.668_222_331_117_89, 1e-11);
+    assert_eq!(t.impeller_n_m, t.turbine_n_m);
+    // beyond the neighbouring pieces, or at rest, a piece reads the law as a whole
+    assert_eq!(c.torques_on(100.0, 50.0, 9), c.torques(100.0, 50.0));
+    assert_eq!(c.torques_on(0.0, 0.0, 9), c.torques(0.0, 0.0));
 }
 
 #[test]

@@ -60,6 +60,7 @@ fn a_route_of_two_identical_segments_is_no_route() {
         let p = preset(name, "dry").unwrap();
         let plain = run(&Vehicle::new(&p).unwrap(), 1e-11);
         // the boundary at 50 m is crossed by all three points within the run: 3 restarts
+        // more than the run without a route has (the converter's kinks, §6.1)
         let route = Route::new(vec![
             (f64::NEG_INFINITY, 0.0, road("dry")),
             (50.0, 0.0, road("dry")),
@@ -70,9 +71,11 @@ fn a_route_of_two_identical_segments_is_no_route() {
             1e-11,
         );
         assert_eq!(
-            split.summary.solver.events, 3,
-            "{name}: {:?}",
-            split.summary.solver
+            split.summary.solver.events,
+            plain.summary.solver.events + 3,
+            "{name}: {:?} vs {:?}",
+            split.summary.solver,
+            plain.summary.solver
         );
         let d = speed_diff(&split, &plain);
         eprintln!("{name}: two identical segments vs no route: {d:.1e}");
@@ -1448,4 +1451,68 @@ fn the_six_speed_launch_takes_at_most_40_steps_per_shift_with_rodas5p_at_the_def
     let default = worst_speed_error(&run(1e-6, Method::Rodas4), &reference);
     eprintln!("worst speed error: rodas5p 5e-6 {fast:.1e}, rodas4 1e-6 (default) {default:.1e}");
     assert!(fast <= default, "{fast:e} vs {default:e}");
+}
+
+/// No accepted step of the study's ICE runs straddles a kink of the converter's table
+/// (`docs/model.md` §6.1): along every step, at its ends and inside, the speed ratio stays on
+/// the piece of the law the step was integrated on (its kinks included, to the event
+/// location's precision), and so does the engine speed on its speed window's piece
+/// (`docs/model.md` §5.1, the engine reaching its maximum speed); the run visits the pieces it must on the way up to Rw ≈ 1.
+#[test]
+fn no_step_straddles_a_kink_of_the_converter_or_the_engine_window() {
+    use motodyn::powertrain::engine::Engine;
+    use motodyn::powertrain::torque_converter::TorqueConverter;
+    for surface in ["dry", "wet"] {
+        let p = preset("paper-icem", surface).unwrap();
+        let v = Vehicle::new(&p).unwrap();
+        let kinks = TorqueConverter::new(&p.torque_converter).kinks().to_vec();
+        let y0 = v.initial_state();
+        let window = Engine::new(&p.engine).window_kinks();
+        let ie = v.idx.engine.unwrap();
+        let mut buf = vec![0.0; v.idx.dim];
+        let (mut worst, mut pieces) = ([0.0f64; 2], std::collections::BTreeSet::new());
+        // how far outside piece j between the kinks the value is (0 inside)
+        let outside = |kinks: &[f64], j: usize, x: f64| {
+            let lo = if j == 0 {
+                f64::NEG_INFINITY
+            } else {
+                kinks[j - 1]
+            };
+            let hi = kinks.get(j).copied().unwrap_or(f64::INFINITY);
+            (lo - x).max(x - hi).max(0.0)
+        };
+        let (mut windows, mut top) = (std::collections::BTreeSet::new(), 0.0f64);
+        let end = drive(&v, 0.0, &y0, 20.0, SolverOptions::default(), |s, m| {
+            pieces.insert(m.converter);
+            windows.insert(m.window);
+            for k in 0..=8 {
+                let t = s.t0 + s.h * k as f64 / 8.0;
+                s.interpolate(t, &mut buf);
+                let rw = v.evaluate(t, &buf, m, None).converter_speed_ratio;
+                worst[0] = worst[0].max(outside(&kinks, m.converter, rw));
+                // the engine speed, relative to the maximum speed
+                worst[1] = worst[1].max(outside(&window, m.window, buf[ie]) / window[3]);
+                top = top.max(buf[ie]);
+            }
+            true
+        })
+        .unwrap();
+        assert!(
+            worst[0] <= 1e-9 && worst[1] <= 1e-9,
+            "{surface}: a step reaches {worst:?} past its piece (converter, window)"
+        );
+        // the engine runs into its fade-out (7000 … 7020 rpm, piece 3) and stays there
+        assert!(
+            windows.contains(&2) && windows.contains(&3),
+            "{surface}: {windows:?}"
+        );
+        assert!(top > window[2] && top < window[3], "{surface}: {top} rad/s");
+        // the launch falls from Rw = 1 through 0.97 … 0.87 (pieces 10 … 6) and climbs back:
+        // eight crossings on dry
+        assert!(
+            pieces.is_superset(&(6..=10).collect()),
+            "{surface}: {pieces:?}"
+        );
+        assert!(end.stats.events >= 8, "{surface}: {:?}", end.stats);
+    }
 }

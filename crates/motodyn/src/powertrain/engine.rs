@@ -252,6 +252,83 @@ impl Engine {
         low * high
     }
 
+    /// The kinks of the speed window, rad/s, increasing (`docs/model.md` §5.1): the fade-in
+    /// `ωstall − ωthr … ωstall` and the fade-out `ωmax … ωmax + ωthr` begin and end there.
+    /// Piece `j` of the window lies between kinks `j − 1` and `j` (five pieces).
+    #[inline]
+    pub fn window_kinks(&self) -> [f64; 4] {
+        [
+            self.omega_stall - self.omega_thr,
+            self.omega_stall,
+            self.omega_max,
+            self.omega_max + self.omega_thr,
+        ]
+    }
+
+    /// The piece of the speed window at ω: the first whose upper kink is at or above ω.
+    pub fn window_piece_at(&self, omega: f64) -> usize {
+        self.window_kinks()
+            .iter()
+            .position(|&k| omega <= k)
+            .unwrap_or(4)
+    }
+
+    /// Whether piece `piece` of the window holds at ω, its kinks included.
+    pub fn window_holds(&self, piece: usize, omega: f64) -> bool {
+        let k = self.window_kinks();
+        piece <= 4 && (piece == 0 || omega >= k[piece - 1]) && (piece == 4 || omega <= k[piece])
+    }
+
+    /// The two event functions of the window's piece `piece`: ω falling through its lower
+    /// kink (`k_lo − ω`) and rising through its upper one (`ω − k_hi`); −1 where there is none.
+    pub fn window_events(&self, piece: usize, omega: f64) -> (f64, f64) {
+        let k = self.window_kinks();
+        (
+            if (1..=4).contains(&piece) {
+                k[piece - 1] - omega
+            } else {
+                -1.0
+            },
+            if piece < 4 { omega - k[piece] } else { -1.0 },
+        )
+    }
+
+    /// [`Engine::speed_window`] on piece `piece` (`docs/model.md` §5.1): that piece's line,
+    /// extended past its kinks, so that a step ending on a kink sees a smooth law; inside the
+    /// piece it is `speed_window` to the bit. Beyond the neighbouring pieces it is
+    /// `speed_window` itself.
+    #[inline]
+    pub fn speed_window_on<S: Real>(&self, omega: S, piece: usize) -> S {
+        let k = self.window_kinks();
+        let w = omega.re();
+        let lo = if piece >= 2 {
+            k[piece - 2]
+        } else {
+            f64::NEG_INFINITY
+        };
+        let hi = if piece + 1 < 4 {
+            k[piece + 1]
+        } else {
+            f64::INFINITY
+        };
+        if !(w >= lo && w <= hi) {
+            return self.speed_window(omega);
+        }
+        match piece {
+            1 => (omega - (self.omega_stall - self.omega_thr)) / self.omega_thr,
+            2 => S::cst(1.0),
+            3 => (-omega + (self.omega_max + self.omega_thr)) / self.omega_thr,
+            // 0 and 4: below the fade-in, above the fade-out
+            _ => S::cst(0.0),
+        }
+    }
+
+    /// [`Engine::torque`] with the speed window on piece `piece` ([`Engine::speed_window_on`]).
+    #[inline]
+    pub fn torque_on<S: Real>(&self, omega: S, throttle: S, piece: usize) -> S {
+        throttle * self.full_throttle_torque(omega) * self.speed_window_on(omega, piece)
+    }
+
     /// Shaft torque `T = u·Tmax(ω)·window(ω)` at throttle u, N·m.
     #[inline]
     pub fn torque<S: Real>(&self, omega: S, throttle: S) -> S {

@@ -126,10 +126,55 @@ pub struct TorqueConverter {
     rw: [f64; MAX_TABLE],
     rt: [f64; MAX_TABLE],
     inv_k2: [f64; MAX_TABLE],
+    /// Number of kinks.
+    nk: usize,
+    /// The kinks of the law as values of the speed ratio Rw = ωT/ωI, increasing: the grid
+    /// points (drive), 1 (drive ↔ coast) and the grid's inner points seen from the coast side
+    /// (`Rw = 1/x`, where the coast ratio ωI/ωT crosses `x`).
+    kinks: [f64; MAX_KINKS],
+    /// The law on each piece between two kinks (piece `j` lies between `kinks[j − 1]` and
+    /// `kinks[j]`; `nk + 1` pieces).
+    pieces: [Piece; MAX_KINKS + 1],
     /// Impeller inertia, kg·m².
     pub impeller_inertia_kg_m2: f64,
     /// Turbine inertia, kg·m².
     pub turbine_inertia_kg_m2: f64,
+}
+
+/// Most kinks of a converter's law (`docs/model.md` §6.1).
+const MAX_KINKS: usize = 2 * MAX_TABLE;
+
+/// Which side of a table a piece of the law reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum Along {
+    /// Before the grid's first point (the first value held).
+    #[default]
+    Below,
+    /// On grid interval `i` (`x[i] ≤ v ≤ x[i + 1]`), and its linear extension beyond.
+    In(usize),
+    /// After the grid's last point (the last value held).
+    Above,
+}
+
+impl Along {
+    /// The table position of `v` on this piece: its interval and fraction, extended
+    /// linearly past the interval's ends (what [`locate`] gives inside it).
+    #[inline(always)]
+    fn at<S: Real>(self, x: &[f64], v: S) -> (usize, S) {
+        match self {
+            Along::Below => (0, S::cst(0.0)),
+            Along::In(i) => (i, (v - x[i]) / (x[i + 1] - x[i])),
+            Along::Above => (x.len() - 1, S::cst(0.0)),
+        }
+    }
+}
+
+/// One smooth piece of the converter's law: drive (`Rw ≤ 1`, tables read at Rw) or coast
+/// (`Rw > 1`, the coupling read at ωI/ωT), and where on the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Piece {
+    coast: bool,
+    along: Along,
 }
 
 /// Impeller and turbine torques of the converter, N·m.
@@ -199,11 +244,55 @@ impl TorqueConverter {
             let k = p.capacity_factor[i];
             inv_k2[i] = if k.is_infinite() { 0.0 } else { 1.0 / (k * k) };
         }
+        // the kinks in Rw: the grid points, 1, and 1/x of the inner grid points (coast)
+        let mut kinks = [0.0; MAX_KINKS];
+        let mut nk = 0;
+        let mut push = |v: f64| {
+            if nk < MAX_KINKS && (nk == 0 || v > kinks[nk - 1]) {
+                kinks[nk] = v;
+                nk += 1;
+            }
+        };
+        for &x in &rw[..n] {
+            if x < 1.0 {
+                push(x);
+            }
+        }
+        push(1.0);
+        for &x in rw[..n].iter().rev() {
+            if x > 0.0 && x < 1.0 {
+                push(1.0 / x);
+            }
+        }
+        // each piece's law, read at a point inside it
+        let mut pieces = [Piece::default(); MAX_KINKS + 1];
+        for (j, piece) in pieces.iter_mut().enumerate().take(nk + 1) {
+            let inside = if j == 0 {
+                kinks[0] - 1.0
+            } else if j == nk {
+                kinks[nk - 1] + 1.0
+            } else {
+                0.5 * (kinks[j - 1] + kinks[j])
+            };
+            let coast = inside > 1.0;
+            let v = if coast { 1.0 / inside } else { inside };
+            let along = if v < rw[0] {
+                Along::Below
+            } else if v > rw[n - 1] || n < 2 {
+                Along::Above
+            } else {
+                Along::In(locate(&rw[..n], v).0)
+            };
+            *piece = Piece { coast, along };
+        }
         Self {
             n,
             rw,
             rt,
             inv_k2,
+            nk,
+            kinks,
+            pieces,
             impeller_inertia_kg_m2: p.impeller_inertia_kg_m2,
             turbine_inertia_kg_m2: p.turbine_inertia_kg_m2,
         }
@@ -219,6 +308,106 @@ impl TorqueConverter {
     #[inline]
     pub fn inverse_capacity_squared<S: Real>(&self, rw: S) -> S {
         interp(&self.rw[..self.n], &self.inv_k2[..self.n], rw)
+    }
+
+    /// The kinks of the law as speed ratios Rw = ωT/ωI, increasing (`docs/model.md` §6.1):
+    /// piece `j` lies between kinks `j − 1` and `j`.
+    pub fn kinks(&self) -> &[f64] {
+        &self.kinks[..self.nk]
+    }
+
+    /// The piece of the law that holds at impeller speed ωI and turbine speed ωT: the first
+    /// whose upper kink is at or above the speed ratio (0 when ωI ≤ 0, where the law is read
+    /// as a whole by [`TorqueConverter::torques`]). Read in the events' own terms, `ωT − c·ωI`,
+    /// not `ωT/ωI`, so that a state an event put on a kink lies on the piece the event gave,
+    /// to the last bit.
+    pub fn piece_at(&self, omega_i: f64, omega_t: f64) -> usize {
+        if omega_i <= 0.0 {
+            return 0;
+        }
+        self.kinks[..self.nk]
+            .iter()
+            .position(|&c| omega_t - c * omega_i <= 0.0)
+            .unwrap_or(self.nk)
+    }
+
+    /// Whether piece `piece` holds at (ωI, ωT), its kinks included: neither of its events
+    /// ([`TorqueConverter::piece_events`]) is above zero.
+    pub fn holds(&self, piece: usize, omega_i: f64, omega_t: f64) -> bool {
+        if omega_i <= 0.0 || piece > self.nk {
+            return piece == 0;
+        }
+        let (down, up) = self.piece_events(piece, omega_i, omega_t);
+        down <= 0.0 && up <= 0.0
+    }
+
+    /// The two event functions of piece `piece` (`docs/model.md` §6.1): the speed ratio
+    /// falling through the piece's lower kink (`c_lo·ωI − ωT`) and rising through its upper
+    /// one (`ωT − c_hi·ωI`); −1 where there is no such kink, or ωI ≤ 0.
+    pub fn piece_events(&self, piece: usize, omega_i: f64, omega_t: f64) -> (f64, f64) {
+        if omega_i <= 0.0 || piece > self.nk {
+            return (-1.0, -1.0);
+        }
+        (
+            if piece > 0 {
+                self.kinks[piece - 1] * omega_i - omega_t
+            } else {
+                -1.0
+            },
+            if piece < self.nk {
+                omega_t - self.kinks[piece] * omega_i
+            } else {
+                -1.0
+            },
+        )
+    }
+
+    /// [`TorqueConverter::torques`] on piece `piece` of the law (docs/model.md §6.1): the
+    /// same law, read on that piece's table interval and branch and extended smoothly past its
+    /// kinks, so that a solver step that ends on a kink (the events of
+    /// [`TorqueConverter::piece_events`]) sees a smooth right-hand side. Inside the piece it is
+    /// `torques` to the bit. With ωI ≤ 0, or a speed ratio beyond the neighbouring pieces
+    /// (the piece no longer describes the state), it is `torques` itself.
+    #[inline]
+    pub fn torques_on<S: Real>(&self, omega_i: S, omega_t: S, piece: usize) -> ConverterTorques<S> {
+        let (wi, wt) = (omega_i.re(), omega_t.re());
+        if wi <= 0.0 || piece > self.nk {
+            return self.torques(omega_i, omega_t);
+        }
+        let rw_re = wt / wi;
+        let lo = if piece >= 2 {
+            self.kinks[piece - 2]
+        } else {
+            f64::NEG_INFINITY
+        };
+        let hi = if piece + 1 < self.nk {
+            self.kinks[piece + 1]
+        } else {
+            f64::INFINITY
+        };
+        let p = self.pieces[piece];
+        if !(rw_re >= lo && rw_re <= hi) || (p.coast && wt <= 0.0) {
+            return self.torques(omega_i, omega_t);
+        }
+        let x = &self.rw[..self.n];
+        if !p.coast {
+            let rw = omega_t / omega_i;
+            let pos = p.along.at(x, rw);
+            let ti = omega_i * omega_i * at(&self.inv_k2[..self.n], pos);
+            ConverterTorques {
+                impeller_n_m: ti,
+                turbine_n_m: at(&self.rt[..self.n], pos) * ti,
+                speed_ratio: rw,
+            }
+        } else {
+            let r = omega_i / omega_t;
+            let t = -omega_t * omega_t * at(&self.inv_k2[..self.n], p.along.at(x, r));
+            ConverterTorques {
+                impeller_n_m: t,
+                turbine_n_m: t,
+                speed_ratio: omega_t / omega_i,
+            }
+        }
     }
 
     /// Impeller and turbine torques at impeller speed ωI and turbine speed ωT (docs/model.md §6).

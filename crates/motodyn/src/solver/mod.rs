@@ -14,7 +14,7 @@ pub const MAX_STATES: usize = 32;
 /// Largest number of dynamic states (those in the Jacobian / linear solves).
 pub const MAX_DYN: usize = 16;
 /// Largest number of event functions of a system.
-pub const MAX_EVENTS: usize = 16;
+pub const MAX_EVENTS: usize = 20;
 
 /// A system `dy/dt = f(t, y)` whose first [`OdeSystem::dyn_dim`] components are dynamic
 /// states and whose remaining components are quadratures: states that no derivative depends
@@ -42,6 +42,14 @@ pub trait OdeSystem {
     /// `≤ 0` to `> 0`). Between events the right-hand side must be smooth; the solver
     /// locates the earliest event on the dense output and stops there (no step crosses it).
     fn events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// Event function `index` alone (what [`OdeSystem::events`] gives for it): the solver
+    /// bisects an event on it. Systems with costly event functions override it for those
+    /// that are cheap alone.
+    fn event(&self, index: usize, t: f64, y: &[f64]) -> f64 {
+        let mut g = [0.0; MAX_EVENTS];
+        self.events(t, y, &mut g[..self.event_count()]);
+        g[index]
+    }
     /// The exact Jacobian of the dynamic states, if the system has one: fill `f = f(t, y)`
     /// and `jac[j][i] = ∂f_i/∂y_j` for every row `i < dim` and dynamic column `j < dyn_dim`
     /// (quadrature rows included), and return `true`. The default returns `false` and the

@@ -754,7 +754,6 @@ fn locate_event<S: OdeSystem>(
     buf: &mut [f64; MAX_STATES],
 ) -> Option<(usize, f64)> {
     let ne = g0.len();
-    let mut g = [0.0; MAX_EVENTS];
     let mut best: Option<(usize, f64)> = None;
     for i in 0..ne {
         if !(g0[i] <= 0.0 && g1[i] > 0.0) {
@@ -764,8 +763,7 @@ fn locate_event<S: OdeSystem>(
         if let Some((_, tb)) = best {
             // only an earlier crossing matters
             step.interpolate(tb, &mut buf[..step.n]);
-            sys.events(tb, &buf[..step.n], &mut g[..ne]);
-            if g[i] <= 0.0 {
+            if sys.event(i, tb, &buf[..step.n]) <= 0.0 {
                 continue;
             }
             hi = tb;
@@ -776,8 +774,7 @@ fn locate_event<S: OdeSystem>(
                 break;
             }
             step.interpolate(mid, &mut buf[..step.n]);
-            sys.events(mid, &buf[..step.n], &mut g[..ne]);
-            if g[i] > 0.0 {
+            if sys.event(i, mid, &buf[..step.n]) > 0.0 {
                 hi = mid;
             } else {
                 lo = mid;

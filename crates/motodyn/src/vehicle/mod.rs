@@ -202,6 +202,12 @@ pub struct Mode {
     /// Whether the last shift (in progress or ended) went down a gear: as it engages, the
     /// schedule reads its downshift line ([`Vehicle::shift_on`]).
     pub downshift: bool,
+    /// The piece of the torque converter's law the integration is on (between two of its
+    /// kinks, `docs/model.md` §6.1; 0 without a converter).
+    pub converter: usize,
+    /// The piece of the engine's speed window the integration is on (between two of its
+    /// kinks, `docs/model.md` §5.1; 0 without an engine).
+    pub window: usize,
 }
 
 /// What the shift schedule reads ([`Vehicle::schedule_reads`]).
@@ -303,8 +309,21 @@ pub mod event {
     pub const SLIDE: usize = 11;
     /// The centre of gravity reaches the rider's end distance (ends the run).
     pub const END: usize = 12;
+    /// The torque converter's speed ratio falls through the lower kink of its law's piece,
+    /// or rises through the upper one (`docs/model.md` §6.1): the integration restarts on the
+    /// next piece.
+    pub const CONVERTER_DOWN: usize = 13;
+    /// See [`CONVERTER_DOWN`].
+    pub const CONVERTER_UP: usize = 14;
+    /// The engine speed falls through the lower kink of its speed window's piece, or rises
+    /// through the upper one (`docs/model.md` §5.1): the integration restarts on the next piece.
+    pub const WINDOW_DOWN: usize = 15;
+    /// See [`WINDOW_DOWN`].
+    pub const WINDOW_UP: usize = 16;
+    /// The piece events: [`CONVERTER_DOWN`] … [`WINDOW_UP`].
+    pub const PIECES: std::ops::Range<usize> = CONVERTER_DOWN..WINDOW_UP + 1;
     /// Number of event functions.
-    pub const COUNT: usize = 13;
+    pub const COUNT: usize = 17;
 }
 
 /// What follows an event.
@@ -690,6 +709,8 @@ impl Vehicle {
             shift_end_s: None,
             ramp_end_s: self.next_ramp_end(0, t, t),
             downshift: false,
+            converter: 0,
+            window: 0,
         };
         self.settle(mode, t, y)
     }
@@ -729,7 +750,40 @@ impl Vehicle {
                 _ => LiftOff::None,
             };
         }
+        self.hold_pieces(&mut mode, None, t, y);
         mode
+    }
+
+    /// The pieces of the converter's law and of the engine's speed window in `mode`, each
+    /// kept while it holds at `(t, y)` (kinks included) or, after a piece event, while the
+    /// piece it left (`before`'s) holds — the state is on their shared kink — else the one the
+    /// speeds are on.
+    fn hold_pieces(&self, mode: &mut Mode, before: Option<&Mode>, t: f64, y: &[f64]) {
+        if let (
+            Powertrain::Icem {
+                engine,
+                converter,
+                clutch,
+                ..
+            },
+            Some(ie),
+        ) = (&self.powertrain, self.idx.engine)
+        {
+            let we = y[ie];
+            let left = before.map_or(mode.window, |b| b.window);
+            if !engine.window_holds(mode.window, we) && !engine.window_holds(left, we) {
+                mode.window = engine.window_piece_at(we);
+            }
+            if clutch.is_none() {
+                let omega_t = self.turbine_speed_at(t, y, mode);
+                let left = before.map_or(mode.converter, |b| b.converter);
+                if !converter.holds(mode.converter, we, omega_t)
+                    && !converter.holds(left, we, omega_t)
+                {
+                    mode.converter = converter.piece_at(we, omega_t);
+                }
+            }
+        }
     }
 
     #[inline]
@@ -804,29 +858,8 @@ impl Vehicle {
         let (kf, kr) = (c.slip_front, c.slip_rear);
         // a shift interrupts the drive (gearbox in neutral) and cuts the ignition
         let shifting = mode.shift_end_s.is_some();
-        // a lever clutch opens at the clutch (the gearbox stays with the wheels); the study's
-        // disconnect opens the driveline after the converter
-        let clutch_coupled = matches!(
-            self.powertrain,
-            Powertrain::Icem {
-                clutch: Some(_),
-                ..
-            }
-        );
-        let connected = (inputs.drive_connected || clutch_coupled) && !shifting;
-
-        let omega_p_rigid = dl.rigid_prime_speed(wf, wr);
-        let omega_p = match ix.prime {
-            Some(i) if connected => {
-                if self.series() {
-                    y[i]
-                } else {
-                    omega_p_rigid
-                }
-            }
-            Some(i) => y[i],
-            None => omega_p_rigid,
-        };
+        let connected = self.connected(&inputs, mode);
+        let omega_p = self.prime_speed(dl, y, connected);
 
         // the rider's commands: the schedule's, or the speed follower's (state functions)
         let cmd = match (&self.rider.follower, ix.follower) {
@@ -1068,7 +1101,7 @@ impl Vehicle {
                 let te = if shifting {
                     S::cst(0.0)
                 } else {
-                    engine.torque(we, u)
+                    engine.torque_on(we, u, mode.window)
                 };
                 let tf = engine.friction_torque(we);
                 let ct = match clutch {
@@ -1085,7 +1118,7 @@ impl Vehicle {
                             },
                         }
                     }
-                    None => converter.torques(we, omega_p),
+                    None => converter.torques_on(we, omega_p, mode.converter),
                 };
                 let resp = respond(dl, cvt, connected, ct.turbine_n_m, omega_p, wheels);
                 if let (Some((c, r)), Some(i)) = (cvt, ix.cvt) {
@@ -1228,6 +1261,13 @@ impl Vehicle {
                 c.slip_power(&self.body, tire, wf, wr, vx)
             });
             // the coupling's loss: the clutch's, or the converter's
+            let clutch_coupled = matches!(
+                self.powertrain,
+                Powertrain::Icem {
+                    clutch: Some(_),
+                    ..
+                }
+            );
             let coupling = if clutch_coupled {
                 Entry::Clutch
             } else {
@@ -1288,7 +1328,10 @@ impl Vehicle {
             );
             let uses = (c.lateral_use_front.re(), c.lateral_use_rear.re());
             let engine = (line, obs.throttle);
+            let pieces =
+                self.piece_events(mode, ix.engine.map_or(0.0, |i| y[i].re()), omega_p.re());
             self.fill_events((y[ix.x].re(), vx.re()), engine, mode, &lt.values(), uses, g);
+            g[event::PIECES].copy_from_slice(&pieces);
         }
         obs
     }
@@ -1503,9 +1546,99 @@ impl Vehicle {
         }
     }
 
+    /// Whether the drive reaches the wheels: a lever clutch opens at the clutch (the gearbox
+    /// stays with the wheels), the study's disconnect opens the driveline after the
+    /// converter, and a shift interrupts it (gearbox in neutral).
+    #[inline(always)]
+    fn connected(&self, inputs: &Inputs, mode: &Mode) -> bool {
+        let clutch_coupled = matches!(
+            self.powertrain,
+            Powertrain::Icem {
+                clutch: Some(_),
+                ..
+            }
+        );
+        (inputs.drive_connected || clutch_coupled) && mode.shift_end_s.is_none()
+    }
+
+    /// The prime mover's shaft speed (turbine or motor): its state, or the wheels' speed
+    /// through the driveline where the shaft is rigidly tied to them.
+    #[inline(always)]
+    fn prime_speed<S: Real>(&self, dl: &Driveline, y: &[S], connected: bool) -> S {
+        let ix = &self.idx;
+        let rigid = || dl.rigid_prime_speed(y[ix.omega_front], y[ix.omega_rear]);
+        match ix.prime {
+            Some(i) if connected => {
+                if self.series() {
+                    y[i]
+                } else {
+                    rigid()
+                }
+            }
+            Some(i) => y[i],
+            None => rigid(),
+        }
+    }
+
+    /// The prime mover's shaft speed at `(t, y)` in `mode` (the rider's inputs say whether
+    /// the drive is connected).
+    fn turbine_speed_at(&self, t: f64, y: &[f64], mode: &Mode) -> f64 {
+        let inputs = self.rider.inputs(mode.phase, mode.phase_start_s, t);
+        self.prime_speed(&self.driveline_in(mode), y, self.connected(&inputs, mode))
+    }
+
+    /// The piece events ([`event::PIECES`]) at `y` with the rider's `inputs`.
+    fn piece_events_at(&self, y: &[f64], mode: &Mode, inputs: &Inputs) -> [f64; 4] {
+        match self.idx.engine {
+            Some(i) => {
+                let omega_t =
+                    self.prime_speed(&self.driveline_in(mode), y, self.connected(inputs, mode));
+                self.piece_events(mode, y[i], omega_t)
+            }
+            None => [-1.0; 4],
+        }
+    }
+
+    /// Event function `index` alone at `(t, y)` in `mode`: what [`Vehicle::events`] gives
+    /// for it, the piece events computed from the shaft speeds only (the solver bisects an
+    /// event on it).
+    pub fn event(&self, index: usize, t: f64, y: &[f64], mode: &Mode) -> f64 {
+        if event::PIECES.contains(&index) {
+            let inputs = self.rider.inputs(mode.phase, mode.phase_start_s, t);
+            return self.piece_events_at(y, mode, &inputs)[index - event::PIECES.start];
+        }
+        let mut g = [0.0; crate::solver::MAX_EVENTS];
+        self.events(t, y, mode, &mut g);
+        g[index]
+    }
+
+    /// The piece events ([`event::PIECES`]: the converter's down and up, the engine's speed
+    /// window's down and up) at engine speed ωe and turbine speed ωT; −1 where there is no
+    /// converter or no engine.
+    #[inline(always)]
+    fn piece_events(&self, mode: &Mode, omega_e: f64, omega_t: f64) -> [f64; 4] {
+        match &self.powertrain {
+            Powertrain::Icem {
+                engine,
+                converter,
+                clutch,
+                ..
+            } => {
+                let (cd, cu) = match clutch {
+                    None => converter.piece_events(mode.converter, omega_e, omega_t),
+                    Some(_) => (-1.0, -1.0),
+                };
+                let (wd, wu) = engine.window_events(mode.window, omega_e);
+                [cd, cu, wd, wu]
+            }
+            _ => [-1.0; 4],
+        }
+    }
+
     /// The event functions from what they depend on: position and speed, the speed the shift
     /// schedule reads (`None`: it does not shift; [`Vehicle::line_speed`]) and the throttle
-    /// position, the load transfer and the tires' lateral use.
+    /// position, the load transfer and the tires' lateral use (the converter's two are the
+    /// callers', [`Vehicle::piece_events`]).
     fn fill_events(
         &self,
         (x, vx): (f64, f64),
@@ -1574,7 +1707,7 @@ impl Vehicle {
             // (read by no event function)
             None => 0.0,
         };
-        let (c, _) = self.contact_at(t, y, mode);
+        let (c, inputs) = self.contact_at(t, y, mode);
         let line = self.line_speed(
             mode,
             self.idx.engine.map_or(0.0, |i| y[i]),
@@ -1582,6 +1715,7 @@ impl Vehicle {
         );
         let uses = (c.lateral_use_front, c.lateral_use_rear);
         let engine = (line, throttle);
+        let pieces = self.piece_events_at(y, mode, &inputs);
         self.fill_events(
             (y[self.idx.x], y[self.idx.vx]),
             engine,
@@ -1590,6 +1724,7 @@ impl Vehicle {
             uses,
             g,
         );
+        g[event::PIECES].copy_from_slice(&pieces);
     }
 
     /// The first time after `t` at which the rider's commands have a kink that changes no
@@ -1895,6 +2030,21 @@ impl Vehicle {
             // an instant shift (no shift time) engages at once: the schedule reads its lines
             event::UPSHIFT => m = self.shift_on(self.shift(mode, 1, t), t, y, true),
             event::DOWNSHIFT => m = self.shift_on(self.shift(mode, -1, t), t, y, true),
+            // the next piece of the converter's law or of the engine's window; no other mode
+            // changes. The state sits on the kink the two pieces share, a rounding error to
+            // either side of it (the step was cut there): the new piece is kept if it or the
+            // old one holds; if neither does (the speed ratio jumped past both: the engine
+            // came back from standstill), the speeds' own piece is taken.
+            event::CONVERTER_DOWN..=event::WINDOW_UP => {
+                match index {
+                    event::CONVERTER_DOWN => m.converter = m.converter.saturating_sub(1),
+                    event::CONVERTER_UP => m.converter += 1,
+                    event::WINDOW_DOWN => m.window = m.window.saturating_sub(1),
+                    _ => m.window += 1,
+                }
+                self.hold_pieces(&mut m, Some(&mode), t, y);
+                return Transition::Continue(m);
+            }
             _ => return Transition::Terminate,
         }
         Transition::Continue(self.settle(m, t, y))
@@ -1961,6 +2111,10 @@ impl OdeSystem for Running<'_> {
 
     fn events(&self, t: f64, y: &[f64], g: &mut [f64]) {
         self.vehicle.events(t, y, &self.mode, g);
+    }
+
+    fn event(&self, index: usize, t: f64, y: &[f64]) -> f64 {
+        self.vehicle.event(index, t, y, &self.mode)
     }
 
     #[inline]
