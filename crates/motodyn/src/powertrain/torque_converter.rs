@@ -392,21 +392,38 @@ impl TorqueConverter {
         let x = &self.rw[..self.n];
         if !p.coast {
             let rw = omega_t / omega_i;
-            let pos = p.along.at(x, rw);
-            let ti = omega_i * omega_i * at(&self.inv_k2[..self.n], pos);
-            ConverterTorques {
-                impeller_n_m: ti,
-                turbine_n_m: at(&self.rt[..self.n], pos) * ti,
-                speed_ratio: rw,
-            }
+            self.drive_at(omega_i, rw, p.along.at(x, rw))
         } else {
             let r = omega_i / omega_t;
-            let t = -omega_t * omega_t * at(&self.inv_k2[..self.n], p.along.at(x, r));
-            ConverterTorques {
-                impeller_n_m: t,
-                turbine_n_m: t,
-                speed_ratio: omega_t / omega_i,
-            }
+            self.coast_at(omega_t, p.along.at(x, r), omega_t / omega_i)
+        }
+    }
+
+    /// The drive law (§6) at table position `pos` of the speed ratio `rw`: `TI = ωI²/K²`,
+    /// `TT = RT·TI` — for [`TorqueConverter::torques`] and, on a piece, `torques_on`.
+    #[inline(always)]
+    fn drive_at<S: Real>(&self, omega_i: S, rw: S, pos: (usize, S)) -> ConverterTorques<S> {
+        let ti = omega_i * omega_i * at(&self.inv_k2[..self.n], pos);
+        ConverterTorques {
+            impeller_n_m: ti,
+            turbine_n_m: at(&self.rt[..self.n], pos) * ti,
+            speed_ratio: rw,
+        }
+    }
+
+    /// The coast law (§6) at table position `pos` of ωI/ωT: `TI = TT = −ωT²/K²`.
+    #[inline(always)]
+    fn coast_at<S: Real>(
+        &self,
+        omega_t: S,
+        pos: (usize, S),
+        speed_ratio: S,
+    ) -> ConverterTorques<S> {
+        let t = -omega_t * omega_t * at(&self.inv_k2[..self.n], pos);
+        ConverterTorques {
+            impeller_n_m: t,
+            turbine_n_m: t,
+            speed_ratio,
         }
     }
 
@@ -437,26 +454,16 @@ impl TorqueConverter {
             // here ωI > 0
             let rw = omega_t / omega_i;
             // one grid search serves both tables
-            let p = locate(&self.rw[..self.n], rw);
-            let ti = omega_i * omega_i * at(&self.inv_k2[..self.n], p);
-            ConverterTorques {
-                impeller_n_m: ti,
-                turbine_n_m: at(&self.rt[..self.n], p) * ti,
-                speed_ratio: rw,
-            }
+            self.drive_at(omega_i, rw, locate(&self.rw[..self.n], rw))
         } else {
             // here ωT > 0
             let r = omega_i / omega_t;
-            let t = -omega_t * omega_t * self.inverse_capacity_squared(r);
-            ConverterTorques {
-                impeller_n_m: t,
-                turbine_n_m: t,
-                speed_ratio: if wi != 0.0 {
-                    omega_t / omega_i
-                } else {
-                    S::cst(0.0)
-                },
-            }
+            let speed_ratio = if wi != 0.0 {
+                omega_t / omega_i
+            } else {
+                S::cst(0.0)
+            };
+            self.coast_at(omega_t, locate(&self.rw[..self.n], r), speed_ratio)
         }
     }
 }
