@@ -214,6 +214,60 @@ fn event_and_cut_step(method: Method) {
     assert!(worst < 1e-8, "dense output error {worst:e}");
 }
 
+/// y' = −y with the event `c − y` (y falling through c).
+struct DecayThrough(f64);
+
+impl OdeSystem for DecayThrough {
+    fn dyn_dim(&self) -> usize {
+        1
+    }
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = -y[0];
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+    fn event_count(&self) -> usize {
+        1
+    }
+    fn events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = self.0 - y[0];
+    }
+}
+
+/// The state an integration ends on at an event is the one the event was located on: its
+/// event function is above zero there, to the bit, for every threshold — a restart from it
+/// cannot see the same crossing again (the cut step's re-expressed end alone was a rounding
+/// error to either side of it; `docs/model.md` §13).
+#[test]
+fn an_event_ends_the_integration_past_its_crossing() {
+    for method in METHODS {
+        let solver = Rosenbrock::new(SolverOptions {
+            rtol: 1e-8,
+            method,
+            ..Default::default()
+        });
+        let mut short = Vec::new();
+        for k in 1..1000 {
+            let sys = DecayThrough(k as f64 / 1000.0);
+            let out = solver.integrate(&sys, 0.0, &[1.0], 20.0, |_| true).unwrap();
+            assert_eq!(out.end, motodyn::solver::End::Event { index: 0 });
+            let mut g = [0.0];
+            sys.events(out.t, out.y(), &mut g);
+            if g[0] <= 0.0 {
+                short.push(k);
+            }
+        }
+        assert!(
+            short.is_empty(),
+            "{method:?}: thresholds k/1000 not crossed: {short:?}"
+        );
+    }
+}
+
 /// y' = 0 before t = 1 and 1000 from t = 1 on: a jump of the right-hand side exactly at the
 /// end of the integration, as when a switch of the commands falls on a time the integration
 /// stops at.

@@ -1507,8 +1507,9 @@ fn no_step_straddles_a_kink_of_the_converter_or_the_engine_window() {
             "{surface}: {windows:?}"
         );
         assert!(top > window[2] && top < window[3], "{surface}: {top} rad/s");
-        // the launch falls from Rw = 1 through 0.97 … 0.87 (pieces 10 … 6) and climbs back:
-        // eight crossings on dry
+        // the launch falls from Rw ≈ 1 through the kinks 0.97, 0.96, 0.94, 0.92 (from piece
+        // 10, 0.97 … 1, down to piece 6, 0.87 … 0.92) and climbs back through them: eight
+        // crossings
         assert!(
             pieces.is_superset(&(6..=10).collect()),
             "{surface}: {pieces:?}"

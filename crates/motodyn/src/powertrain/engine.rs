@@ -1,5 +1,6 @@
 //! Generic engine — docs/model.md §5, paper eqs. (1)–(7).
 
+use super::pieces;
 use crate::error::Check;
 use crate::real::Real;
 use crate::units::rpm_to_rad_s;
@@ -247,9 +248,19 @@ impl Engine {
     /// the maximum speed (docs/model.md §5).
     #[inline]
     pub fn speed_window<S: Real>(&self, omega: S) -> S {
-        let low = ((omega - (self.omega_stall - self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
-        let high = ((-omega + (self.omega_max + self.omega_thr)) / self.omega_thr).clamp(0.0, 1.0);
-        low * high
+        self.fade_in(omega).clamp(0.0, 1.0) * self.fade_out(omega).clamp(0.0, 1.0)
+    }
+
+    /// The window's rising line `(ω − (ωstall − ωthr))/ωthr` (unclamped).
+    #[inline(always)]
+    fn fade_in<S: Real>(&self, omega: S) -> S {
+        (omega - (self.omega_stall - self.omega_thr)) / self.omega_thr
+    }
+
+    /// The window's falling line `((ωmax + ωthr) − ω)/ωthr` (unclamped).
+    #[inline(always)]
+    fn fade_out<S: Real>(&self, omega: S) -> S {
+        (-omega + (self.omega_max + self.omega_thr)) / self.omega_thr
     }
 
     /// The kinks of the speed window, rad/s, increasing (`docs/model.md` §5.1): the fade-in
@@ -267,30 +278,18 @@ impl Engine {
 
     /// The piece of the speed window at ω: the first whose upper kink is at or above ω.
     pub fn window_piece_at(&self, omega: f64) -> usize {
-        self.window_kinks()
-            .iter()
-            .position(|&k| omega <= k)
-            .unwrap_or(4)
+        pieces::piece_of(&self.window_kinks(), |k| omega - k)
     }
 
     /// Whether piece `piece` of the window holds at ω, its kinks included.
     pub fn window_holds(&self, piece: usize, omega: f64) -> bool {
-        let k = self.window_kinks();
-        piece <= 4 && (piece == 0 || omega >= k[piece - 1]) && (piece == 4 || omega <= k[piece])
+        pieces::holds(&self.window_kinks(), piece, |k| omega - k)
     }
 
     /// The two event functions of the window's piece `piece`: ω falling through its lower
     /// kink (`k_lo − ω`) and rising through its upper one (`ω − k_hi`); −1 where there is none.
     pub fn window_events(&self, piece: usize, omega: f64) -> (f64, f64) {
-        let k = self.window_kinks();
-        (
-            if (1..=4).contains(&piece) {
-                k[piece - 1] - omega
-            } else {
-                -1.0
-            },
-            if piece < 4 { omega - k[piece] } else { -1.0 },
-        )
+        pieces::events(&self.window_kinks(), piece, |k| omega - k)
     }
 
     /// [`Engine::speed_window`] on piece `piece` (`docs/model.md` §5.1): that piece's line,
@@ -299,25 +298,13 @@ impl Engine {
     /// `speed_window` itself.
     #[inline]
     pub fn speed_window_on<S: Real>(&self, omega: S, piece: usize) -> S {
-        let k = self.window_kinks();
-        let w = omega.re();
-        let lo = if piece >= 2 {
-            k[piece - 2]
-        } else {
-            f64::NEG_INFINITY
-        };
-        let hi = if piece + 1 < 4 {
-            k[piece + 1]
-        } else {
-            f64::INFINITY
-        };
-        if !(w >= lo && w <= hi) {
+        if !pieces::near(&self.window_kinks(), piece, omega.re()) {
             return self.speed_window(omega);
         }
         match piece {
-            1 => (omega - (self.omega_stall - self.omega_thr)) / self.omega_thr,
+            1 => self.fade_in(omega),
             2 => S::cst(1.0),
-            3 => (-omega + (self.omega_max + self.omega_thr)) / self.omega_thr,
+            3 => self.fade_out(omega),
             // 0 and 4: below the fade-in, above the fade-out
             _ => S::cst(0.0),
         }

@@ -12,6 +12,7 @@ pub mod fuel;
 pub mod gear;
 pub mod gearbox;
 pub mod h_bridge;
+pub mod pieces;
 pub mod pmsm;
 pub mod pwm;
 pub mod torque_converter;

@@ -1,5 +1,6 @@
 //! Torque converter — docs/model.md §6, paper eqs. (8)–(12).
 
+use super::pieces;
 use crate::error::Check;
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
@@ -325,41 +326,26 @@ impl TorqueConverter {
         if omega_i <= 0.0 {
             return 0;
         }
-        self.kinks[..self.nk]
-            .iter()
-            .position(|&c| omega_t - c * omega_i <= 0.0)
-            .unwrap_or(self.nk)
+        pieces::piece_of(self.kinks(), |c| omega_t - c * omega_i)
     }
 
     /// Whether piece `piece` holds at (ωI, ωT), its kinks included: neither of its events
     /// ([`TorqueConverter::piece_events`]) is above zero.
     pub fn holds(&self, piece: usize, omega_i: f64, omega_t: f64) -> bool {
-        if omega_i <= 0.0 || piece > self.nk {
+        if omega_i <= 0.0 {
             return piece == 0;
         }
-        let (down, up) = self.piece_events(piece, omega_i, omega_t);
-        down <= 0.0 && up <= 0.0
+        pieces::holds(self.kinks(), piece, |c| omega_t - c * omega_i)
     }
 
     /// The two event functions of piece `piece` (`docs/model.md` §6.1): the speed ratio
     /// falling through the piece's lower kink (`c_lo·ωI − ωT`) and rising through its upper
     /// one (`ωT − c_hi·ωI`); −1 where there is no such kink, or ωI ≤ 0.
     pub fn piece_events(&self, piece: usize, omega_i: f64, omega_t: f64) -> (f64, f64) {
-        if omega_i <= 0.0 || piece > self.nk {
+        if omega_i <= 0.0 {
             return (-1.0, -1.0);
         }
-        (
-            if piece > 0 {
-                self.kinks[piece - 1] * omega_i - omega_t
-            } else {
-                -1.0
-            },
-            if piece < self.nk {
-                omega_t - self.kinks[piece] * omega_i
-            } else {
-                -1.0
-            },
-        )
+        pieces::events(self.kinks(), piece, |c| omega_t - c * omega_i)
     }
 
     /// [`TorqueConverter::torques`] on piece `piece` of the law (docs/model.md §6.1): the
@@ -374,19 +360,8 @@ impl TorqueConverter {
         if wi <= 0.0 || piece > self.nk {
             return self.torques(omega_i, omega_t);
         }
-        let rw_re = wt / wi;
-        let lo = if piece >= 2 {
-            self.kinks[piece - 2]
-        } else {
-            f64::NEG_INFINITY
-        };
-        let hi = if piece + 1 < self.nk {
-            self.kinks[piece + 1]
-        } else {
-            f64::INFINITY
-        };
         let p = self.pieces[piece];
-        if !(rw_re >= lo && rw_re <= hi) || (p.coast && wt <= 0.0) {
+        if !pieces::near(self.kinks(), piece, wt / wi) || (p.coast && wt <= 0.0) {
             return self.torques(omega_i, omega_t);
         }
         let x = &self.rw[..self.n];

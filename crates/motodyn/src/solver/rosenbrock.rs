@@ -705,7 +705,15 @@ impl Rosenbrock {
                     event = locate_event(sys, &step, &g0[..ne], &g1[..ne], &mut tmp);
                 }
                 if let Some((index, te)) = event {
-                    step.cut(te);
+                    // the integration ends on the state the event was located on (its g > 0
+                    // there: the dense output at te, or the step's own end): the cut step's
+                    // re-expressed end may differ from it by a rounding error, on the other
+                    // side of the crossing
+                    if te < step.t1() {
+                        step.interpolate(te, &mut tmp[..n]);
+                        step.cut(te);
+                        step.y1[..n].copy_from_slice(&tmp[..n]);
+                    }
                     on_step(&step);
                     return Ok(done(stats, End::Event { index }, te, &step.y1, h));
                 }

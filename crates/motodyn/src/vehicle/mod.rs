@@ -726,18 +726,9 @@ impl Vehicle {
     /// each point on the segment under it, and the lift-off mode the loads give (at most a
     /// switch each way). Every event function is then ≤ 0, so none that already crossed
     /// (two crossings coinciding to rounding) is lost at the restart.
-    pub fn settle(&self, mode: Mode, t: f64, y: &[f64]) -> Mode {
-        self.settle_keeping(mode, t, y, None)
-    }
-
-    /// [`Vehicle::settle`], except that point `keep` keeps the segment its route event gave
-    /// it (its position may sit a rounding error short of the boundary after the cut, which
-    /// would count the crossing twice).
-    fn settle_keeping(&self, mut mode: Mode, t: f64, y: &[f64], keep: Option<usize>) -> Mode {
+    pub fn settle(&self, mut mode: Mode, t: f64, y: &[f64]) -> Mode {
         for (k, p) in self.points(y[self.idx.x]).into_iter().enumerate() {
-            if keep != Some(k) {
-                mode.seg[k] = self.route.index_at(p);
-            }
+            mode.seg[k] = self.route.index_at(p);
         }
         for _ in 0..3 {
             let (c, _) = self.contact_at(t, y, &mode);
@@ -750,15 +741,15 @@ impl Vehicle {
                 _ => LiftOff::None,
             };
         }
-        self.hold_pieces(&mut mode, None, t, y);
+        self.hold_pieces(&mut mode, t, y);
         mode
     }
 
     /// The pieces of the converter's law and of the engine's speed window in `mode`, each
-    /// kept while it holds at `(t, y)` (kinks included) or, after a piece event, while the
-    /// piece it left (`before`'s) holds — the state is on their shared kink — else the one the
-    /// speeds are on.
-    fn hold_pieces(&self, mode: &mut Mode, before: Option<&Mode>, t: f64, y: &[f64]) {
+    /// kept while it holds at `(t, y)` (kinks included: a state an event stopped on lies on
+    /// the piece the event gave, to the bit, `docs/model.md` §13), else the one the speeds are
+    /// on.
+    fn hold_pieces(&self, mode: &mut Mode, t: f64, y: &[f64]) {
         if let (
             Powertrain::Icem {
                 engine,
@@ -770,16 +761,13 @@ impl Vehicle {
         ) = (&self.powertrain, self.idx.engine)
         {
             let we = y[ie];
-            let left = before.map_or(mode.window, |b| b.window);
-            if !engine.window_holds(mode.window, we) && !engine.window_holds(left, we) {
+            if !engine.window_holds(mode.window, we) {
                 mode.window = engine.window_piece_at(we);
             }
             if clutch.is_none() {
-                let omega_t = self.turbine_speed_at(t, y, mode);
-                let left = before.map_or(mode.converter, |b| b.converter);
-                if !converter.holds(mode.converter, we, omega_t)
-                    && !converter.holds(left, we, omega_t)
-                {
+                let inputs = self.rider.inputs(mode.phase, mode.phase_start_s, t);
+                let omega_t = self.prime_speed_at(y, mode, &inputs);
+                if !converter.holds(mode.converter, we, omega_t) {
                     mode.converter = converter.piece_at(we, omega_t);
                 }
             }
@@ -1261,14 +1249,7 @@ impl Vehicle {
                 c.slip_power(&self.body, tire, wf, wr, vx)
             });
             // the coupling's loss: the clutch's, or the converter's
-            let clutch_coupled = matches!(
-                self.powertrain,
-                Powertrain::Icem {
-                    clutch: Some(_),
-                    ..
-                }
-            );
-            let coupling = if clutch_coupled {
+            let coupling = if self.clutch_coupled() {
                 Entry::Clutch
             } else {
                 Entry::Converter
@@ -1551,14 +1532,20 @@ impl Vehicle {
     /// converter, and a shift interrupts it (gearbox in neutral).
     #[inline(always)]
     fn connected(&self, inputs: &Inputs, mode: &Mode) -> bool {
-        let clutch_coupled = matches!(
+        (inputs.drive_connected || self.clutch_coupled()) && mode.shift_end_s.is_none()
+    }
+
+    /// Whether the engine drives through a friction clutch (lever or centrifugal) in place of
+    /// the study's converter.
+    #[inline(always)]
+    fn clutch_coupled(&self) -> bool {
+        matches!(
             self.powertrain,
             Powertrain::Icem {
                 clutch: Some(_),
                 ..
             }
-        );
-        (inputs.drive_connected || clutch_coupled) && mode.shift_end_s.is_none()
+        )
     }
 
     /// The prime mover's shaft speed (turbine or motor): its state, or the wheels' speed
@@ -1580,21 +1567,16 @@ impl Vehicle {
         }
     }
 
-    /// The prime mover's shaft speed at `(t, y)` in `mode` (the rider's inputs say whether
-    /// the drive is connected).
-    fn turbine_speed_at(&self, t: f64, y: &[f64], mode: &Mode) -> f64 {
-        let inputs = self.rider.inputs(mode.phase, mode.phase_start_s, t);
-        self.prime_speed(&self.driveline_in(mode), y, self.connected(&inputs, mode))
+    /// The prime mover's shaft speed at `y` in `mode`, the rider's `inputs` saying whether
+    /// the drive is connected.
+    fn prime_speed_at(&self, y: &[f64], mode: &Mode, inputs: &Inputs) -> f64 {
+        self.prime_speed(&self.driveline_in(mode), y, self.connected(inputs, mode))
     }
 
     /// The piece events ([`event::PIECES`]) at `y` with the rider's `inputs`.
     fn piece_events_at(&self, y: &[f64], mode: &Mode, inputs: &Inputs) -> [f64; 4] {
         match self.idx.engine {
-            Some(i) => {
-                let omega_t =
-                    self.prime_speed(&self.driveline_in(mode), y, self.connected(inputs, mode));
-                self.piece_events(mode, y[i], omega_t)
-            }
+            Some(i) => self.piece_events(mode, y[i], self.prime_speed_at(y, mode, inputs)),
             None => [-1.0; 4],
         }
     }
@@ -1637,7 +1619,7 @@ impl Vehicle {
 
     /// The event functions from what they depend on: position and speed, the speed the shift
     /// schedule reads (`None`: it does not shift; [`Vehicle::line_speed`]) and the throttle
-    /// position, the load transfer and the tires' lateral use (the converter's two are the
+    /// position, the load transfer and the tires' lateral use (the piece events are the
     /// callers', [`Vehicle::piece_events`]).
     fn fill_events(
         &self,
@@ -2007,15 +1989,10 @@ impl Vehicle {
     pub fn transition(&self, mode: Mode, index: usize, t: f64, y: &mut [f64]) -> Transition {
         let mut m = mode;
         match index {
-            i if i < event::LIFT => {
-                let k = i / 2;
-                if i % 2 == 0 {
-                    m.seg[k] += 1;
-                } else {
-                    m.seg[k] -= 1;
-                }
-                return Transition::Continue(self.settle_keeping(m, t, y, Some(k)));
-            }
+            // a point onto the next or the previous segment: the state is the one the event
+            // was located on, past the boundary to the bit, so the re-indexing of every point
+            // (`settle`) gives it its new segment
+            i if i < event::LIFT => return Transition::Continue(self.settle(m, t, y)),
             event::LIFT => {
                 let (c, _) = self.contact_at(t, y, &mode);
                 m.lift = match mode.lift {
@@ -2031,10 +2008,9 @@ impl Vehicle {
             event::UPSHIFT => m = self.shift_on(self.shift(mode, 1, t), t, y, true),
             event::DOWNSHIFT => m = self.shift_on(self.shift(mode, -1, t), t, y, true),
             // the next piece of the converter's law or of the engine's window; no other mode
-            // changes. The state sits on the kink the two pieces share, a rounding error to
-            // either side of it (the step was cut there): the new piece is kept if it or the
-            // old one holds; if neither does (the speed ratio jumped past both: the engine
-            // came back from standstill), the speeds' own piece is taken.
+            // changes. The state is the one the event was located on, just past the kink, so
+            // the next piece holds there; if it does not (the speed ratio jumped past it: the
+            // engine came back from standstill), the speeds' own piece is taken.
             event::CONVERTER_DOWN..=event::WINDOW_UP => {
                 match index {
                     event::CONVERTER_DOWN => m.converter = m.converter.saturating_sub(1),
@@ -2042,7 +2018,7 @@ impl Vehicle {
                     event::WINDOW_DOWN => m.window = m.window.saturating_sub(1),
                     _ => m.window += 1,
                 }
-                self.hold_pieces(&mut m, Some(&mode), t, y);
+                self.hold_pieces(&mut m, t, y);
                 return Transition::Continue(m);
             }
             _ => return Transition::Terminate,
