@@ -265,7 +265,11 @@ fn bad_input_exits_2_names_the_key_and_writes_nothing() {
     for (args, needle) in [
         (
             vec!["run", "--preset", "nope", "--out", "o"],
-            "paper-icem, paper-em",
+            "error: preset nope: preset = \"nope\": expected one of paper-icem, paper-em",
+        ),
+        (
+            vec!["run", "--preset", "paper-icm", "--out", "o"],
+            "e-scooter-31kw (did you mean \"paper-icem\"?)",
         ),
         (
             vec![
@@ -814,7 +818,7 @@ fn every_documented_error() {
         );
         n += 1;
     }
-    assert_eq!(n, 68, "rows of docs/errors.md");
+    assert_eq!(n, 69, "rows of docs/errors.md");
 }
 
 #[test]

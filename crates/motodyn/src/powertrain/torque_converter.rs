@@ -226,12 +226,6 @@ fn at<S: Real>(y: &[f64], (i, t): (usize, S)) -> S {
     S::cst(y[i]) + t * (y[i + 1] - y[i])
 }
 
-/// Linear interpolation on a grid, held constant outside it.
-#[inline]
-fn interp<S: Real>(x: &[f64], y: &[f64], v: S) -> S {
-    at(y, locate(x, v))
-}
-
 impl TorqueConverter {
     /// Build from checked parameters (tables of at most [`MAX_TABLE`] points).
     pub fn new(p: &TorqueConverterParams) -> Self {
@@ -297,18 +291,6 @@ impl TorqueConverter {
             impeller_inertia_kg_m2: p.impeller_inertia_kg_m2,
             turbine_inertia_kg_m2: p.turbine_inertia_kg_m2,
         }
-    }
-
-    /// Torque ratio RT(Rw) — eqs. (9), (11).
-    #[inline]
-    pub fn torque_ratio<S: Real>(&self, rw: S) -> S {
-        interp(&self.rw[..self.n], &self.rt[..self.n], rw)
-    }
-
-    /// `1/K(Rw)²`, interpolated linearly (docs/model.md §6) — eqs. (10), (12).
-    #[inline]
-    pub fn inverse_capacity_squared<S: Real>(&self, rw: S) -> S {
-        interp(&self.rw[..self.n], &self.inv_k2[..self.n], rw)
     }
 
     /// The kinks of the law as speed ratios Rw = ωT/ωI, increasing (`docs/model.md` §6.1):

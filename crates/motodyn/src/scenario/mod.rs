@@ -1092,10 +1092,16 @@ pub fn preset_params(name: &str) -> Result<ModelParams, ParamError> {
             }),
         None => {
             let names: Vec<&str> = PRESET_FILES.iter().map(|p| p.0).collect();
+            let close = names
+                .iter()
+                .map(|n| (strsim::jaro_winkler(n, name), n))
+                .filter(|(s, _)| *s > 0.8)
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map_or(String::new(), |(_, n)| format!(" (did you mean \"{n}\"?)"));
             Err(err(
                 "preset",
                 format!("\"{name}\""),
-                format!("one of {}", names.join(", ")),
+                format!("one of {}{close}", names.join(", ")),
             ))
         }
     }
@@ -1107,5 +1113,11 @@ pub fn from_preset(name: &str, overrides: &[String]) -> Result<Scenario, ParamEr
         "format = {FORMAT_VERSION}\npreset = {}\n",
         Value::String(name.to_string())
     );
-    parse(&text, overrides)
+    // the text is this function's, not the user's: a line and column in it would point nowhere
+    parse(&text, overrides).map_err(|mut e| {
+        for p in &mut e.0 {
+            p.at = None;
+        }
+        e
+    })
 }
