@@ -5,7 +5,7 @@ use crate::chassis::body::LiftOff;
 use crate::error::{Check, SimError};
 use crate::solver::rosenbrock::Failure;
 use crate::solver::{
-    End, JacobianKind, Method, Rosenbrock, SolverOptions, SolverStats, Step, MAX_STATES,
+    End, JacobianKind, Method, OdeSystem, Rosenbrock, SolverOptions, SolverStats, Step, MAX_STATES,
 };
 use crate::units::m_s_to_km_h;
 use crate::vehicle::{Entry, Mode, Observables, Running, Transition, Vehicle};
@@ -668,13 +668,126 @@ pub struct RunFailure {
 
 /// The row of `vehicle` at `(t, y)` in `mode`.
 pub fn sample(vehicle: &Vehicle, t: f64, y: &[f64], mode: &Mode) -> Sample {
-    let obs = vehicle.evaluate(t, y, mode, None);
+    Sample {
+        t,
+        obs: vehicle.evaluate(t, y, mode, None),
+        energy: energies(vehicle, y),
+    }
+}
+
+/// The row at `(t, y)` whose observables `obs` were computed there.
+fn sample_of(vehicle: &Vehicle, t: f64, y: &[f64], obs: &Observables) -> Sample {
+    Sample {
+        t,
+        obs: *obs,
+        energy: energies(vehicle, y),
+    }
+}
+
+/// The energy ledger's entries in state `y`, by slot.
+#[inline]
+fn energies(vehicle: &Vehicle, y: &[f64]) -> [f64; Entry::ALL.len()] {
     let mut energy = [0.0; Entry::ALL.len()];
     let ledger = vehicle.ledger();
     for &e in ledger.entries() {
         energy[e.slot()] = y[ledger.state(e).expect("entry present")];
     }
-    Sample { t, obs, energy }
+    energy
+}
+
+/// The vehicle in one mode as the solver sees it ([`Running`]), keeping the observables of
+/// its last evaluation with events: the solver evaluates the end of every accepted step that
+/// way (the next step's `f0` and the events), so a caller that needs the step's end row
+/// reads it there instead of evaluating the same point again (docs/performance.md, "The
+/// step's end evaluated once"). Kept in place (no copy of the 368-byte observables per step).
+struct Observed<'a> {
+    running: Running<'a>,
+    last: std::cell::RefCell<LastEvaluation>,
+}
+
+/// Where the last evaluation with events was, and what it observed.
+struct LastEvaluation {
+    t: f64,
+    y: [f64; MAX_STATES],
+    obs: Observables,
+}
+
+impl Observed<'_> {
+    fn new(running: Running<'_>) -> Observed<'_> {
+        Observed {
+            running,
+            last: std::cell::RefCell::new(LastEvaluation {
+                t: f64::NAN,
+                y: [0.0; MAX_STATES],
+                obs: Observables::default(),
+            }),
+        }
+    }
+
+    /// The observables at the end of `step` if the last evaluation with events was there
+    /// (same time and state to the bit: not for a step cut at an event, whose end is the
+    /// dense output's). Without what only the outputs show (the lean, the friction use:
+    /// [`Vehicle::complete_outputs`]), which an evaluation for the solver leaves 0.
+    fn at_end<'l>(last: &'l LastEvaluation, step: &Step) -> Option<&'l Observables> {
+        let end = step.end_state();
+        (last.t == step.t1() && last.y[..end.len()] == *end).then_some(&last.obs)
+    }
+}
+
+impl OdeSystem for Observed<'_> {
+    fn dyn_dim(&self) -> usize {
+        self.running.dyn_dim()
+    }
+
+    fn dim(&self) -> usize {
+        self.running.dim()
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.running.rhs(t, y, dy);
+    }
+
+    fn jacobian(
+        &self,
+        t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; crate::solver::MAX_DYN],
+    ) -> bool {
+        self.running.jacobian(t, y, f, jac)
+    }
+
+    fn autonomous(&self) -> bool {
+        self.running.autonomous()
+    }
+
+    fn scale(&self, i: usize) -> f64 {
+        self.running.scale(i)
+    }
+
+    fn event_count(&self) -> usize {
+        self.running.event_count()
+    }
+
+    fn events(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.running.events(t, y, g);
+    }
+
+    fn event(&self, index: usize, t: f64, y: &[f64]) -> f64 {
+        self.running.event(index, t, y)
+    }
+
+    #[inline]
+    fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
+        let r = &self.running;
+        let mut last = self.last.borrow_mut();
+        last.obs = r
+            .vehicle
+            .evaluate_with_events(t, y, &r.mode, Some(dy), Some(g));
+        last.t = t;
+        last.y[..y.len()].copy_from_slice(y);
+    }
 }
 
 /// Where a drive ended.
@@ -724,6 +837,24 @@ pub fn drive_from(
     options: SolverOptions,
     mut on_step: impl FnMut(&Step, &Mode) -> bool,
 ) -> Result<DriveEnd, Box<Failure>> {
+    drive_observed(vehicle, t0, y0, mode0, t_end, options, |s, m, _| {
+        on_step(s, m)
+    })
+}
+
+/// [`drive_from`] whose `on_step` also receives the observables at the step's end when the
+/// solver computed them there (every step not cut at an event): the values
+/// [`Vehicle::evaluate`] gives at that point, to the bit, but for what only the outputs show
+/// ([`Vehicle::complete_outputs`] adds it).
+fn drive_observed(
+    vehicle: &Vehicle,
+    t0: f64,
+    y0: &[f64],
+    mode0: Mode,
+    t_end: f64,
+    options: SolverOptions,
+    mut on_step: impl FnMut(&Step, &Mode, Option<&Observables>) -> bool,
+) -> Result<DriveEnd, Box<Failure>> {
     let n = vehicle.idx.dim;
     let mut y = [0.0; MAX_STATES];
     y[..n].copy_from_slice(y0);
@@ -764,8 +895,11 @@ pub fn drive_from(
             max_steps: options.max_steps.saturating_sub(spent).max(1),
             ..options
         });
-        let sys = Running { vehicle, mode };
-        let out = match solver.integrate(&sys, t, &y[..n], t_stop, |s| on_step(s, &mode)) {
+        let sys = Observed::new(Running { vehicle, mode });
+        let out = match solver.integrate(&sys, t, &y[..n], t_stop, |s| {
+            let last = sys.last.borrow();
+            on_step(s, &mode, Observed::at_end(&last, s))
+        }) {
             Ok(o) => o,
             Err(mut f) => {
                 f.stats += stats;
@@ -923,56 +1057,69 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     // the steps with their modes, for locating the settle times afterwards (bounded)
     let mut kept: Vec<(Step, Mode)> = Vec::new();
     let vx = vehicle.idx.vx;
-    let res = drive(vehicle, 0.0, &y0, opts.duration_s, options, |step, mode| {
-        let t1 = step.t1();
-        builder.lift_from(step.t0, mode.lift);
-        let mut last_row = None;
-        while go_on && k <= n_out {
-            let tk = if k == n_out {
-                opts.duration_s
-            } else {
-                grid_time(k, dt)
+    let res = drive_observed(
+        vehicle,
+        0.0,
+        &y0,
+        mode0,
+        opts.duration_s,
+        options,
+        |step, mode, at_end| {
+            let t1 = step.t1();
+            builder.lift_from(step.t0, mode.lift);
+            let mut last_row = None;
+            while go_on && k <= n_out {
+                let tk = if k == n_out {
+                    opts.duration_s
+                } else {
+                    grid_time(k, dt)
+                };
+                if tk > t1 + 1e-12 * t1.max(1.0) {
+                    break;
+                }
+                if k == n_out || (tk - t1).abs() <= 1e-12 * t1.max(1.0) {
+                    buf[..n].copy_from_slice(step.end_state());
+                } else {
+                    step.interpolate(tk, &mut buf[..n]);
+                }
+                let s = sample(vehicle, tk, &buf[..n], mode);
+                go_on = sink(&s);
+                last_row = Some(s);
+                last_row_t = Some(tk);
+                k += 1;
+            }
+            // the summary's point: the step's end (read from the solver's evaluation there, when
+            // it made one: the summary reads no output-only observable, and a failure completes
+            // them before writing this point as the last row), or the last row when the sink
+            // stopped the run inside this step (the summary then covers exactly the rows written)
+            let end = match last_row {
+                Some(r) if !go_on => r,
+                _ => match at_end {
+                    Some(obs) => sample_of(vehicle, t1, step.end_state(), obs),
+                    None => sample(vehicle, t1, step.end_state(), mode),
+                },
             };
-            if tk > t1 + 1e-12 * t1.max(1.0) {
-                break;
+            let mut q_buf = [0.0; MAX_STATES];
+            let mut y_buf = [0.0; MAX_STATES];
+            builder.step(
+                step,
+                vx,
+                &end,
+                |t| {
+                    step.interpolate(t, &mut q_buf[..n]);
+                    tracked(&vehicle.evaluate(t, &q_buf[..n], mode, None))
+                },
+                |t| {
+                    step.interpolate(t, &mut y_buf[..n]);
+                    y_buf[vx]
+                },
+            );
+            if kept.len() < KEPT_STEPS {
+                kept.push((*step, *mode));
             }
-            if k == n_out || (tk - t1).abs() <= 1e-12 * t1.max(1.0) {
-                buf[..n].copy_from_slice(step.end_state());
-            } else {
-                step.interpolate(tk, &mut buf[..n]);
-            }
-            let s = sample(vehicle, tk, &buf[..n], mode);
-            go_on = sink(&s);
-            last_row = Some(s);
-            last_row_t = Some(tk);
-            k += 1;
-        }
-        // the summary's point: the step's end, or the last row when the sink stopped the run
-        // inside this step (the summary then covers exactly the rows written)
-        let end = match last_row {
-            Some(r) if !go_on => r,
-            _ => sample(vehicle, t1, step.end_state(), mode),
-        };
-        let mut q_buf = [0.0; MAX_STATES];
-        let mut y_buf = [0.0; MAX_STATES];
-        builder.step(
-            step,
-            vx,
-            &end,
-            |t| {
-                step.interpolate(t, &mut q_buf[..n]);
-                tracked(&vehicle.evaluate(t, &q_buf[..n], mode, None))
-            },
-            |t| {
-                step.interpolate(t, &mut y_buf[..n]);
-                y_buf[vx]
-            },
-        );
-        if kept.len() < KEPT_STEPS {
-            kept.push((*step, *mode));
-        }
-        go_on
-    });
+            go_on
+        },
+    );
     // each settle time located on the dense output of the step where the slip last enters
     // its band (bisection on |κ(t) − κ_final| − band)
     for w in 0..2 {
@@ -1049,8 +1196,9 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
         Err(f) => {
             // the last state the solver reached closes the rows, so that they end where the
             // summary does (`simulated_s`)
-            if let Some(end) = builder.last {
+            if let Some(mut end) = builder.last {
                 if go_on && last_row_t.is_some_and(|t| end.t > t) {
+                    vehicle.complete_outputs(&mut end.obs);
                     sink(&end);
                 }
             }
@@ -1097,6 +1245,75 @@ pub fn simulate_until(
 #[cfg(test)]
 mod tests {
     use super::SettleHistory;
+
+    /// The step's end read from the solver's own evaluation is `Vehicle::evaluate` there, to
+    /// the bit, once the output-only observables are completed; a step cut at an event (its
+    /// end the dense output's) gets none. Paper-ICEM (converter pieces, window events) and
+    /// naked-650 (shifts, clutch) on dry and wet.
+    #[test]
+    fn the_steps_end_read_from_the_solver_is_the_evaluation_there() {
+        for (name, surface) in [
+            ("paper-icem", "dry"),
+            ("paper-icem", "wet"),
+            ("naked-650", "dry"),
+            ("naked-650", "wet"),
+        ] {
+            let v = crate::vehicle::Vehicle::new(&crate::presets::preset(name, surface).unwrap())
+                .unwrap();
+            let y0 = v.initial_state();
+            let mode0 = v.initial_mode(0.0, &y0);
+            let (mut read, mut none, mut cut) = (0, 0, 0);
+            super::drive_observed(
+                &v,
+                0.0,
+                &y0,
+                mode0,
+                20.0,
+                crate::solver::SolverOptions::default(),
+                |step, mode, at_end| {
+                    let here = v.evaluate(step.t1(), step.end_state(), mode, None);
+                    match at_end {
+                        Some(obs) => {
+                            let mut obs = *obs;
+                            assert_eq!(obs.lean_rad, 0.0, "{name} {surface}: output-only");
+                            v.complete_outputs(&mut obs);
+                            assert_eq!(obs, here, "{name} {surface} at {} s", step.t1());
+                            read += 1;
+                        }
+                        None => none += 1,
+                    }
+                    true
+                },
+            )
+            .unwrap();
+            // the integrations that ended at an event: their last step was cut there
+            let ends = |v: &crate::vehicle::Vehicle| {
+                let mut n = 0;
+                crate::simulate::drive(
+                    v,
+                    0.0,
+                    &y0,
+                    20.0,
+                    crate::solver::SolverOptions::default(),
+                    |_, _| {
+                        n += 1;
+                        true
+                    },
+                )
+                .map(|e| (n, e.stats.events))
+                .unwrap()
+            };
+            let (steps, events) = ends(&v);
+            cut += events;
+            assert_eq!(read + none, steps, "{name} {surface}");
+            assert!(events > 0, "{name} {surface}: no event to cut a step");
+            assert!(
+                none <= cut,
+                "{name} {surface}: {none} steps without, {cut} events"
+            );
+            assert!(read >= steps - cut, "{name} {surface}: {read} of {steps}");
+        }
+    }
 
     /// The definition: the time after the last row (but the final one) outside 2 % of the
     /// final value; the first row's time if none is.

@@ -818,6 +818,33 @@ impl Vehicle {
         self.evaluate_with_events(t, y, mode, dy, None)
     }
 
+    /// What only the outputs show, from the other observables of the same instant (the
+    /// road segments under the tires among them): the lean and each tire's whole friction
+    /// use. [`Vehicle::evaluate`] fills them when it computes no derivatives; an evaluation
+    /// for the solver (derivatives or events) leaves them 0, and a row built from one
+    /// completes them here.
+    pub fn complete_outputs(&self, obs: &mut Observables) {
+        obs.lean_rad = cornering::lean_angle(
+            obs.lateral_accel_m_s2,
+            self.env.gravity_m_s2,
+            self.body.h_m,
+            self.tire.crown_radius_m,
+        );
+        let seg = obs.segment;
+        let total = |fx: f64, fz: f64, u: f64, k: usize| {
+            let fp = self.peak_force(seg[k], fz);
+            if fp > 0.0 {
+                ((fx / fp).powi(2) + u * u).sqrt()
+            } else if fx == 0.0 && u == 0.0 {
+                0.0
+            } else {
+                2.0
+            }
+        };
+        obs.friction_use_front = total(obs.fx_front_n, obs.fz_front_n, obs.lateral_use_front, 0);
+        obs.friction_use_rear = total(obs.fx_rear_n, obs.fz_rear_n, obs.lateral_use_rear, 2);
+    }
+
     /// [`Vehicle::evaluate`], also filling the event functions `g` (if given). Inlined into
     /// its callers so that the right-hand side does not build the observables it drops.
     ///
@@ -1011,27 +1038,7 @@ impl Vehicle {
             ..Default::default()
         };
         if dy.is_none() && g.is_none() {
-            // what only the outputs show: the lean and each tire's whole friction use
-            let b = &self.body;
-            obs.lean_rad = cornering::lean_angle(
-                obs.lateral_accel_m_s2,
-                self.env.gravity_m_s2,
-                b.h_m,
-                tire.crown_radius_m,
-            );
-            let total = |fx: f64, fz: f64, u: f64, k: usize| {
-                let fp = self.peak_force(mode.seg[k], fz);
-                if fp > 0.0 {
-                    ((fx / fp).powi(2) + u * u).sqrt()
-                } else if fx == 0.0 && u == 0.0 {
-                    0.0
-                } else {
-                    2.0
-                }
-            };
-            obs.friction_use_front =
-                total(obs.fx_front_n, obs.fz_front_n, obs.lateral_use_front, 0);
-            obs.friction_use_rear = total(obs.fx_rear_n, obs.fz_rear_n, obs.lateral_use_rear, 2);
+            self.complete_outputs(&mut obs);
         }
         // derivatives go straight into `dy` when it is asked for
         let has_dy = dy.is_some();
