@@ -437,7 +437,7 @@ struct SummaryBuilder {
 /// Speed levels of the summary's crossing times, m/s.
 const CROSSINGS: [f64; 2] = [50.0 / 3.6, 100.0 / 3.6];
 
-/// Most steps kept for locating the settle times (1392 bytes each with its mode: 5.7 MB); a
+/// Most steps kept for locating the settle times (1304 bytes each: 5.3 MB); a
 /// longer run reports them to the resolution of its points.
 const KEPT_STEPS: usize = 4096;
 
@@ -1054,8 +1054,8 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     let options = opts.solver_options();
     builder.lift_from(0.0, first.obs.lift_off);
     let mut last_row_t = Some(0.0);
-    // the steps with their modes, for locating the settle times afterwards (bounded)
-    let mut kept: Vec<(Step, Mode)> = Vec::new();
+    // the steps, for locating the settle times afterwards (bounded)
+    let mut kept: Vec<Step> = Vec::new();
     let vx = vehicle.idx.vx;
     let res = drive_observed(
         vehicle,
@@ -1106,8 +1106,10 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
                 vx,
                 &end,
                 |t| {
+                    // speed and slips are state functions: no evaluation of the vehicle
                     step.interpolate(t, &mut q_buf[..n]);
-                    tracked(&vehicle.evaluate(t, &q_buf[..n], mode, None))
+                    let (kf, kr) = vehicle.slips(&q_buf[..n]);
+                    [q_buf[vx], kf, kr]
                 },
                 |t| {
                     step.interpolate(t, &mut y_buf[..n]);
@@ -1115,7 +1117,7 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
                 },
             );
             if kept.len() < KEPT_STEPS {
-                kept.push((*step, *mode));
+                kept.push(*step);
             }
             go_on
         },
@@ -1126,16 +1128,16 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
         let Some((fin, band, ta, tb)) = builder.slips.last_entry(w) else {
             continue;
         };
-        let Some((step, mode)) = kept
+        let Some(step) = kept
             .iter()
-            .find(|(s, _)| s.t0 <= ta && tb <= s.t1() + 1e-12 * tb.abs().max(1.0))
+            .find(|s| s.t0 <= ta && tb <= s.t1() + 1e-12 * tb.abs().max(1.0))
         else {
             continue;
         };
         let mut outside = |t: f64| {
             step.interpolate(t, &mut buf[..n]);
-            let o = vehicle.evaluate(t, &buf[..n], mode, None);
-            let k = if w == 0 { o.slip_front } else { o.slip_rear };
+            let (kf, kr) = vehicle.slips(&buf[..n]);
+            let k = if w == 0 { kf } else { kr };
             (k - fin).abs() > band
         };
         let (mut a, mut b) = (ta, tb);
@@ -1248,18 +1250,21 @@ mod tests {
 
     /// The step's end read from the solver's own evaluation is `Vehicle::evaluate` there, to
     /// the bit, once the output-only observables are completed; a step cut at an event (its
-    /// end the dense output's) gets none. Paper-ICEM (converter pieces, window events) and
-    /// naked-650 (shifts, clutch) on dry and wet.
+    /// end the dense output's) gets none; `Vehicle::slips` are the evaluation's slips.
+    /// Paper-ICEM (converter pieces, window events) and naked-650 (shifts, clutch) on dry and
+    /// wet, and paper-ICEM with relaxation (the force's slip a state of its own).
     #[test]
     fn the_steps_end_read_from_the_solver_is_the_evaluation_there() {
-        for (name, surface) in [
-            ("paper-icem", "dry"),
-            ("paper-icem", "wet"),
-            ("naked-650", "dry"),
-            ("naked-650", "wet"),
+        for (name, surface, relaxation_m) in [
+            ("paper-icem", "dry", 0.0),
+            ("paper-icem", "wet", 0.0),
+            ("naked-650", "dry", 0.0),
+            ("naked-650", "wet", 0.0),
+            ("paper-icem", "dry", 0.2),
         ] {
-            let v = crate::vehicle::Vehicle::new(&crate::presets::preset(name, surface).unwrap())
-                .unwrap();
+            let mut p = crate::presets::preset(name, surface).unwrap();
+            p.tire.relaxation_length_m = relaxation_m;
+            let v = crate::vehicle::Vehicle::new(&p).unwrap();
             let y0 = v.initial_state();
             let mode0 = v.initial_mode(0.0, &y0);
             let (mut read, mut none, mut cut) = (0, 0, 0);
@@ -1272,6 +1277,13 @@ mod tests {
                 crate::solver::SolverOptions::default(),
                 |step, mode, at_end| {
                     let here = v.evaluate(step.t1(), step.end_state(), mode, None);
+                    // the slips the summary reads inside a step, without an evaluation
+                    let (kf, kr) = v.slips(step.end_state());
+                    assert_eq!(
+                        (kf, kr),
+                        (here.slip_front, here.slip_rear),
+                        "{name} {surface}"
+                    );
                     match at_end {
                         Some(obs) => {
                             let mut obs = *obs;

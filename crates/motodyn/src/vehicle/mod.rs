@@ -818,6 +818,20 @@ impl Vehicle {
         self.evaluate_with_events(t, y, mode, dy, None)
     }
 
+    /// The front and rear slip ratios in state `y`: the contact's own
+    /// ([`Tire::slip_ratio`] of each wheel's speed and the vehicle's), as
+    /// [`Vehicle::evaluate`] reports them, without the rest of the evaluation (the summary
+    /// reads them inside its steps, docs/model.md §16).
+    #[inline]
+    pub fn slips(&self, y: &[f64]) -> (f64, f64) {
+        let ix = &self.idx;
+        let vx = y[ix.vx];
+        (
+            self.tire.slip_ratio(y[ix.omega_front], vx),
+            self.tire.slip_ratio(y[ix.omega_rear], vx),
+        )
+    }
+
     /// What only the outputs show, from the other observables of the same instant (the
     /// road segments under the tires among them): the lean and each tire's whole friction
     /// use. [`Vehicle::evaluate`] fills them when it computes no derivatives; an evaluation
