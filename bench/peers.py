@@ -11,7 +11,8 @@ initial condition); paper-em: bench/paper_em.py (the paper EM, dry road, at rest
   (c) CasADi SX model + CVODES (BDF, exact AD Jacobian), the generated code JIT-compiled by gcc;
 
 and by motodyn (RODAS4, exact Jacobian; target/release/examples/profile_run, timed in its own
-process, which excludes the process start). Every solver's speed trace is checked against a tight
+process, which excludes the process start, before and after each peer's measurement: each ratio
+is taken against the motodyn times beside it, since a shared machine's speed drifts). Every solver's speed trace is checked against a tight
 reference — motodyn at rtol 1e-10 — with the error measure of docs/performance.md: the largest
 |v - v_ref| / max(|v_ref|, 1 % of the top speed) over the 2001 output times. The reference itself
 is checked against LSODA at rtol 1e-12 (an independent implementation of the equations).
@@ -290,9 +291,18 @@ def main():
         sys.exit(f"error: repetitions {args[0]!r}: expected a whole number")
     model = MODELS[preset]
     _, ref = profile_run(["1", preset, "--speeds", "--rtol", "1e-10"])
-    md_rows, md_trace = profile_run([str(400), preset, "--speeds"])
-    md_solve, _ = profile_run([str(400), preset])
+    _, md_trace = profile_run(["1", preset, "--speeds"])
     md_err = error(md_trace, ref)
+    # motodyn is timed beside every peer measurement (before and after it, solve only and with
+    # the full rows): a shared machine's speed drifts by tens of per cent within minutes, so
+    # each ratio is taken against the motodyn times measured next to it
+    md_samples = []
+
+    def md_now():
+        solve, _ = profile_run([str(400), preset])
+        rows, _ = profile_run([str(400), preset, "--grid"])
+        md_samples.append((solve, rows))
+        return solve, rows
 
     deriv = numba_model(model)
     peers = [("LSODA (numbalsoda, numba cfunc)", run_lsoda(model, deriv)),
@@ -303,26 +313,46 @@ def main():
     print(f"reference: motodyn rtol 1e-10; against LSODA rtol 1e-12 (independent code): "
           f"{error(check, ref):.1e}")
     print(f"motodyn's achieved error at rtol 1e-6: {md_err:.1e}\n")
-    def row(name, rtol, err, t):
-        print(f"{name:38} {rtol:>7} {err:8.1e} {t * 1e3:8.3f} {t / md_solve:8.2f} {t / md_rows:8.2f}")
+    lines = []
 
-    print(f"{'solver':38} {'rtol':>7} {'error':>8} {'ms/run':>8} {'÷ solve':>8} {'÷ rows':>8}")
-    row("motodyn RODAS4, solve only", "1e-06", md_err, md_solve)
-    row("motodyn RODAS4, 2001 full rows", "1e-06", md_err, md_rows)
+    def text(name, rtol, err, t, md):
+        return f"{name:38} {rtol:>7} {err:8.1e} {t * 1e3:8.3f} {t / md[0]:8.2f} {t / md[1]:8.2f}"
+
+    def row(*a):
+        lines.append(text(*a))
+
+    def beside(measure):
+        """`measure()` with motodyn timed before and after it: (its result, motodyn's mean)."""
+        a = md_now()
+        out = measure()
+        b = md_now()
+        return out, ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+
     for name, solve in peers:
-        t, v = timed(solve, 1e-6, reps)
-        row(name, "1e-06", error(v, ref), t)
+        (t, v), md = beside(lambda: timed(solve, 1e-6, reps))
+        row(name, "1e-06", error(v, ref), t, md)
         for rtol in LADDER:
             v = solve(rtol)
             if error(v, ref) <= md_err:
-                t, v = timed(solve, rtol, reps)
-                row("  at motodyn's error", f"{rtol:.0e}", error(v, ref), t)
+                (t, v), md = beside(lambda: timed(solve, rtol, reps))
+                row("  at motodyn's error", f"{rtol:.0e}", error(v, ref), t, md)
                 break
         else:
-            print(f"{'  at motodyn' + chr(39) + 's error':38} not reached down to rtol {LADDER[-1]:.0e}")
+            lines.append(f"{'  at motodyn' + chr(39) + 's error':38} not reached down to rtol {LADDER[-1]:.0e}")
+    solves = sorted(m[0] for m in md_samples)
+    rows = sorted(m[1] for m in md_samples)
+    md_med = (statistics.median(solves), statistics.median(rows))
+    print(f"{'solver':38} {'rtol':>7} {'error':>8} {'ms/run':>8} {'÷ solve':>8} {'÷ rows':>8}")
+    print(text("motodyn RODAS4, solve only", "1e-06", md_err, md_med[0], md_med))
+    print(text("motodyn RODAS4, 2001 full rows", "1e-06", md_err, md_med[1], md_med))
+    print("\n".join(lines))
     print(f"\n÷ solve, ÷ rows: the time over motodyn's solve alone (its trajectory, one row) and over motodyn with "
           f"its 2001 full rows (every output channel and the energy ledger; the peers give the 7 states at the "
-          f"2001 times). Peers: medians of {reps} runs after a warm-up; motodyn: mean of 400 runs.")
+          f"2001 times), each against the motodyn times measured just before and after that peer's own "
+          f"measurement. Peers: medians of {reps} runs after a warm-up; motodyn: means of 400 runs, timed "
+          f"{len(md_samples)} times through the invocation (the motodyn rows show their median; solve only "
+          f"{solves[0] * 1e3:.3f}–{solves[-1] * 1e3:.3f} ms, full rows {rows[0] * 1e3:.3f}–{rows[-1] * 1e3:.3f} ms: "
+          f"the machine's drift).")
 
 
 if __name__ == "__main__":
