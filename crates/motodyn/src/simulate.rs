@@ -675,7 +675,9 @@ pub fn sample(vehicle: &Vehicle, t: f64, y: &[f64], mode: &Mode) -> Sample {
     }
 }
 
-/// The row at `(t, y)` whose observables `obs` were computed there.
+/// The row at `(t, y)` whose observables `obs` were computed there. (Not the body of
+/// [`sample`]: routed through it, every row's observables were copied twice by `memcpy`,
+/// +3.9 % on a run with its rows, docs/performance.md.)
 fn sample_of(vehicle: &Vehicle, t: f64, y: &[f64], obs: &Observables) -> Sample {
     Sample {
         t,
@@ -1267,8 +1269,8 @@ mod tests {
             let v = crate::vehicle::Vehicle::new(&p).unwrap();
             let y0 = v.initial_state();
             let mode0 = v.initial_mode(0.0, &y0);
-            let (mut read, mut none, mut cut) = (0, 0, 0);
-            super::drive_observed(
+            let (mut read, mut none) = (0, 0);
+            let end = super::drive_observed(
                 &v,
                 0.0,
                 &y0,
@@ -1286,8 +1288,11 @@ mod tests {
                     );
                     match at_end {
                         Some(obs) => {
+                            // the solver's evaluation leaves the output-only values 0 (the
+                            // friction use is not 0 on a driven tire); completed, it is all
                             let mut obs = *obs;
-                            assert_eq!(obs.lean_rad, 0.0, "{name} {surface}: output-only");
+                            assert_eq!(obs.friction_use_rear, 0.0, "{name} {surface}");
+                            assert!(here.friction_use_rear > 0.0, "{name} {surface}");
                             v.complete_outputs(&mut obs);
                             assert_eq!(obs, here, "{name} {surface} at {} s", step.t1());
                             read += 1;
@@ -1298,32 +1303,14 @@ mod tests {
                 },
             )
             .unwrap();
-            // the integrations that ended at an event: their last step was cut there
-            let ends = |v: &crate::vehicle::Vehicle| {
-                let mut n = 0;
-                crate::simulate::drive(
-                    v,
-                    0.0,
-                    &y0,
-                    20.0,
-                    crate::solver::SolverOptions::default(),
-                    |_, _| {
-                        n += 1;
-                        true
-                    },
-                )
-                .map(|e| (n, e.stats.events))
-                .unwrap()
-            };
-            let (steps, events) = ends(&v);
-            cut += events;
-            assert_eq!(read + none, steps, "{name} {surface}");
+            // only a step cut at an event (an integration's last) is evaluated again
+            let events = end.stats.events;
             assert!(events > 0, "{name} {surface}: no event to cut a step");
             assert!(
-                none <= cut,
-                "{name} {surface}: {none} steps without, {cut} events"
+                none <= events,
+                "{name} {surface}: {none} steps without, {events} events"
             );
-            assert!(read >= steps - cut, "{name} {surface}: {read} of {steps}");
+            assert_eq!(read + none, end.stats.steps, "{name} {surface}");
         }
     }
 

@@ -392,13 +392,19 @@ fn converter_pieces_are_the_law_inside_and_its_linear_extension_past_a_kink() {
     // drive piece 9 (0.96 ≤ Rw ≤ 0.97) read at Rw = 0.975, past its upper kink: 1/K² extended
     // from 1/29.9986² and 1/50² at 1.5 of the interval: 4.439 258 896e-5, times ωI² = 1e4,
     // TT = 0.9983·TI (the law itself, on 0.97 … 1, gives 1e4·(5/6)/2500 = 10/3 there)
+    let (f96, f97) = (1.0 / (29.9986f64 * 29.9986), 1.0 / (50.0f64 * 50.0));
+    let ti = 1e4 * (f96 + 1.5 * (f97 - f96));
     let t = c.torques_on(100.0, 97.5, 9);
-    close(t.impeller_n_m, 0.443_925_889_627_369_56, 1e-12);
-    close(t.turbine_n_m, 0.443_171_215_615_003, 1e-12);
+    close(t.impeller_n_m, ti, 1e-12);
+    close(t.turbine_n_m, 0.9983 * ti, 1e-12);
     close(c.torques(100.0, 97.5).impeller_n_m, 10.0 / 3.0, 1e-12);
     // coast piece 12 (ωI/ωT between 0.96 and 0.97) at ωI/ωT = 0.955: −ωT²/K² extended below 0.96
     let t = c.torques_on(95.5, 100.0, 12);
-    close(t.impeller_n_m, -14.668_222_331_117_89, 1e-11);
+    close(
+        t.impeller_n_m,
+        -1e4 * (f96 + (0.955 - 0.96) / (0.97 - 0.96) * (f97 - f96)),
+        1e-11,
+    );
     assert_eq!(t.impeller_n_m, t.turbine_n_m);
     // beyond the neighbouring pieces, or at rest, a piece reads the law as a whole
     assert_eq!(c.torques_on(100.0, 50.0, 9), c.torques(100.0, 50.0));

@@ -152,30 +152,6 @@ fn coasting_body_follows_closed_form() {
     assert!(worst < 1e-7, "relative error {worst:e}");
 }
 
-/// dy/dt = −y with the event y = 0.5 (g = 0.5 − y rises through zero at t = ln 2).
-struct Decay;
-
-impl OdeSystem for Decay {
-    fn dyn_dim(&self) -> usize {
-        1
-    }
-    fn dim(&self) -> usize {
-        1
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = -y[0];
-    }
-    fn scale(&self, _i: usize) -> f64 {
-        1.0
-    }
-    fn event_count(&self) -> usize {
-        1
-    }
-    fn events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
-        g[0] = 0.5 - y[0];
-    }
-}
-
 #[test]
 fn events_are_located_and_the_cut_step_keeps_its_dense_output() {
     for method in METHODS {
@@ -193,7 +169,7 @@ fn event_and_cut_step(method: Method) {
     let mut worst: f64 = 0.0;
     let mut buf = [0.0; 1];
     let out = solver
-        .integrate(&Decay, 0.0, &[1.0], 10.0, |s| {
+        .integrate(&DecayThrough(0.5), 0.0, &[1.0], 10.0, |s| {
             for j in 0..=8 {
                 let t = s.t0 + s.h * j as f64 / 8.0;
                 s.interpolate(t, &mut buf);
@@ -214,7 +190,7 @@ fn event_and_cut_step(method: Method) {
     assert!(worst < 1e-8, "dense output error {worst:e}");
 }
 
-/// y' = −y with the event `c − y` (y falling through c).
+/// y' = −y with the event `c − y` (y falling through c; at t = −ln c).
 struct DecayThrough(f64);
 
 impl OdeSystem for DecayThrough {

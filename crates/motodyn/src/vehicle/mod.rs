@@ -2029,16 +2029,11 @@ impl Vehicle {
             event::UPSHIFT => m = self.shift_on(self.shift(mode, 1, t), t, y, true),
             event::DOWNSHIFT => m = self.shift_on(self.shift(mode, -1, t), t, y, true),
             // the next piece of the converter's law or of the engine's window; no other mode
-            // changes. The state is the one the event was located on, just past the kink, so
-            // the next piece holds there; if it does not (the speed ratio jumped past it: the
-            // engine came back from standstill), the speeds' own piece is taken.
+            // changes. The state is the one the event was located on, past the kink to the bit
+            // (its event function > 0), so the old piece no longer holds and the speeds' own
+            // piece is taken: the neighbour across the kink (or further, if the speed ratio
+            // jumped past it: the engine back from standstill).
             event::CONVERTER_DOWN..=event::WINDOW_UP => {
-                match index {
-                    event::CONVERTER_DOWN => m.converter = m.converter.saturating_sub(1),
-                    event::CONVERTER_UP => m.converter += 1,
-                    event::WINDOW_DOWN => m.window = m.window.saturating_sub(1),
-                    _ => m.window += 1,
-                }
                 self.hold_pieces(&mut m, t, y);
                 return Transition::Continue(m);
             }
