@@ -3,7 +3,7 @@
 //! continuous extension; and Rodas5P (Steinebach 2023), 8 stages, order 5(4), through the
 //! same stage loop (`run.method`).
 
-use super::linalg::Lu;
+use super::linalg::{with_size, Lu};
 use super::{OdeSystem, SolverStats, MAX_DYN, MAX_EVENTS, MAX_STATES};
 use crate::error::SimError;
 
@@ -595,14 +595,7 @@ impl Rosenbrock {
             let lu = &lu;
             // solve (I/(γh) − J)·k = rhs; quadrature rows: k_z = (rhs_z + J_zy·k_y)/fac
             let solve = |rhs: &mut [f64; MAX_STATES]| {
-                lu.solve(&mut rhs[..nd]);
-                for i in nd..n {
-                    let mut s = rhs[i];
-                    for j in 0..nd {
-                        s += jac[j][i] * rhs[j];
-                    }
-                    rhs[i] = s / fac;
-                }
+                with_size!(nd, stage_solve(lu, &jac, rhs, n, fac), unreachable!("nd ≤ MAX_DYN"))
             };
             let inv_h = 1.0 / h;
             let mut ok = true;
@@ -748,6 +741,27 @@ impl Rosenbrock {
                 h *= factor.min(1.0);
             }
         }
+    }
+}
+
+/// Solve `(I/(γh) − J)·k = rhs` for one stage: the dynamic block by the LU at its size
+/// `ND` (known at compile time through `with_size!`), then the quadrature rows, which stay
+/// out of the factorisation: `k_z = (rhs_z + J_zy·k_y)/fac`.
+#[inline(always)]
+fn stage_solve<const ND: usize>(
+    lu: &Lu,
+    jac: &[[f64; MAX_STATES]; MAX_DYN],
+    rhs: &mut [f64; MAX_STATES],
+    n: usize,
+    fac: f64,
+) {
+    lu.solve_fixed::<ND>(&mut rhs[..ND]);
+    for i in ND..n {
+        let mut s = rhs[i];
+        for (col, kj) in jac[..ND].iter().zip(&rhs[..ND]) {
+            s += col[i] * kj;
+        }
+        rhs[i] = s / fac;
     }
 }
 
