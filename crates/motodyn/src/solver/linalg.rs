@@ -74,7 +74,11 @@ impl Lu {
 
     /// Solve in place `A·x = b` (first n entries of `b`).
     pub fn solve(&self, b: &mut [f64]) {
-        with_size!(self.n, solve_n(self, b), unreachable!("refactor took the size"))
+        with_size!(
+            self.n,
+            solve_n(self, b),
+            unreachable!("refactor took the size")
+        )
     }
 
     /// [`Lu::solve`] for a factorisation of size `N` (the caller's dispatch).
@@ -106,7 +110,10 @@ fn solve_n<const N: usize>(lu: &Lu, b: &mut [f64]) {
     lu.solve_fixed::<N>(b)
 }
 
-fn refactor_n<const N: usize>(a: &mut [[f64; MAX_DYN]; MAX_DYN], piv: &mut [usize; MAX_DYN]) -> bool {
+fn refactor_n<const N: usize>(
+    a: &mut [[f64; MAX_DYN]; MAX_DYN],
+    piv: &mut [usize; MAX_DYN],
+) -> bool {
     for k in 0..N {
         let mut p = k;
         let mut best = a[k][k].abs();
@@ -248,7 +255,10 @@ mod tests {
                 // and the solution solves the system
                 for (i, row) in m.iter().enumerate().take(n) {
                     let ax: f64 = row[..n].iter().zip(&got).map(|(a, x)| a * x).sum();
-                    assert!((ax - b[i]).abs() < 1e-9 * (1.0 + b[i].abs()), "n = {n}, row {i}");
+                    assert!(
+                        (ax - b[i]).abs() < 1e-9 * (1.0 + b[i].abs()),
+                        "n = {n}, row {i}"
+                    );
                 }
             }
         }

@@ -595,31 +595,34 @@ impl Rosenbrock {
             let lu = &lu;
             // solve (I/(γh) − J)·k = rhs; quadrature rows: k_z = (rhs_z + J_zy·k_y)/fac
             let solve = |rhs: &mut [f64; MAX_STATES]| {
-                with_size!(nd, stage_solve(lu, &jac, rhs, n, fac), unreachable!("nd ≤ MAX_DYN"))
+                with_size!(
+                    nd,
+                    stage_solve(lu, &jac, rhs, n, fac),
+                    unreachable!("nd ≤ MAX_DYN")
+                )
             };
             let inv_h = 1.0 / h;
             let mut ok = true;
             // stage 1
             for i in 0..n {
-                tmp[i] = f0[i]
+                k[0][i] = f0[i]
                     + if autonomous {
                         0.0
                     } else {
                         h * tab.d1 * dfdt[i]
                     };
             }
-            solve(&mut tmp);
-            k[0] = tmp;
-            // stages 2..=s
+            solve(&mut k[0]);
+            // stages 2..=s; each state's sums run over the stages in order, as written out
+            // (`y_i + a_1·k_1i + a_2·k_2i + …`), one stage at a time over all the states
             for s in 0..last {
                 let a = tab.a[s];
                 let c = tab.c[s];
-                for i in 0..n {
-                    let mut v = y[i];
-                    for (j, aj) in a.iter().enumerate() {
-                        v += aj * k[j][i];
+                ynew[..n].copy_from_slice(&y[..n]);
+                for (aj, kj) in a.iter().zip(&k) {
+                    for (v, kji) in ynew[..n].iter_mut().zip(&kj[..n]) {
+                        *v += aj * kji;
                     }
-                    ynew[i] = v;
                 }
                 if !all_finite(&ynew[..n]) {
                     ok = false;
@@ -631,18 +634,22 @@ impl Rosenbrock {
                     ok = false;
                     break;
                 }
-                for i in 0..n {
-                    let mut v = dy[i];
-                    for (j, cj) in c.iter().enumerate() {
-                        v += cj * inv_h * k[j][i];
+                let (done, next) = k.split_at_mut(s + 1);
+                let ks = &mut next[0];
+                ks[..n].copy_from_slice(&dy[..n]);
+                for (cj, kj) in c.iter().zip(done.iter()) {
+                    let cj = cj * inv_h;
+                    for (v, kji) in ks[..n].iter_mut().zip(&kj[..n]) {
+                        *v += cj * kji;
                     }
-                    if !autonomous && tab.d[s] != 0.0 {
-                        v += h * tab.d[s] * dfdt[i];
-                    }
-                    tmp[i] = v;
                 }
-                solve(&mut tmp);
-                k[s + 1] = tmp;
+                if !autonomous && tab.d[s] != 0.0 {
+                    let hd = h * tab.d[s];
+                    for (v, di) in ks[..n].iter_mut().zip(&dfdt[..n]) {
+                        *v += hd * di;
+                    }
+                }
+                solve(ks);
             }
             // y1 = the last stage's point + its k (stiffly accurate); error estimate that k
             let mut err = 0.0;
