@@ -391,7 +391,8 @@ pub struct Failure {
 
 #[inline]
 fn all_finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // without a branch per element (the vectors are short and almost always finite)
+    v.iter().fold(true, |all, x| all & x.is_finite())
 }
 
 impl Rosenbrock {
