@@ -23,6 +23,29 @@ fn preset_files_are_the_spec_presets() {
     assert_eq!(preset_params("paper-em").unwrap(), ModelParams::paper_em());
 }
 
+/// Each base's parameters are serialised once and the table reused (`scenario::base_table`):
+/// every preset, then the two defaults, each parsed twice and interleaved with the others,
+/// gives its own parameters, and an override on one parse leaves the next one untouched.
+#[test]
+fn every_base_keeps_its_own_table() {
+    for round in 0..2 {
+        for (name, _, _) in PRESET_FILES {
+            let sc = from_preset(name, &[]).expect("preset parses");
+            assert_eq!(
+                sc.params,
+                preset_params(name).unwrap(),
+                "{name}, round {round}"
+            );
+            let heavier = from_preset(name, &["body.mass_kg=400".to_string()]).unwrap();
+            assert_eq!(heavier.params.body.mass_kg, 400.0, "{name}");
+        }
+        let icem = parse("format = 2\n", &[]).expect("default base");
+        assert_eq!(icem.params, ModelParams::paper_icem(), "round {round}");
+        let em = parse("format = 2\npowertrain = \"em\"\n", &[]).expect("em base");
+        assert_eq!(em.params, ModelParams::paper_em(), "round {round}");
+    }
+}
+
 #[test]
 fn documented_keys_are_the_real_keys() {
     let doc = std::fs::read_to_string(concat!(

@@ -52,6 +52,26 @@ impl MagicFormula {
     /// Found from the law itself (golden-section search on a bracketing grid), so custom
     /// surfaces get their own peak.
     pub fn peak(&self) -> (f64, f64) {
+        // the search costs 561 evaluations of the law (about 0.13 M instructions, 2 % of a
+        // sweep's case, which builds its road anew): the last few answers of this thread are
+        // kept, keyed by the coefficients' bits (the answer is a function of them alone)
+        type Known = [Option<([u64; 4], (f64, f64))>; 4];
+        thread_local! {
+            static KNOWN: std::cell::Cell<(Known, usize)> = const { std::cell::Cell::new(([None; 4], 0)) };
+        }
+        let key = [self.b, self.c, self.d, self.e].map(f64::to_bits);
+        let (mut known, next) = KNOWN.get();
+        if let Some((_, peak)) = known.iter().flatten().find(|(k, _)| *k == key) {
+            return *peak;
+        }
+        let peak = self.search_peak();
+        known[next] = Some((key, peak));
+        KNOWN.set((known, (next + 1) % known.len()));
+        peak
+    }
+
+    /// [`MagicFormula::peak`] searched afresh.
+    fn search_peak(&self) -> (f64, f64) {
         // coarse scan to bracket the first maximum, then golden section
         let n = 400;
         let mut best = (0.0, f64::NEG_INFINITY);
@@ -341,5 +361,67 @@ impl Tire {
             return S::cst(0.0);
         }
         vx * vx.abs() * (self.radius_m * self.contaminant_factor_m * contaminant_kg_per_m2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MagicFormula;
+
+    /// The kept answers are the search's, to the bit, also once more surfaces than it keeps
+    /// have pushed the first ones out, and on another thread (which keeps its own).
+    #[test]
+    fn the_peaks_kept_are_the_peaks_searched() {
+        // the dry coefficients, then each coefficient alone changed (a key that missed one
+        // would hand out another surface's peak), seven surfaces for the four kept
+        let dry = MagicFormula {
+            b: 10.0,
+            c: 1.9,
+            d: 1.0,
+            e: 0.97,
+        };
+        let surfaces = [
+            dry,
+            MagicFormula { b: 12.0, ..dry },
+            MagicFormula { c: 1.5, ..dry },
+            MagicFormula { d: 0.6, ..dry },
+            MagicFormula { e: 0.2, ..dry },
+            MagicFormula {
+                b: 5.0,
+                c: 2.0,
+                d: 0.3,
+                e: 1.0,
+            },
+            MagicFormula {
+                b: 4.0,
+                c: 2.0,
+                d: 0.1,
+                e: 1.0,
+            },
+        ];
+        let searched: Vec<(f64, f64)> = surfaces.iter().map(MagicFormula::search_peak).collect();
+        let bits = |p: (f64, f64)| (p.0.to_bits(), p.1.to_bits());
+        for _ in 0..3 {
+            for (mf, want) in surfaces.iter().zip(&searched) {
+                assert_eq!(bits(mf.peak()), bits(*want));
+                assert_eq!(bits(mf.peak()), bits(*want), "asked twice in a row");
+            }
+        }
+        let other =
+            std::thread::spawn(move || surfaces.iter().map(MagicFormula::peak).collect::<Vec<_>>())
+                .join()
+                .expect("thread");
+        for (got, want) in other.iter().zip(&searched) {
+            assert_eq!(bits(*got), bits(*want));
+        }
+        // and a peak is a maximum of the law
+        let mf = MagicFormula {
+            b: 10.0,
+            c: 1.9,
+            d: 1.0,
+            e: 0.97,
+        };
+        let (k, mu) = mf.peak();
+        assert!(mu >= mf.friction_coefficient(k - 1e-4) && mu >= mf.friction_coefficient(k + 1e-4));
     }
 }

@@ -943,17 +943,24 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
             None
         }
     };
-    let base = match &preset {
+    // the base and where its table is kept (`base_table`): a preset's slot, or the defaults'
+    let (base, slot) = match &preset {
         Some(name) => match preset_params(name) {
-            Ok(p) => p,
+            Ok(p) => (
+                p,
+                PRESET_FILES
+                    .iter()
+                    .position(|p| p.0 == name)
+                    .expect("a preset that parsed is listed"),
+            ),
             Err(e) => {
                 errors.push(e);
-                ModelParams::paper_icem()
+                (ModelParams::paper_icem(), DEFAULT_ICEM_SLOT)
             }
         },
         None => match user.get("powertrain") {
-            Some(Value::String(s)) if s == "em" => ModelParams::paper_em(),
-            _ => ModelParams::paper_icem(),
+            Some(Value::String(s)) if s == "em" => (ModelParams::paper_em(), DEFAULT_EM_SLOT),
+            _ => (ModelParams::paper_icem(), DEFAULT_ICEM_SLOT),
         },
     };
     // the keys as written (before checks take bad ones out), for the format-2 rule
@@ -989,10 +996,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Some(Value::Table(t)) => t,
         _ => Table::new(),
     };
-    let mut base_table = match Value::try_from(&base).expect("params serialise") {
-        Value::Table(t) => t,
-        _ => unreachable!(),
-    };
+    let mut base_table = base_table(slot, &base);
     merge(&mut base_table, &user);
     let mut params: ModelParams = match Value::Table(base_table).try_into() {
         Ok(p) => p,
@@ -1068,6 +1072,26 @@ fn located(mut errors: Vec<ParamError>, text: &str, overridden: &[String]) -> Pa
     // after them in the order found
     errors.sort_by_key(|e| e.at.unwrap_or((usize::MAX, 0)));
     ParamErrors(errors)
+}
+
+/// [`base_table`]'s slot of [`ModelParams::paper_icem`], a scenario's base without a preset.
+const DEFAULT_ICEM_SLOT: usize = PRESET_FILES.len();
+/// [`base_table`]'s slot of [`ModelParams::paper_em`] (`powertrain = "em"` without a preset).
+const DEFAULT_EM_SLOT: usize = PRESET_FILES.len() + 1;
+
+/// `base` as a TOML table: the same base always has the same slot (a preset's index in
+/// [`PRESET_FILES`], or a default's), and its table is serialised on first use and then
+/// copied — serialising the parameters was 0.16 M instructions of every sweep case's 6.6 M
+/// (`docs/performance.md`).
+fn base_table(slot: usize, base: &ModelParams) -> Table {
+    static TABLES: [OnceLock<Table>; PRESET_FILES.len() + 2] =
+        [const { OnceLock::new() }; PRESET_FILES.len() + 2];
+    TABLES[slot]
+        .get_or_init(|| match Value::try_from(base).expect("params serialise") {
+            Value::Table(t) => t,
+            _ => unreachable!("parameters serialise to a table"),
+        })
+        .clone()
 }
 
 /// Parameters of a shipped preset (parsed from its embedded file on first use, then
