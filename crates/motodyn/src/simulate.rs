@@ -699,7 +699,9 @@ fn energies(vehicle: &Vehicle, y: &[f64]) -> [f64; Entry::ALL.len()] {
 
 /// The vehicle in one mode as the solver sees it ([`Running`]), keeping the observables of
 /// its last evaluation with events: the solver evaluates the end of every accepted step that
-/// way (the next step's `f0` and the events), so a caller that needs the step's end row
+/// way (the next step's `f0` and the events, and with them the next step's Jacobian in dual
+/// numbers when the integration goes on: `jacobian_events`, whose observables are the real
+/// evaluation's to the bit, `tests/jacobian.rs`), so a caller that needs the step's end row
 /// reads it there instead of evaluating the same point again (docs/performance.md, "The
 /// step's end evaluated once"). Kept in place (no copy of the 368-byte observables per step).
 struct Observed<'a> {
@@ -758,6 +760,22 @@ impl OdeSystem for Observed<'_> {
         jac: &mut [[f64; MAX_STATES]; crate::solver::MAX_DYN],
     ) -> bool {
         self.running.jacobian(t, y, f, jac)
+    }
+
+    fn jacobian_events(
+        &self,
+        t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; crate::solver::MAX_DYN],
+        g: &mut [f64],
+    ) -> bool {
+        let r = &self.running;
+        let mut last = self.last.borrow_mut();
+        last.obs = r.vehicle.jacobian_events(t, y, &r.mode, f, jac, g);
+        last.t = t;
+        last.y[..y.len()].copy_from_slice(y);
+        true
     }
 
     fn autonomous(&self) -> bool {
@@ -1254,7 +1272,8 @@ mod tests {
     /// the bit, once the output-only observables are completed; a step cut at an event (its
     /// end the dense output's) gets none; `Vehicle::slips` are the evaluation's slips.
     /// Paper-ICEM (converter pieces, window events) and naked-650 (shifts, clutch) on dry and
-    /// wet, and paper-ICEM with relaxation (the force's slip a state of its own).
+    /// wet, and paper-ICEM with relaxation (the force's slip a state of its own). Most of
+    /// the solver's evaluations there are the next step's Jacobian in dual numbers.
     #[test]
     fn the_steps_end_read_from_the_solver_is_the_evaluation_there() {
         for (name, surface, relaxation_m) in [

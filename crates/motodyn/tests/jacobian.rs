@@ -91,7 +91,24 @@ fn compare(sys: &Running, t: f64, y: &[f64]) -> (f64, bool) {
     assert!(sys.jacobian(t, y, &mut f[..n], &mut jac));
     let mut f64_rhs = [0.0; MAX_STATES];
     sys.rhs(t, y, &mut f64_rhs[..n]);
-    let same = f[..n] == f64_rhs[..n];
+    let mut same = f[..n] == f64_rhs[..n];
+    // with the events, as the solver asks at a step's end: the same f and Jacobian, and the
+    // events and observables of the real evaluation, to the bit
+    let ne = sys.event_count();
+    let (mut fe, mut jace, mut ge) = ([0.0; MAX_STATES], [[0.0; MAX_STATES]; MAX_DYN], [0.0; 32]);
+    let obs = sys
+        .vehicle
+        .jacobian_events(t, y, &sys.mode, &mut fe[..n], &mut jace, &mut ge[..ne]);
+    let (mut fr, mut gr) = ([0.0; MAX_STATES], [0.0; 32]);
+    let obs_real =
+        sys.vehicle
+            .evaluate_with_events(t, y, &sys.mode, Some(&mut fr[..n]), Some(&mut gr[..ne]));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    same &= bits(&fe[..n]) == bits(&f[..n])
+        && bits(&fr[..n]) == bits(&f[..n])
+        && (0..nd).all(|j| bits(&jace[j][..n]) == bits(&jac[j][..n]))
+        && bits(&ge[..ne]) == bits(&gr[..ne])
+        && obs == obs_real;
     // [central, forward, backward] differences of column j, each Richardson-extrapolated
     // from steps h and h/2 (errors O(h⁴) and O(h²))
     let diffs = |j: usize, h: f64| {
@@ -189,7 +206,8 @@ fn check_along(label: &str, v: &Vehicle, t_end: f64, lift: bool) -> usize {
             let (w, same) = compare(&sys, t, y);
             assert!(
                 same,
-                "{label}: the Jacobian's value part is not f at t = {t}"
+                "{label}: the Jacobian's value part is not f at t = {t} (or, with the events, \
+                 not the real evaluation's f, events and observables)"
             );
             if w > worst.0 {
                 worst = (w, t);

@@ -63,6 +63,22 @@ pub trait OdeSystem {
     ) -> bool {
         false
     }
+    /// [`OdeSystem::jacobian`] and [`OdeSystem::events`] at the same point, if the system
+    /// has an exact Jacobian (`true`; `f` and `jac` as there, `g` as `events` gives them):
+    /// the solver calls it at the end of an accepted step the integration goes on from,
+    /// where it needs the next step's `f0` and Jacobian and the events, so that one
+    /// evaluation serves the three. The default returns `false` (the solver then calls
+    /// [`OdeSystem::rhs_events`] there and the Jacobian at the next step's start).
+    fn jacobian_events(
+        &self,
+        _t: f64,
+        _y: &[f64],
+        _f: &mut [f64],
+        _jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+        _g: &mut [f64],
+    ) -> bool {
+        false
+    }
     /// `rhs` and `events` at the same point; systems whose events share work with the
     /// right-hand side override it (the solver calls it once per accepted step).
     fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
@@ -84,7 +100,9 @@ pub struct SolverStats {
     /// Right-hand-side evaluations: the finite-difference Jacobian's columns included; an
     /// exact (dual-number) Jacobian evaluation counts once when its value part serves as `f`.
     pub rhs_evaluations: usize,
-    /// Jacobian evaluations.
+    /// Jacobian evaluations: with an exact Jacobian, one at every accepted step's end the
+    /// integration goes on from ([`OdeSystem::jacobian_events`]), so also one for a step that
+    /// an event then ends.
     pub jacobians: usize,
     /// LU factorisations.
     pub factorisations: usize,

@@ -457,6 +457,8 @@ impl Rosenbrock {
         let mut dy = [0.0; MAX_STATES];
         let mut tmp = [0.0; MAX_STATES];
         let mut need_jac = true;
+        // the Jacobian at the step's start came with the last step's end
+        let mut jac_ready = false;
         let mut lu = Lu::zeroed();
         let mut last_rejected = false;
         let mut last_accepted: Option<(f64, f64)> = None;
@@ -518,9 +520,12 @@ impl Rosenbrock {
                 });
             }
             if need_jac {
-                // the exact Jacobian also gives f(t, y) (its value part)
-                let exact = self.options.jacobian == JacobianKind::Exact
-                    && sys.jacobian(t, &y[..n], &mut dy[..n], &mut jac);
+                // the exact Jacobian also gives f(t, y) (its value part); it may have come with
+                // the last step's end already (`jacobian_events`)
+                let ready = std::mem::take(&mut jac_ready);
+                let exact = ready
+                    || (self.options.jacobian == JacobianKind::Exact
+                        && sys.jacobian(t, &y[..n], &mut dy[..n], &mut jac));
                 if !f0_ready {
                     if exact {
                         f0[..n].copy_from_slice(&dy[..n]);
@@ -560,7 +565,9 @@ impl Rosenbrock {
                         dfdt[i] = (dy[i] - f0[i]) / dt;
                     }
                 }
-                stats.jacobians += 1;
+                if !ready {
+                    stats.jacobians += 1;
+                }
                 need_jac = false;
             }
             // a step that would end past the end time, or leave a sliver of rounding size
@@ -699,8 +706,23 @@ impl Rosenbrock {
                 need_jac = true;
                 let mut event = None;
                 if ne > 0 {
-                    // f at the step's end is the next step's f0: one evaluation serves both
-                    sys.rhs_events(t + h, &ynew[..n], &mut f0[..n], &mut g1[..ne]);
+                    // f at the step's end is the next step's f0: one evaluation serves both,
+                    // and the next step's exact Jacobian with them when the integration goes
+                    // on from there (its value part is that f)
+                    jac_ready = t + h < t_end
+                        && self.options.jacobian == JacobianKind::Exact
+                        && sys.jacobian_events(
+                            t + h,
+                            &ynew[..n],
+                            &mut f0[..n],
+                            &mut jac,
+                            &mut g1[..ne],
+                        );
+                    if jac_ready {
+                        stats.jacobians += 1;
+                    } else {
+                        sys.rhs_events(t + h, &ynew[..n], &mut f0[..n], &mut g1[..ne]);
+                    }
                     stats.rhs_evaluations += 1;
                     f0_ready = true;
                     event = locate_event(sys, &step, &g0[..ne], &g1[..ne], &mut tmp);

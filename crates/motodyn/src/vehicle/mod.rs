@@ -1510,13 +1510,41 @@ impl Vehicle {
         f: &mut [f64],
         jac: &mut [[f64; MAX_STATES]; MAX_DYN],
     ) {
+        self.jacobian_with(t, y, mode, f, jac, None);
+    }
+
+    /// [`Vehicle::jacobian`] and the event functions `g` at the same point, from the same
+    /// evaluation in dual numbers (whose value part is the real evaluation's, operation for
+    /// operation): what the solver needs at the end of a step that the next one starts from.
+    /// Returns the observables there, as [`Vehicle::evaluate_with_events`] gives them.
+    pub fn jacobian_events(
+        &self,
+        t: f64,
+        y: &[f64],
+        mode: &Mode,
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+        g: &mut [f64],
+    ) -> Observables {
+        self.jacobian_with(t, y, mode, f, jac, Some(g))
+    }
+
+    fn jacobian_with(
+        &self,
+        t: f64,
+        y: &[f64],
+        mode: &Mode,
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+        g: Option<&mut [f64]>,
+    ) -> Observables {
         // the narrowest dual that holds the dynamic states (its width is the work per operation)
         match self.idx.dyn_dim {
-            0..=4 => self.jacobian_n::<4>(t, y, mode, f, jac),
-            5..=6 => self.jacobian_n::<6>(t, y, mode, f, jac),
-            7..=8 => self.jacobian_n::<8>(t, y, mode, f, jac),
-            9..=12 => self.jacobian_n::<12>(t, y, mode, f, jac),
-            _ => self.jacobian_n::<{ MAX_DYN }>(t, y, mode, f, jac),
+            0..=4 => self.jacobian_n::<4>(t, y, mode, f, jac, g),
+            5..=6 => self.jacobian_n::<6>(t, y, mode, f, jac, g),
+            7..=8 => self.jacobian_n::<8>(t, y, mode, f, jac, g),
+            9..=12 => self.jacobian_n::<12>(t, y, mode, f, jac, g),
+            _ => self.jacobian_n::<{ MAX_DYN }>(t, y, mode, f, jac, g),
         }
     }
 
@@ -1527,7 +1555,8 @@ impl Vehicle {
         mode: &Mode,
         f: &mut [f64],
         jac: &mut [[f64; MAX_STATES]; MAX_DYN],
-    ) {
+        g: Option<&mut [f64]>,
+    ) -> Observables {
         let (n, nd) = (self.idx.dim, self.idx.dyn_dim);
         debug_assert!(nd <= N);
         let mut yd = [Dual::<N>::default(); MAX_STATES];
@@ -1539,13 +1568,14 @@ impl Vehicle {
             };
         }
         let mut dd = [Dual::<N>::default(); MAX_STATES];
-        self.evaluate_with_events(t, &yd[..n], mode, Some(&mut dd[..n]), None);
+        let obs = self.evaluate_with_events(t, &yd[..n], mode, Some(&mut dd[..n]), g);
         for i in 0..n {
             f[i] = dd[i].re;
             for j in 0..nd {
                 jac[j][i] = dd[i].du[j];
             }
         }
+        obs
     }
 
     /// Whether the drive reaches the wheels: a lever clutch opens at the clutch (the gearbox
@@ -2084,6 +2114,18 @@ impl OdeSystem for Running<'_> {
         jac: &mut [[f64; MAX_STATES]; MAX_DYN],
     ) -> bool {
         self.vehicle.jacobian(t, y, &self.mode, f, jac);
+        true
+    }
+
+    fn jacobian_events(
+        &self,
+        t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+        g: &mut [f64],
+    ) -> bool {
+        self.vehicle.jacobian_events(t, y, &self.mode, f, jac, g);
         true
     }
 
