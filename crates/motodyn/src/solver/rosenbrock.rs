@@ -495,7 +495,14 @@ impl Rosenbrock {
             ));
         }
         if ne > 0 {
-            sys.rhs_events(t, &y[..n], &mut f0[..n], &mut g0[..ne]);
+            // the events at the start, with f0 and (exact) the first step's Jacobian
+            jac_ready = self.options.jacobian == JacobianKind::Exact
+                && sys.jacobian_events(t, &y[..n], &mut f0[..n], &mut jac, &mut g0[..ne]);
+            if jac_ready {
+                stats.jacobians += 1;
+            } else {
+                sys.rhs_events(t, &y[..n], &mut f0[..n], &mut g0[..ne]);
+            }
             stats.rhs_evaluations += 1;
             f0_ready = true;
         }
