@@ -376,12 +376,15 @@ def test_a_bad_sweep_is_placed_as_the_cli_places_it(tmp_path):
 def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys, ctrl_c):
     import os
     import signal
-    spec = {"format": 1, "base": {"preset": "paper-em", "set": ["run.duration_s=5"]},
-            "axes": {"body.mass_kg": np.linspace(60, 120, 300)}}
+    # long enough for several progress calls (every 50 ms) and for the stops below to come
+    # before the end on a fast machine: 1000 runs of 60 s, about 0.5 s on 2 cores (300 runs of
+    # 5 s took 25 ms once the solver got faster, and finished before the first call)
+    spec = {"format": 1, "base": {"preset": "paper-em", "set": ["run.duration_s=60"]},
+            "axes": {"body.mass_kg": np.linspace(60, 120, 1000)}}
     seen = []
     frame = motodyn.sweep(spec, progress=lambda done, total: seen.append((done, total)))
     assert frame.equals(motodyn.sweep(spec))
-    assert seen[-1] == (300, 300) and all(t == 300 for _, t in seen)
+    assert seen[-1] == (1000, 1000) and all(t == 1000 for _, t in seen)
     assert all(a < b for (a, _), (b, _) in zip(seen, seen[1:])), seen
 
     class Enough(Exception):
@@ -395,7 +398,7 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
     seen.clear()
     with pytest.raises(Enough):
         motodyn.sweep(spec, progress=enough)
-    assert max(seen) < 300
+    assert max(seen) < 1000
 
     # Ctrl-C (SIGINT to this process, once 30 cases are done): a KeyboardInterrupt, the rest
     # skipped
@@ -407,10 +410,10 @@ def test_a_sweep_reports_its_progress_and_stops_on_an_exception_or_ctrl_c(capsys
     seen.clear()
     with pytest.raises(KeyboardInterrupt):
         motodyn.sweep(spec, progress=interrupt)
-    assert max(seen) < 300
+    assert max(seen) < 1000
     # progress=True: a line on stderr, rewritten in place
     motodyn.sweep(spec, progress=True)
-    assert capsys.readouterr().err.endswith("\rmotodyn sweep: 300 of 300 cases (100 %)\n")
+    assert capsys.readouterr().err.endswith("\rmotodyn sweep: 1000 of 1000 cases (100 %)\n")
     with pytest.raises(motodyn.ScenarioError, match="progress = 3"):
         motodyn.sweep(spec, progress=3)
 
