@@ -728,6 +728,15 @@ impl Observed<'_> {
         }
     }
 
+    /// Keep `obs`, evaluated at `(t, y)`, as the last evaluation with events.
+    #[inline]
+    fn remember(&self, t: f64, y: &[f64], obs: Observables) {
+        let mut last = self.last.borrow_mut();
+        last.obs = obs;
+        last.t = t;
+        last.y[..y.len()].copy_from_slice(y);
+    }
+
     /// The observables at the end of `step` if the last evaluation with events was there
     /// (same time and state to the bit: not for a step cut at an event, whose end is the
     /// dense output's). Without what only the outputs show (the lean, the friction use:
@@ -771,10 +780,11 @@ impl OdeSystem for Observed<'_> {
         g: &mut [f64],
     ) -> bool {
         let r = &self.running;
-        let mut last = self.last.borrow_mut();
-        last.obs = r.vehicle.jacobian_events(t, y, &r.mode, f, jac, g);
-        last.t = t;
-        last.y[..y.len()].copy_from_slice(y);
+        self.remember(
+            t,
+            y,
+            r.vehicle.jacobian_events(t, y, &r.mode, f, jac, Some(g)),
+        );
         true
     }
 
@@ -801,12 +811,12 @@ impl OdeSystem for Observed<'_> {
     #[inline]
     fn rhs_events(&self, t: f64, y: &[f64], dy: &mut [f64], g: &mut [f64]) {
         let r = &self.running;
-        let mut last = self.last.borrow_mut();
-        last.obs = r
-            .vehicle
-            .evaluate_with_events(t, y, &r.mode, Some(dy), Some(g));
-        last.t = t;
-        last.y[..y.len()].copy_from_slice(y);
+        self.remember(
+            t,
+            y,
+            r.vehicle
+                .evaluate_with_events(t, y, &r.mode, Some(dy), Some(g)),
+        );
     }
 }
 

@@ -96,9 +96,14 @@ fn compare(sys: &Running, t: f64, y: &[f64]) -> (f64, bool) {
     // events and observables of the real evaluation, to the bit
     let ne = sys.event_count();
     let (mut fe, mut jace, mut ge) = ([0.0; MAX_STATES], [[0.0; MAX_STATES]; MAX_DYN], [0.0; 32]);
-    let obs = sys
-        .vehicle
-        .jacobian_events(t, y, &sys.mode, &mut fe[..n], &mut jace, &mut ge[..ne]);
+    let obs = sys.vehicle.jacobian_events(
+        t,
+        y,
+        &sys.mode,
+        &mut fe[..n],
+        &mut jace,
+        Some(&mut ge[..ne]),
+    );
     let (mut fr, mut gr) = ([0.0; MAX_STATES], [0.0; 32]);
     let obs_real =
         sys.vehicle

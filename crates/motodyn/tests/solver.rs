@@ -323,3 +323,126 @@ fn an_interval_of_rounding_size_is_reached_without_a_step() {
         assert_eq!(out.last_step_s, 0.01, "the step proposed is handed on");
     }
 }
+
+/// A damped Duffing oscillator `x'' = −x − x³ − 0.5·x'` with its exact Jacobian and one
+/// event `g = sign·x + offset`; `with_events` says whether it also offers
+/// `jacobian_events` (the Jacobian and the events from one evaluation).
+struct Duffing {
+    sign: f64,
+    offset: f64,
+    with_events: bool,
+}
+
+impl Duffing {
+    fn f(y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = -y[0] - y[0] * y[0] * y[0] - 0.5 * y[1];
+    }
+}
+
+impl OdeSystem for Duffing {
+    fn dyn_dim(&self) -> usize {
+        2
+    }
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        Self::f(y, dy);
+    }
+    fn scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+    fn event_count(&self) -> usize {
+        1
+    }
+    fn events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = self.sign * y[0] + self.offset;
+    }
+    fn jacobian(
+        &self,
+        _t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; motodyn::solver::MAX_STATES]; motodyn::solver::MAX_DYN],
+    ) -> bool {
+        Self::f(y, f);
+        // jac[j][i] = ∂f_i/∂y_j
+        jac[0][0] = 0.0;
+        jac[0][1] = -1.0 - 3.0 * y[0] * y[0];
+        jac[1][0] = 1.0;
+        jac[1][1] = -0.5;
+        true
+    }
+    fn jacobian_events(
+        &self,
+        t: f64,
+        y: &[f64],
+        f: &mut [f64],
+        jac: &mut [[f64; motodyn::solver::MAX_STATES]; motodyn::solver::MAX_DYN],
+        g: &mut [f64],
+    ) -> bool {
+        if !self.with_events {
+            return false;
+        }
+        self.events(t, y, g);
+        self.jacobian(t, y, f, jac)
+    }
+}
+
+/// The Jacobian that comes with a step's end (`jacobian_events`) is the one the next step
+/// would compute at its start: the same steps to the bit, the same right-hand-side count,
+/// and one Jacobian more only when an event ends the integration (the step's end had one
+/// for a next step that does not come).
+#[test]
+fn the_jacobian_with_the_steps_end_gives_the_same_integration() {
+    for method in METHODS {
+        let solver = Rosenbrock::new(SolverOptions {
+            rtol: 1e-8,
+            method,
+            ..Default::default()
+        });
+        // (sign, offset): an event that never fires (g = −x − 2 < 0 for |x| ≤ 1), and x
+        // falling through zero
+        for ((sign, offset), at_event) in [((-1.0, -2.0), false), ((-1.0, 0.0), true)] {
+            let run = |with_events| {
+                let sys = Duffing {
+                    sign,
+                    offset,
+                    with_events,
+                };
+                let mut steps = Vec::new();
+                let out = solver
+                    .integrate(&sys, 0.0, &[1.0, 0.0], 10.0, |s| {
+                        steps.push((
+                            s.t1().to_bits(),
+                            s.end_state()
+                                .iter()
+                                .map(|v| v.to_bits())
+                                .collect::<Vec<_>>(),
+                        ));
+                        true
+                    })
+                    .unwrap();
+                (steps, out)
+            };
+            let (plain_steps, plain) = run(false);
+            let (steps, with) = run(true);
+            assert_eq!(steps, plain_steps, "{method:?}, event {at_event}");
+            assert_eq!(
+                matches!(with.end, motodyn::solver::End::Event { .. }),
+                at_event,
+                "{method:?}"
+            );
+            assert!(plain.stats.steps > 10, "{method:?}");
+            assert_eq!(with.stats.steps, plain.stats.steps);
+            assert_eq!(with.stats.rejected_steps, plain.stats.rejected_steps);
+            assert_eq!(with.stats.rhs_evaluations, plain.stats.rhs_evaluations);
+            assert_eq!(
+                with.stats.jacobians,
+                plain.stats.jacobians + usize::from(at_event),
+                "{method:?}, event {at_event}"
+            );
+        }
+    }
+}

@@ -423,5 +423,15 @@ mod tests {
         };
         let (k, mu) = mf.peak();
         assert!(mu >= mf.friction_coefficient(k - 1e-4) && mu >= mf.friction_coefficient(k + 1e-4));
+        // by hand: the sine peaks where C·atan(φ) = π/2, φ = Bκ − E·(Bκ − atan Bκ), so μ* = D
+        // and φ(κ*) = tan(π/(2C)) (κ* only to the flatness of the peak)
+        assert!((mu - mf.d).abs() < 1e-12, "{mu}");
+        let phi = |x: f64| mf.b * x - mf.e * (mf.b * x - (mf.b * x).atan());
+        let want = (std::f64::consts::PI / (2.0 * mf.c)).tan();
+        assert!(
+            (phi(k) - want).abs() < 1e-5 * want,
+            "{} against {want}",
+            phi(k)
+        );
     }
 }

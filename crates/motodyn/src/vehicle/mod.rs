@@ -1510,26 +1510,14 @@ impl Vehicle {
         f: &mut [f64],
         jac: &mut [[f64; MAX_STATES]; MAX_DYN],
     ) {
-        self.jacobian_with(t, y, mode, f, jac, None);
+        self.jacobian_events(t, y, mode, f, jac, None);
     }
 
-    /// [`Vehicle::jacobian`] and the event functions `g` at the same point, from the same
+    /// [`Vehicle::jacobian`], also filling the event functions `g` (if given) from the same
     /// evaluation in dual numbers (whose value part is the real evaluation's, operation for
     /// operation): what the solver needs at the end of a step that the next one starts from.
     /// Returns the observables there, as [`Vehicle::evaluate_with_events`] gives them.
     pub fn jacobian_events(
-        &self,
-        t: f64,
-        y: &[f64],
-        mode: &Mode,
-        f: &mut [f64],
-        jac: &mut [[f64; MAX_STATES]; MAX_DYN],
-        g: &mut [f64],
-    ) -> Observables {
-        self.jacobian_with(t, y, mode, f, jac, Some(g))
-    }
-
-    fn jacobian_with(
         &self,
         t: f64,
         y: &[f64],
@@ -2125,7 +2113,8 @@ impl OdeSystem for Running<'_> {
         jac: &mut [[f64; MAX_STATES]; MAX_DYN],
         g: &mut [f64],
     ) -> bool {
-        self.vehicle.jacobian_events(t, y, &self.mode, f, jac, g);
+        self.vehicle
+            .jacobian_events(t, y, &self.mode, f, jac, Some(g));
         true
     }
 
