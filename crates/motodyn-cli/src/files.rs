@@ -398,10 +398,15 @@ fn take_lock(dest: &Path, lock: &Path) -> Result<same_file::Handle, CliError> {
         if !same_file::Handle::from_path(lock).is_ok_and(|at_path| at_path == held) {
             continue;
         }
-        let pid = std::process::id().to_string();
+        // written over what a killed holder left, then cut to its own length: never cut to
+        // zero, because ext4 writes out a file truncated to zero when it is closed (its
+        // replace-by-truncate heuristic, `auto_da_alloc`), and that close cost 0.3-0.5 ms of a
+        // 7 ms `motodyn run` (docs/performance.md). Padded to one width, so a reader between
+        // the write and the cut sees no digits of the old PID behind the new one.
+        let pid = format!("{:<10}\n", std::process::id());
         held.as_file()
-            .set_len(0)
-            .and_then(|_| held.as_file().write_all(pid.as_bytes()))
+            .write_all(pid.as_bytes())
+            .and_then(|_| held.as_file().set_len(pid.len() as u64))
             .map_err(io(dest))?;
         return Ok(held);
     }
@@ -455,6 +460,29 @@ mod tests {
         let _ = fs::remove_dir_all(&root);
         assert_eq!(most.load(Ordering::SeqCst), 1, "two holders at once");
         assert_eq!(taken.load(Ordering::SeqCst), 8 * 25);
+    }
+
+    /// The lock file holds the holder's PID alone, whatever a killed holder left in it (a
+    /// longer text, or a longer PID: the file is overwritten and cut, not emptied first).
+    #[test]
+    fn the_lock_file_names_its_holder_over_a_leftover() {
+        let root = std::env::temp_dir().join(format!("motodyn-pid-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        fs::create_dir_all(&root).unwrap_or_else(|_| panic!("mkdir"));
+        let lock = root.join(LOCK);
+        for leftover in ["", "7", "4194304", "2147483647 and some words after it\n"] {
+            fs::write(&lock, leftover).unwrap_or_else(|_| panic!("leftover"));
+            let held = take_lock(&root, &lock).unwrap_or_else(|_| panic!("lock"));
+            let text = fs::read_to_string(&lock).unwrap_or_else(|_| panic!("read"));
+            assert_eq!(
+                text.trim().parse::<u32>().ok(),
+                Some(std::process::id()),
+                "{text:?}"
+            );
+            assert_eq!(text.len(), 11, "{text:?}");
+            drop(held);
+        }
+        let _ = fs::remove_dir_all(&root);
     }
 
     #[test]
