@@ -10,6 +10,7 @@ mod fmu;
 mod run;
 mod study;
 mod sweep;
+mod timings;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -79,6 +80,7 @@ pub enum CliError {
 }
 
 fn main() -> ExitCode {
+    timings::start();
     // behave like other command-line tools when the reader of stdout goes away (`| head`)
     #[cfg(unix)]
     // SAFETY: resetting a signal disposition at start-up, before any thread exists
@@ -130,6 +132,9 @@ fn main() -> ExitCode {
             Ok(())
         }
     };
+    if let Some(t) = timings::report() {
+        eprint!("{t}");
+    }
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::Input(msg)) => {

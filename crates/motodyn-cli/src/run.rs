@@ -23,6 +23,9 @@ pub struct RunArgs {
     /// Largest time series the run may write, MB (estimated before the run; default 1000).
     #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_MB)]
     max_output_mb: f64,
+    /// Print where the run's wall time went, phase by phase, to stderr.
+    #[arg(long)]
+    timings: bool,
     /// The road: a route file, CSV (distance_m, surface, grade_percent or elevation_m,
     /// curve_radius_m, speed_limit_km_per_h, friction_scale) or TOML ([[route.segment]]);
     /// replaces the scenario's surface, grade and route.
@@ -435,7 +438,11 @@ fn progress(duration_s: f64) -> ProgressBar {
 }
 
 pub fn run(a: &RunArgs) -> Result<(), CliError> {
+    if a.timings {
+        crate::timings::enable();
+    }
     let (mut sc, label) = load(a)?;
+    crate::timings::mark("scenario read and checked");
     if let Some(path) = &a.route {
         let mut overrides = a.vehicle.shorthands.overrides().0;
         overrides.extend(a.vehicle.set.iter().cloned());
@@ -479,7 +486,9 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             estimate.ceil() + 1.0
         )));
     }
+    crate::timings::mark("vehicle built");
     let staging = Staging::new(&a.output.out, a.output.force)?;
+    crate::timings::mark("output directory locked and staged");
     let result = (|| -> Result<Option<String>, CliError> {
         let io =
             |e: std::io::Error| CliError::Input(format!("--out {}: {e}", a.output.out.display()));
@@ -502,6 +511,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let bar = progress(sc.run.duration_s);
         let start = Instant::now();
         let mut shown = false;
+        crate::timings::mark("CSV started on its thread");
         let outcome = simulate_streaming_until(&vehicle, &sc.run, |s| {
             // a write error (a full disk) stops the run within the rows in flight; the
             // error itself comes from `finish`
@@ -527,8 +537,10 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
             }
             true
         });
+        crate::timings::mark("solve, rows and CSV (2 threads)");
         bar.finish_and_clear();
         writer.finish().map_err(io)?;
+        crate::timings::mark("the CSV's last rows written");
         let (summary, failure) = match outcome {
             Ok(s) => (s, None),
             Err(b) => {
@@ -603,6 +615,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
         let json = serde_json::to_string_pretty(&value).expect("JSON") + "\n";
         staging.write("summary.json", json.as_bytes())?;
         staging.write("parameters.toml", parameters_toml(&sc)?.as_bytes())?;
+        crate::timings::mark("summary.json and parameters.toml");
         if !a.output.no_plots && !rows.is_empty() {
             motodyn_studies::plot::run_figures(&staging.dir, &[(String::new(), &rows)])
                 .map_err(|e| CliError::Input(e.to_string()))?;
@@ -627,6 +640,7 @@ pub fn run(a: &RunArgs) -> Result<(), CliError> {
                 motodyn_studies::plot::route_figures(&staging.dir, &rows, &limits)
                     .map_err(|e| CliError::Input(e.to_string()))?;
             }
+            crate::timings::mark("figures");
         }
         println!(
             "{label} on {} ({} layout, {} start), {} s:",
@@ -694,6 +708,7 @@ pub fn finish_staged(
     match result {
         Ok(failure) => {
             let files = staging.commit()?;
+            crate::timings::mark("files moved into place");
             let names: Vec<String> = files
                 .iter()
                 .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))

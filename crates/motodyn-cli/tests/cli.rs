@@ -2794,3 +2794,78 @@ fn a_sweep_rides_its_base_cycle_in_every_case_as_the_cycle_command_does() {
     );
     assert!(!dir.path().join("g").exists());
 }
+
+/// `run --timings` adds the phases of the run's wall time on stderr, each a share of the whole
+/// they add up to, and changes nothing else: the same stdout and the same files as without.
+#[test]
+fn timings_show_where_a_run_went_and_change_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = |out: &'static str| {
+        vec![
+            "run",
+            "--preset",
+            "paper-em",
+            "--duration",
+            "2",
+            "--no-plots",
+            "--out",
+            out,
+        ]
+    };
+    let plain = motodyn(&args("a"), dir.path());
+    let timed = motodyn(&[&args("b")[..], &["--timings"]].concat(), dir.path());
+    assert!(
+        plain.status.success() && timed.status.success(),
+        "{}",
+        text(&timed)
+    );
+    let (out_a, out_b) = (
+        String::from_utf8_lossy(&plain.stdout).replace("wrote a:", "wrote b:"),
+        String::from_utf8_lossy(&timed.stdout).into_owned(),
+    );
+    assert_eq!(out_a, out_b);
+    assert!(plain.stderr.is_empty(), "{}", text(&plain));
+    for f in ["summary.json", "timeseries.csv", "parameters.toml"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("a").join(f)).unwrap(),
+            std::fs::read(dir.path().join("b").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let err = String::from_utf8_lossy(&timed.stderr);
+    let ms = |line: &str| -> Vec<f64> {
+        line.split(" ms")
+            .next()
+            .and_then(|l| l.split_whitespace().last())
+            .and_then(|v| v.parse().ok())
+            .into_iter()
+            .collect()
+    };
+    let phases: Vec<f64> = err
+        .lines()
+        .filter(|l| l.contains(" ms ") && !l.contains("in all"))
+        .flat_map(ms)
+        .collect();
+    let all: Vec<f64> = err
+        .lines()
+        .filter(|l| l.contains("in all"))
+        .flat_map(ms)
+        .collect();
+    for phase in [
+        "scenario read and checked",
+        "solve, rows and CSV",
+        "files moved into place",
+    ] {
+        assert!(err.contains(phase), "{phase}: {err}");
+    }
+    assert_eq!(all.len(), 1, "{err}");
+    assert!(
+        phases.len() >= 8 && phases.iter().all(|&p| p >= 0.0),
+        "{err}"
+    );
+    let sum: f64 = phases.iter().sum();
+    assert!(
+        (sum - all[0]).abs() < 0.001 * phases.len() as f64,
+        "{sum} {err}"
+    );
+}
