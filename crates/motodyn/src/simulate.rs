@@ -440,6 +440,8 @@ const CROSSINGS: [f64; 2] = [50.0 / 3.6, 100.0 / 3.6];
 /// Most steps kept for locating the settle times (1304 bytes each: 5.3 MB); a
 /// longer run reports them to the resolution of its points.
 const KEPT_STEPS: usize = 4096;
+/// The room for kept steps at a run's start (333 kB).
+const KEPT_AT_FIRST: usize = 256;
 
 /// Golden-section iterations for a maximum inside a step (the interval shrinks by 0.618 per
 /// iteration: 40 reach 4e-9 of the step).
@@ -1084,8 +1086,10 @@ pub fn simulate_streaming_until<F: FnMut(&Sample) -> bool>(
     let options = opts.solver_options();
     builder.lift_from(0.0, first.obs.lift_off);
     let mut last_row_t = Some(0.0);
-    // the steps, for locating the settle times afterwards (bounded)
-    let mut kept: Vec<Step> = Vec::new();
+    // the steps, for locating the settle times afterwards (bounded); room for a paper run's
+    // 242 from the start (grown from empty, its nine moves were 1.5 % of the run's
+    // instructions, docs/performance.md)
+    let mut kept: Vec<Step> = Vec::with_capacity(KEPT_AT_FIRST);
     let vx = vehicle.idx.vx;
     let res = drive_observed(
         vehicle,
