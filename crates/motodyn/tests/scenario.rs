@@ -46,6 +46,25 @@ fn every_base_keeps_its_own_table() {
     }
 }
 
+/// A scenario that writes no parameter takes its base as it is, without the base's table
+/// round trip (`scenario::parse`): the same scenario, to the bit, as when a key that changes
+/// nothing (the base's own mass, in its shortest round-trip text) sends it through the table,
+/// for every preset and both defaults.
+#[test]
+fn every_base_is_its_own_round_trip() {
+    let same_mass = |p: &ModelParams| vec![format!("body.mass_kg={}", p.body.mass_kg)];
+    for (name, _, _) in PRESET_FILES {
+        let direct = from_preset(name, &[]).expect("preset parses");
+        let through = from_preset(name, &same_mass(&direct.params)).expect("preset parses");
+        assert_eq!(direct, through, "{name}");
+    }
+    for text in ["format = 2\n", "format = 2\npreset = \"paper-em\"\n"] {
+        let direct = parse(text, &[]).expect("default base");
+        let through = parse(text, &same_mass(&direct.params)).expect("default base");
+        assert_eq!(direct, through, "{text}");
+    }
+}
+
 #[test]
 fn documented_keys_are_the_real_keys() {
     let doc = std::fs::read_to_string(concat!(
@@ -240,6 +259,10 @@ rtol = 1.0
 fn format_surface_and_syntax_errors() {
     assert!(messages("[body]\nmass_kg = 1\n", &[])[0].starts_with("format = missing"));
     assert!(messages("format = 3\n", &[])[0].starts_with("format = 3"));
+    // a key of another section, found in the list of every key (built on the first unknown
+    // key only)
+    let m = messages("format = 2\nmass_kg = 200\n", &[]);
+    assert!(m[0].contains("did you mean `body.mass_kg`"), "{m:?}");
     let m = messages("format = 1\nsurface = \"wett\"\n", &[]);
     assert!(m[0].contains("did you mean \"wet\""), "{m:?}");
     let m = messages("format = 1\n[surface]\nname = \"gravel\"\nb = 5\n", &[]);

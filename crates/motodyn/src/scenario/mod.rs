@@ -414,7 +414,21 @@ fn leaf_keys(t: &Table, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
-fn suggestion(key: &str, name: &str, siblings: &Table, all: &[String]) -> String {
+/// Where an unknown key's suggestion looks besides its siblings.
+#[derive(Clone, Copy)]
+pub(crate) enum Keys {
+    /// Every accepted key ([`all_keys`], listed on the first unknown key rather than on every
+    /// parse: 0.26 M instructions of a one-shot run's scenario, docs/performance.md).
+    All,
+    /// The siblings only (a table with its own reference, a tire law's).
+    SiblingsOnly,
+}
+
+fn suggestion(key: &str, name: &str, siblings: &Table, all: Keys) -> String {
+    let all: &[String] = match all {
+        Keys::All => all_keys(),
+        Keys::SiblingsOnly => &[],
+    };
     let mut best: Option<(f64, String)> = None;
     for k in siblings.keys() {
         let mut s = strsim::jaro_winkler(name, k);
@@ -476,7 +490,7 @@ pub(crate) fn check_tree(
     user: &mut Table,
     reference: &Table,
     prefix: &str,
-    all: &[String],
+    all: Keys,
     errors: &mut Vec<ParamError>,
 ) {
     let mut bad = Vec::new();
@@ -970,7 +984,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Sections::take(
             &mut user,
             reference_table(),
-            all_keys(),
+            Keys::All,
             &base.surface,
             &mut errors,
         )
@@ -987,7 +1001,7 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Sections::default()
     };
     let surface_value = user.remove("surface");
-    check_tree(&mut user, reference_table(), "", all_keys(), &mut errors);
+    check_tree(&mut user, reference_table(), "", Keys::All, &mut errors);
     let surface = match &surface_value {
         Some(v) => resolve_surface("surface", v, &base.surface, &mut errors),
         None => Some(base.surface.clone()),
@@ -996,13 +1010,20 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
         Some(Value::Table(t)) => t,
         _ => Table::new(),
     };
-    let mut base_table = base_table(slot, &base);
-    merge(&mut base_table, &user);
-    let mut params: ModelParams = match Value::Table(base_table).try_into() {
-        Ok(p) => p,
-        Err(e) => {
-            errors.push(err("(scenario)", "", format!("consistent parameters: {e}")));
-            return Err(located(errors, text, &overridden));
+    let mut params: ModelParams = if user.is_empty() {
+        // no parameter written (a preset as it is, `run --preset NAME`): the base itself, which
+        // is what its table's round trip gives back (test `every_base_is_its_own_round_trip`),
+        // without serialising and parsing it (a third of a one-shot run's scenario phase)
+        base
+    } else {
+        let mut base_table = base_table(slot, &base);
+        merge(&mut base_table, &user);
+        match Value::Table(base_table).try_into() {
+            Ok(p) => p,
+            Err(e) => {
+                errors.push(err("(scenario)", "", format!("consistent parameters: {e}")));
+                return Err(located(errors, text, &overridden));
+            }
         }
     };
     if let Some(s) = surface {

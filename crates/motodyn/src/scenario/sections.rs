@@ -4,7 +4,7 @@
 //! problem reported, with its `section.array[i].key`), then read into typed structs that
 //! serialise back to the same text (`parameters.toml` of a run).
 
-use super::{check_tree, err, resolve_surface, show};
+use super::{check_tree, err, resolve_surface, show, Keys};
 use crate::chassis::tire::TireLaw;
 use crate::error::{num, Check, ParamError};
 use crate::rider::{Phase, Rider, Trigger};
@@ -199,7 +199,7 @@ impl Sections {
     pub(super) fn take(
         user: &mut Table,
         reference: &Table,
-        all: &[String],
+        all: Keys,
         base_surface: &Surface,
         errors: &mut Vec<ParamError>,
     ) -> Self {
@@ -295,7 +295,7 @@ fn elements(
     key: &str,
     v: Value,
     reference: &Value,
-    all: &[String],
+    all: Keys,
     errors: &mut Vec<ParamError>,
 ) -> Option<Vec<Table>> {
     let Value::Array(items) = v else {
@@ -336,7 +336,7 @@ fn section(
     array: &str,
     v: Value,
     reference: &Value,
-    all: &[String],
+    all: Keys,
     errors: &mut Vec<ParamError>,
 ) -> Option<(Vec<Table>, Table)> {
     let Value::Table(mut t) = v else {
@@ -367,7 +367,7 @@ fn section(
 fn rider(
     v: Value,
     reference: &Value,
-    all: &[String],
+    all: Keys,
     errors: &mut Vec<ParamError>,
 ) -> Option<RiderSpec> {
     let before = errors.len();
@@ -464,7 +464,7 @@ fn rider(
 fn route(
     v: Value,
     reference: &Value,
-    all: &[String],
+    all: Keys,
     base_surface: &Surface,
     errors: &mut Vec<ParamError>,
 ) -> Option<RouteSpec> {
@@ -590,7 +590,13 @@ fn tire_law(v: Value, reference: &Value, errors: &mut Vec<ParamError>) -> Option
         }
     }
     user.retain(|k, _| k == tag || own.contains(&k) || !rt.contains_key(k));
-    check_tree(&mut user, &own_reference, "tire_law", &[], errors);
+    check_tree(
+        &mut user,
+        &own_reference,
+        "tire_law",
+        Keys::SiblingsOnly,
+        errors,
+    );
     for k in own {
         if !user.contains_key(*k) {
             errors.push(err(
@@ -650,13 +656,7 @@ pub fn read_route(
     };
     let reference = &super::reference_table()["route"];
     let mut errors = Vec::new();
-    if let Some(spec) = route(
-        value,
-        reference,
-        super::all_keys(),
-        base_surface,
-        &mut errors,
-    ) {
+    if let Some(spec) = route(value, reference, Keys::All, base_surface, &mut errors) {
         if errors.is_empty() {
             return Ok(spec);
         }
