@@ -415,12 +415,7 @@ mod tests {
             assert_eq!(bits(*got), bits(*want));
         }
         // and a peak is a maximum of the law
-        let mf = MagicFormula {
-            b: 10.0,
-            c: 1.9,
-            d: 1.0,
-            e: 0.97,
-        };
+        let mf = dry;
         let (k, mu) = mf.peak();
         assert!(mu >= mf.friction_coefficient(k - 1e-4) && mu >= mf.friction_coefficient(k + 1e-4));
         // by hand: the sine peaks where C·atan(φ) = π/2, φ = Bκ − E·(Bκ − atan Bκ), so μ* = D

@@ -959,14 +959,8 @@ pub fn parse(text: &str, overrides: &[String]) -> Result<Scenario, ParamErrors> 
     };
     // the base and where its table is kept (`base_table`): a preset's slot, or the defaults'
     let (base, slot) = match &preset {
-        Some(name) => match preset_params(name) {
-            Ok(p) => (
-                p,
-                PRESET_FILES
-                    .iter()
-                    .position(|p| p.0 == name)
-                    .expect("a preset that parsed is listed"),
-            ),
+        Some(name) => match preset_slot_params(name) {
+            Ok((slot, p)) => (p, slot),
             Err(e) => {
                 errors.push(e);
                 (ModelParams::paper_icem(), DEFAULT_ICEM_SLOT)
@@ -1118,6 +1112,11 @@ fn base_table(slot: usize, base: &ModelParams) -> Table {
 /// Parameters of a shipped preset (parsed from its embedded file on first use, then
 /// shared; only the preset asked for is parsed).
 pub fn preset_params(name: &str) -> Result<ModelParams, ParamError> {
+    preset_slot_params(name).map(|(_, p)| p)
+}
+
+/// [`preset_params`] with the preset's index in [`PRESET_FILES`] (its [`base_table`] slot).
+fn preset_slot_params(name: &str) -> Result<(usize, ModelParams), ParamError> {
     static PARSED: [OnceLock<Result<ModelParams, String>>; PRESET_FILES.len()] =
         [const { OnceLock::new() }; PRESET_FILES.len()];
     match PRESET_FILES.iter().position(|p| p.0 == name) {
@@ -1128,6 +1127,7 @@ pub fn preset_params(name: &str) -> Result<ModelParams, ParamError> {
                     .map_err(|e| e.to_string())
             })
             .clone()
+            .map(|p| (i, p))
             .map_err(|e| {
                 err(
                     "preset",

@@ -390,6 +390,31 @@ pub struct Failure {
 }
 
 #[inline]
+/// `f` and the event functions `g` at `(t, y)` in one evaluation, and the exact Jacobian with
+/// them when `with_jacobian` and the system has one ([`OdeSystem::jacobian_events`]; `true`:
+/// the next step's Jacobian is ready), counted in `stats`. The solver's evaluation at an
+/// integration's start and at every accepted step's end.
+#[allow(clippy::too_many_arguments)]
+fn f_and_events<S: OdeSystem>(
+    sys: &S,
+    with_jacobian: bool,
+    t: f64,
+    y: &[f64],
+    f: &mut [f64],
+    jac: &mut [[f64; MAX_STATES]; MAX_DYN],
+    g: &mut [f64],
+    stats: &mut SolverStats,
+) -> bool {
+    let ready = with_jacobian && sys.jacobian_events(t, y, f, jac, g);
+    if ready {
+        stats.jacobians += 1;
+    } else {
+        sys.rhs_events(t, y, f, g);
+    }
+    stats.rhs_evaluations += 1;
+    ready
+}
+
 fn all_finite(v: &[f64]) -> bool {
     // without a branch per element (the vectors are short and almost always finite)
     v.iter().fold(true, |all, x| all & x.is_finite())
@@ -494,16 +519,19 @@ impl Rosenbrock {
                 self.options.initial_step_s,
             ));
         }
+        let exact_jacobian = self.options.jacobian == JacobianKind::Exact;
         if ne > 0 {
             // the events at the start, with f0 and (exact) the first step's Jacobian
-            jac_ready = self.options.jacobian == JacobianKind::Exact
-                && sys.jacobian_events(t, &y[..n], &mut f0[..n], &mut jac, &mut g0[..ne]);
-            if jac_ready {
-                stats.jacobians += 1;
-            } else {
-                sys.rhs_events(t, &y[..n], &mut f0[..n], &mut g0[..ne]);
-            }
-            stats.rhs_evaluations += 1;
+            jac_ready = f_and_events(
+                sys,
+                exact_jacobian,
+                t,
+                &y[..n],
+                &mut f0[..n],
+                &mut jac,
+                &mut g0[..ne],
+                &mut stats,
+            );
             f0_ready = true;
         }
         loop {
@@ -530,9 +558,8 @@ impl Rosenbrock {
                 // the exact Jacobian also gives f(t, y) (its value part); it may have come with
                 // the last step's end already (`jacobian_events`)
                 let ready = std::mem::take(&mut jac_ready);
-                let exact = ready
-                    || (self.options.jacobian == JacobianKind::Exact
-                        && sys.jacobian(t, &y[..n], &mut dy[..n], &mut jac));
+                let exact =
+                    ready || (exact_jacobian && sys.jacobian(t, &y[..n], &mut dy[..n], &mut jac));
                 if !f0_ready {
                     if exact {
                         f0[..n].copy_from_slice(&dy[..n]);
@@ -716,21 +743,16 @@ impl Rosenbrock {
                     // f at the step's end is the next step's f0: one evaluation serves both,
                     // and the next step's exact Jacobian with them when the integration goes
                     // on from there (its value part is that f)
-                    jac_ready = t + h < t_end
-                        && self.options.jacobian == JacobianKind::Exact
-                        && sys.jacobian_events(
-                            t + h,
-                            &ynew[..n],
-                            &mut f0[..n],
-                            &mut jac,
-                            &mut g1[..ne],
-                        );
-                    if jac_ready {
-                        stats.jacobians += 1;
-                    } else {
-                        sys.rhs_events(t + h, &ynew[..n], &mut f0[..n], &mut g1[..ne]);
-                    }
-                    stats.rhs_evaluations += 1;
+                    jac_ready = f_and_events(
+                        sys,
+                        exact_jacobian && t + h < t_end,
+                        t + h,
+                        &ynew[..n],
+                        &mut f0[..n],
+                        &mut jac,
+                        &mut g1[..ne],
+                        &mut stats,
+                    );
                     f0_ready = true;
                     event = locate_event(sys, &step, &g0[..ne], &g1[..ne], &mut tmp);
                 }
