@@ -825,7 +825,7 @@ fn stage_solve<const ND: usize>(
 }
 
 /// The earliest event in `step`: every `g_i` that rose through zero (from `≤ 0` at the start
-/// to `> 0` at the end) is bracketed on the dense output and bisected to the last bit of
+/// to `> 0` at the end) is bracketed on the dense output and narrowed to the last bit of
 /// time; returns the index and the first time at or after the crossing.
 fn locate_event<S: OdeSystem>(
     sys: &S,
@@ -840,30 +840,85 @@ fn locate_event<S: OdeSystem>(
         if !(g0[i] <= 0.0 && g1[i] > 0.0) {
             continue;
         }
-        let (mut lo, mut hi) = (step.t0, step.t0 + step.h);
+        let mut g = |t: f64| {
+            step.interpolate(t, &mut buf[..step.n]);
+            sys.event(i, t, &buf[..step.n])
+        };
+        let (lo, mut hi, mut g_hi) = (step.t0, step.t0 + step.h, g1[i]);
         if let Some((_, tb)) = best {
             // only an earlier crossing matters
-            step.interpolate(tb, &mut buf[..step.n]);
-            if sys.event(i, tb, &buf[..step.n]) <= 0.0 {
+            let gb = g(tb);
+            if gb <= 0.0 {
                 continue;
             }
-            hi = tb;
+            (hi, g_hi) = (tb, gb);
         }
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            step.interpolate(mid, &mut buf[..step.n]);
-            if sys.event(i, mid, &buf[..step.n]) > 0.0 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        best = Some((i, hi));
+        best = Some((i, narrow(lo, g0[i], hi, g_hi, g)));
     }
     best
+}
+
+/// The crossing of `g` in `[lo, hi]` (`g(lo) = g_lo ≤ 0 < g(hi) = g_hi`) to the last bit:
+/// the `hi` of a bracket whose two ends are adjacent floating-point numbers, as bisection
+/// ends (the same bracket where `g` is monotone in the last bits). Regula falsi with the
+/// Anderson–Björck scaling of an end kept twice (superlinear on a smooth `g`), its point
+/// kept four ulps inside the bracket (so that a crossing reached to rounding from one side
+/// closes from the other in one step), and a bisection after three steps that did not halve
+/// the bracket (a `g` far from linear, or one that jumps: at most four evaluations per
+/// halving, 61 against bisection's 52 on a jump). On the paper-ICEM run's events, 7–11
+/// evaluations where bisection took 46–55 (docs/performance.md, "The event's last bit").
+fn narrow(
+    mut lo: f64,
+    mut g_lo: f64,
+    mut hi: f64,
+    mut g_hi: f64,
+    mut g: impl FnMut(f64) -> f64,
+) -> f64 {
+    // which end the last step moved: -1 the lower, 1 the upper, 0 none yet
+    let mut moved = 0;
+    // the bracket's width three steps ago, and the steps since
+    let (mut width_then, mut since) = (hi - lo, 0);
+    for _ in 0..400 {
+        let half = 0.5 * (lo + hi);
+        if half <= lo || half >= hi {
+            break;
+        }
+        let mut t = half;
+        // a few ulps in from either end: a secant point that has reached one end's float
+        // (the crossing found to rounding from one side) then closes the bracket from the
+        // other in one step
+        let d = 4.0 * f64::EPSILON * lo.abs().max(hi.abs());
+        if since < 3 && hi - lo > 4.0 * d {
+            let s = lo + (hi - lo) * (-g_lo / (g_hi - g_lo));
+            if s.is_finite() {
+                t = s.clamp(lo + d, hi - d);
+            }
+        }
+        let gt = g(t);
+        if gt > 0.0 {
+            if moved == 1 {
+                // Anderson–Björck: the end kept again has its value scaled down
+                let m = 1.0 - gt / g_hi;
+                g_lo *= if m > 0.0 { m } else { 0.5 };
+            }
+            hi = t;
+            g_hi = gt;
+            moved = 1;
+        } else {
+            if moved == -1 {
+                let m = 1.0 - gt / g_lo;
+                g_hi *= if m > 0.0 { m } else { 0.5 };
+            }
+            lo = t;
+            g_lo = gt;
+            moved = -1;
+        }
+        since += 1;
+        if hi - lo <= 0.5 * width_then || t == half {
+            (width_then, since) = (hi - lo, 0);
+        }
+    }
+    hi
 }
 
 #[cfg(test)]
@@ -909,5 +964,51 @@ mod tests {
             whole.interpolate(2.3, &mut a);
             assert!((cut.end_state()[0] - a[0]).abs() < 1e-14);
         }
+    }
+
+    /// The smallest time of a bracket `[lo, hi]` at which `g` is positive, and the number of
+    /// evaluations `narrow` took to find it.
+    fn narrowed(lo: f64, hi: f64, g: impl Fn(f64) -> f64) -> (f64, usize) {
+        let mut calls = 0;
+        let t = narrow(lo, g(lo), hi, g(hi), |t| {
+            calls += 1;
+            g(t)
+        });
+        (t, calls)
+    }
+
+    /// The bracket ends on adjacent floats around the crossing, with `g > 0` at its upper end
+    /// (the event time) and `≤ 0` at the float below: for a line through an exactly
+    /// representable root (the answer is the float above it), a smooth curve (whose root
+    /// is known only through `g`), a jump (where the secant is no use) and a root on the
+    /// bracket's lower end itself. Bisection takes ⌈log2(width/ulp)⌉ ≈ 52 evaluations here;
+    /// the line and the curve take 4 and 9, the jump 61 (a bisection after every three
+    /// steps that did not halve the bracket bounds it by four per halving).
+    #[test]
+    fn an_event_is_narrowed_to_the_last_bit() {
+        let bisection = |lo: f64, hi: f64| ((hi - lo) / (f64::EPSILON * hi)).log2().ceil() as usize;
+        // a line: root 10.375 (exact in binary)
+        let (t, calls) = narrowed(10.0, 10.5, |t| t - 10.375);
+        assert_eq!(t, 10.375f64.next_up());
+        assert!(calls <= 6, "{calls} evaluations for a line");
+        // a smooth curve: e^t = 3 near t = 1.0986
+        let g = |t: f64| t.exp() - 3.0;
+        let (t, calls) = narrowed(0.5, 1.5, g);
+        assert!(g(t) > 0.0 && g(t.next_down()) <= 0.0, "t = {t}");
+        assert!((t - 3f64.ln()).abs() <= 4.0 * f64::EPSILON);
+        assert!(calls <= 12, "{calls} evaluations for e^t - 3");
+        assert!(bisection(0.5, 1.5) >= 50);
+        // a jump at 0.3 (g = -1 up to it, +1 after): what bisection does, at most twice over
+        let jump = |t: f64| if t > 0.3 { 1.0 } else { -1.0 };
+        let (t, calls) = narrowed(0.0, 1.0, jump);
+        assert_eq!(t, 0.3f64.next_up());
+        assert!(
+            calls <= 3 * bisection(0.0, 1.0) / 2,
+            "{calls} evaluations for a jump"
+        );
+        // g = 0 on the lower end: the float above it
+        let (t, calls) = narrowed(2.0, 3.0, |t| t - 2.0);
+        assert_eq!(t, 2f64.next_up());
+        assert!(calls <= 6, "{calls} evaluations from a root on the end");
     }
 }
