@@ -691,12 +691,7 @@ fn sample_of(vehicle: &Vehicle, t: f64, y: &[f64], obs: &Observables) -> Sample 
 /// The energy ledger's entries in state `y`, by slot.
 #[inline]
 fn energies(vehicle: &Vehicle, y: &[f64]) -> [f64; Entry::ALL.len()] {
-    let mut energy = [0.0; Entry::ALL.len()];
-    let ledger = vehicle.ledger();
-    for &e in ledger.entries() {
-        energy[e.slot()] = y[ledger.state(e).expect("entry present")];
-    }
-    energy
+    vehicle.ledger().energies(y)
 }
 
 /// The vehicle in one mode as the solver sees it ([`Running`]), keeping the observables of

@@ -161,6 +161,10 @@ pub struct Ledger {
     len: usize,
     /// State index of each entry (by [`Entry::slot`]), if present.
     state: [Option<usize>; Entry::ALL.len()],
+    /// The state of the first entry (the others follow it in ledger order).
+    first: usize,
+    /// The slot of each entry present, in ledger order.
+    slots: [usize; Entry::ALL.len()],
 }
 
 impl Ledger {
@@ -170,11 +174,14 @@ impl Ledger {
             entries: [Entry::Source; Entry::ALL.len()],
             len: 0,
             state: [None; Entry::ALL.len()],
+            first,
+            slots: [0; Entry::ALL.len()],
         };
         for e in Entry::ALL {
             if present.contains(&e) {
                 l.entries[l.len] = e;
                 l.state[e.slot()] = Some(first + l.len);
+                l.slots[l.len] = e.slot();
                 l.len += 1;
             }
         }
@@ -200,5 +207,46 @@ impl Ledger {
     #[inline]
     pub fn state(&self, e: Entry) -> Option<usize> {
         self.state[e.slot()]
+    }
+
+    /// Each entry's energy in state `y`, by slot (0 for an absent entry): the entries'
+    /// states are consecutive from the first, so this is one copy per entry without a
+    /// lookup (it runs at every accepted step).
+    #[inline]
+    pub fn energies(&self, y: &[f64]) -> [f64; Entry::ALL.len()] {
+        let mut energy = [0.0; Entry::ALL.len()];
+        for (&slot, &v) in self.slots[..self.len]
+            .iter()
+            .zip(&y[self.first..self.first + self.len])
+        {
+            energy[slot] = v;
+        }
+        energy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ledger of three entries from state 7: each entry's energy is its own state's value
+    /// in its own slot, every other slot 0, whatever order the entries were given in.
+    #[test]
+    fn the_energies_are_read_from_the_entries_states() {
+        let l = Ledger::new(&[Entry::Brakes, Entry::Source, Entry::Hub(0)], 7);
+        let y: Vec<f64> = (0..12).map(|i| 100.0 + i as f64).collect();
+        let e = l.energies(&y);
+        for entry in Entry::ALL {
+            let want = match l.state(entry) {
+                Some(i) => y[i],
+                None => 0.0,
+            };
+            assert_eq!(e[entry.slot()], want, "{entry:?}");
+        }
+        // ledger order: the source first, its state the first one
+        assert_eq!(e[Entry::Source.slot()], 107.0);
+        assert_eq!(e[Entry::Brakes.slot()], 108.0);
+        assert_eq!(e[Entry::Hub(0).slot()], 109.0);
+        assert_eq!(e.iter().filter(|&&v| v != 0.0).count(), 3);
     }
 }

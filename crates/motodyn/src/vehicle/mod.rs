@@ -1557,10 +1557,12 @@ impl Vehicle {
         }
         let mut dd = [Dual::<N>::default(); MAX_STATES];
         let obs = self.evaluate_with_events(t, &yd[..n], mode, Some(&mut dd[..n]), g);
+        // all N columns (a loop of known length): those past the dynamic states hold the
+        // zeros of derivatives no state was seeded on, and the solver reads only the first nd
         for i in 0..n {
             f[i] = dd[i].re;
-            for j in 0..nd {
-                jac[j][i] = dd[i].du[j];
+            for (col, du) in jac.iter_mut().zip(&dd[i].du) {
+                col[i] = *du;
             }
         }
         obs
