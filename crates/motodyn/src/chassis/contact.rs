@@ -104,9 +104,9 @@ pub struct Ground<'a> {
     pub lift: LiftOff,
     /// Curvature of the path under the centre of gravity 1/R, 1/m (0: straight).
     pub curvature_per_m: f64,
-    /// Peak-friction slip of the road under the front and the rear wheel (the lateral grip
-    /// is the tire law's force there).
-    pub peak_slip: (f64, f64),
+    /// The road's friction at its peak-friction slip under the front and the rear wheel (the
+    /// segments' `peak_friction`): the lateral grip is the tire law's force there.
+    pub peak_friction: (f64, f64),
 }
 
 /// Evaluate the contact (`docs/model.md` §Load transfer, §Tire): slips, the tire law on the
@@ -135,14 +135,13 @@ pub fn contact<S: Real>(
     } else {
         (zero, zero, zero)
     };
-    let (kpf, kpr) = ground.peak_slip;
+    let (mpf, mpr) = ground.peak_friction;
     // the road's friction at each slip, once: it does not depend on the load, which the load
     // transfer's iterations vary (each was a Magic Formula evaluation per iteration)
     let mu_front = law.friction(kf_force, ground.front);
     let mu_rear = law.friction(kr_force, ground.rear);
     let lt = if ground.curvature_per_m != 0.0 {
-        let peak_front = law.friction(S::cst(kpf), ground.front);
-        let peak_rear = law.friction(S::cst(kpr), ground.rear);
+        let (peak_front, peak_rear) = (S::cst(mpf), S::cst(mpr));
         let lt = body.solve_load_transfer_general(
             |fz| {
                 cornering::ellipse(

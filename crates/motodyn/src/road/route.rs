@@ -20,7 +20,10 @@ pub struct Segment {
     /// Peak-friction slip κ* of the condition's μ(κ) (for the ABS target), found once.
     pub peak_slip: f64,
     /// Peak friction coefficient of the condition, its μ(κ*) times its friction scale (the
-    /// curve speeds and the brake limit in a curve read it), found once with `peak_slip`.
+    /// curve speeds and the brake limit in a curve read it), found once with `peak_slip`:
+    /// to the bit the tire law's friction at `peak_slip` ([`crate::chassis::tire::TireLaw::friction`]),
+    /// which the peak forces (the outputs' friction use, the follower's grip, a curve's
+    /// lateral grip) take from here instead of evaluating the Magic Formula again.
     pub peak_friction: f64,
     /// Curvature of the path 1/R, 1/m (0 on a straight; the sign, the side of the bend,
     /// does not matter to the longitudinal model).
@@ -202,5 +205,44 @@ impl Route {
         self.segments
             .get(i + 1)
             .map_or(f64::INFINITY, |s| s.start_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chassis::tire::TireLaw;
+    use crate::real::{Dual, Real};
+    use crate::road::surface::{Surface, SURFACE_NAMES};
+
+    /// A segment's peak friction is, to the bit, the tire law's friction at the segment's
+    /// peak slip — in `f64` and as the value of a dual number — on every named surface at
+    /// several friction scales: the peak forces read it in place of that evaluation.
+    #[test]
+    fn a_segments_peak_friction_is_the_laws_friction_at_its_peak_slip() {
+        for name in SURFACE_NAMES {
+            for scale in [1.0, 0.37, 1.9] {
+                let road = RoadCondition {
+                    friction_scale: scale,
+                    ..RoadCondition::of(&Surface::named(name).unwrap())
+                };
+                let route = Route::uniform(0.02, road);
+                let seg = &route.segments()[0];
+                let law = TireLaw::Surface;
+                let plain = law.friction(seg.peak_slip, &seg.road);
+                let dual = law.friction(Dual::<6>::cst(seg.peak_slip), &seg.road);
+                assert_eq!(
+                    seg.peak_friction.to_bits(),
+                    plain.to_bits(),
+                    "{name} × {scale}"
+                );
+                assert_eq!(
+                    seg.peak_friction.to_bits(),
+                    dual.re().to_bits(),
+                    "{name} × {scale}"
+                );
+                assert!(seg.peak_friction > 0.0);
+            }
+        }
     }
 }

@@ -796,9 +796,9 @@ impl Vehicle {
                 grade: self.grade(mode),
                 lift: mode.lift,
                 curvature_per_m: self.route.segment(mode.seg[1]).curvature_per_m,
-                peak_slip: (
-                    self.route.segment(mode.seg[0]).peak_slip,
-                    self.route.segment(mode.seg[2]).peak_slip,
+                peak_friction: (
+                    self.route.segment(mode.seg[0]).peak_friction,
+                    self.route.segment(mode.seg[2]).peak_friction,
                 ),
             },
             Motion {
@@ -1480,7 +1480,8 @@ impl Vehicle {
     #[inline(always)]
     pub fn peak_force<S: Real>(&self, segment: usize, fz: S) -> S {
         let seg = self.route.segment(segment);
-        self.tire_law.force(S::cst(seg.peak_slip), fz, &seg.road).0
+        // the law's friction at the peak slip is the segment's, found with it
+        self.tire_law.force_at(S::cst(seg.peak_friction), fz).0
     }
 
     /// The regenerative braking force the brakes can ask of the PMSM at the rear wheel now,
