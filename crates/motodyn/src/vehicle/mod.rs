@@ -1532,7 +1532,8 @@ impl Vehicle {
             0..=4 => self.jacobian_n::<4>(t, y, mode, f, jac, g),
             5..=6 => self.jacobian_n::<6>(t, y, mode, f, jac, g),
             7..=8 => self.jacobian_n::<8>(t, y, mode, f, jac, g),
-            9..=12 => self.jacobian_n::<12>(t, y, mode, f, jac, g),
+            9..=10 => self.jacobian_n::<10>(t, y, mode, f, jac, g),
+            11..=12 => self.jacobian_n::<12>(t, y, mode, f, jac, g),
             _ => self.jacobian_n::<{ MAX_DYN }>(t, y, mode, f, jac, g),
         }
     }
