@@ -2,7 +2,7 @@
 //!
 //! The factorisation and the substitutions are written once, for a size known at compile
 //! time (`N`, a const generic), and dispatched on the run's size: the systems here are
-//! small (5 dynamic states for the paper's ICE motorcycle), and with the loops' lengths
+//! small (6 dynamic states of 15 for the paper's ICE motorcycle), and with the loops' lengths
 //! known the compiler unrolls them and drops their bound checks. The operations and their
 //! order are those of the plain loops, so the results do not depend on the dispatch
 //! (`docs/performance.md`, "The LU at the system's size").
