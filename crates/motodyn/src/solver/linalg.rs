@@ -148,7 +148,7 @@ fn refactor_n<const N: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// The plain loops the fixed-size code replaced (the reference for bit-identity).
@@ -200,8 +200,8 @@ mod tests {
         true
     }
 
-    /// A fixed pseudo-random sequence in [−1, 1) (splitmix64).
-    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+    /// A fixed pseudo-random sequence in [−1, 1) (splitmix64); the solver's tests share it.
+    pub(crate) fn numbers(seed: u64) -> impl FnMut() -> f64 {
         let mut s = seed;
         move || {
             s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);

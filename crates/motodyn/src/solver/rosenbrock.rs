@@ -328,11 +328,18 @@ impl Step {
     /// [t0, t0 + h] (`d3` = 0 for RODAS4's cubic).
     pub fn interpolate(&self, t: f64, out: &mut [f64]) {
         let th = ((t - self.t0) / self.h).clamp(0.0, 1.0);
-        let th1 = 1.0 - th;
-        for i in 0..self.n {
-            let d = self.d1[i] + th * (self.d2[i] + th * self.d3[i]);
-            out[i] = th1 * self.y0[i] + th * (self.y1[i] + th1 * d);
-        }
+        with_states!(self.n, interpolate_fixed(self, th, out));
+    }
+}
+
+/// [`Step::interpolate`] at `θ = th` over the step's `N` states (a loop of known length).
+#[inline(always)]
+fn interpolate_fixed<const N: usize>(step: &Step, th: f64, out: &mut [f64]) {
+    let th1 = 1.0 - th;
+    let out: &mut [f64; N] = (&mut out[..N]).try_into().expect("N states");
+    for i in 0..N {
+        let d = step.d1[i] + th * (step.d2[i] + th * step.d3[i]);
+        out[i] = th1 * step.y0[i] + th * (step.y1[i] + th1 * d);
     }
 }
 
@@ -661,11 +668,7 @@ impl Rosenbrock {
                 let a = tab.a[s];
                 let c = tab.c[s];
                 ynew[..n].copy_from_slice(&y[..n]);
-                for (aj, kj) in a.iter().zip(&k) {
-                    for (v, kji) in ynew[..n].iter_mut().zip(&kj[..n]) {
-                        *v += aj * kji;
-                    }
-                }
+                with_states!(n, accumulate(&mut ynew, a.iter().copied().zip(&k)));
                 if !all_finite(&ynew[..n]) {
                     ok = false;
                     break;
@@ -679,12 +682,10 @@ impl Rosenbrock {
                 let (done, next) = k.split_at_mut(s + 1);
                 let ks = &mut next[0];
                 ks[..n].copy_from_slice(&dy[..n]);
-                for (cj, kj) in c.iter().zip(done.iter()) {
-                    let cj = cj * inv_h;
-                    for (v, kji) in ks[..n].iter_mut().zip(&kj[..n]) {
-                        *v += cj * kji;
-                    }
-                }
+                with_states!(
+                    n,
+                    accumulate(ks, c.iter().map(|cj| cj * inv_h).zip(done.iter()))
+                );
                 if !autonomous && tab.d[s] != 0.0 {
                     let hd = h * tab.d[s];
                     for (v, di) in ks[..n].iter_mut().zip(&dfdt[..n]) {
@@ -696,12 +697,7 @@ impl Rosenbrock {
             // y1 = the last stage's point + its k (stiffly accurate); error estimate that k
             let mut err = 0.0;
             if ok {
-                for i in 0..n {
-                    ynew[i] += k[last][i];
-                    let sc = rtol * scale[i] + rtol * y[i].abs().max(ynew[i].abs());
-                    let r = k[last][i] / sc;
-                    err += r * r;
-                }
+                err = with_states!(n, step_end(&mut ynew, &k[last], &y, &scale, rtol));
                 err = (err / n as f64).sqrt();
                 ok = err.is_finite() && all_finite(&ynew[..n]);
             }
@@ -730,11 +726,7 @@ impl Rosenbrock {
                         _ => &mut step.d3,
                     };
                     // summed over the stages in order, each state's sum as written out
-                    for (kj, hj) in k.iter().zip(row.iter()) {
-                        for (di, kji) in d[..n].iter_mut().zip(&kj[..n]) {
-                            *di += hj * kji;
-                        }
-                    }
+                    with_states!(n, accumulate(d, row.iter().copied().zip(&k)));
                 }
                 stats.steps += 1;
                 need_jac = true;
@@ -801,6 +793,70 @@ impl Rosenbrock {
             }
         }
     }
+}
+
+/// `$f::<N>($arg, …)` with `N` the const equal to the state count `$n` (1 ..= 32 =
+/// [`MAX_STATES`]): the loops over the states of a step's stage sums run to a known length.
+macro_rules! with_states {
+    ($n:expr, $f:ident($($arg:expr),*)) => {
+        match $n {
+            1 => $f::<1>($($arg),*), 2 => $f::<2>($($arg),*), 3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*), 5 => $f::<5>($($arg),*), 6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*), 8 => $f::<8>($($arg),*), 9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*), 11 => $f::<11>($($arg),*), 12 => $f::<12>($($arg),*),
+            13 => $f::<13>($($arg),*), 14 => $f::<14>($($arg),*), 15 => $f::<15>($($arg),*),
+            16 => $f::<16>($($arg),*), 17 => $f::<17>($($arg),*), 18 => $f::<18>($($arg),*),
+            19 => $f::<19>($($arg),*), 20 => $f::<20>($($arg),*), 21 => $f::<21>($($arg),*),
+            22 => $f::<22>($($arg),*), 23 => $f::<23>($($arg),*), 24 => $f::<24>($($arg),*),
+            25 => $f::<25>($($arg),*), 26 => $f::<26>($($arg),*), 27 => $f::<27>($($arg),*),
+            28 => $f::<28>($($arg),*), 29 => $f::<29>($($arg),*), 30 => $f::<30>($($arg),*),
+            31 => $f::<31>($($arg),*), 32 => $f::<32>($($arg),*),
+            _ => unreachable!("a system has 1 ..= MAX_STATES states"),
+        }
+    };
+}
+use with_states;
+
+const _: () = assert!(
+    MAX_STATES == 32,
+    "with_states! lists the sizes 1..=MAX_STATES"
+);
+
+/// `out[i] += c_j·k_j[i]` for each term `(c_j, k_j)` in order and each of the `N` states:
+/// one stage at a time over all the states, each state's sum as written out
+/// (`out_i + c_1·k_1i + c_2·k_2i + …`), the same operations as loops over the run-time count.
+#[inline(always)]
+fn accumulate<'a, const N: usize>(
+    out: &mut [f64; MAX_STATES],
+    terms: impl Iterator<Item = (f64, &'a [f64; MAX_STATES])>,
+) {
+    let out: &mut [f64; N] = (&mut out[..N]).try_into().expect("N ≤ MAX_STATES");
+    for (c, kj) in terms {
+        for (v, kji) in out.iter_mut().zip(&kj[..N]) {
+            *v += c * kji;
+        }
+    }
+}
+
+/// The step's end `y1 = ynew + k_last` over the `N` states, and the sum of the squared
+/// scaled error estimates `(k_last,i / (rtol·scale_i + rtol·max(|y0,i|, |y1,i|)))²` in state
+/// order (a loop of known length).
+#[inline(always)]
+fn step_end<const N: usize>(
+    ynew: &mut [f64; MAX_STATES],
+    k_last: &[f64; MAX_STATES],
+    y: &[f64; MAX_STATES],
+    scale: &[f64; MAX_STATES],
+    rtol: f64,
+) -> f64 {
+    let mut err = 0.0;
+    for i in 0..N {
+        ynew[i] += k_last[i];
+        let sc = rtol * scale[i] + rtol * y[i].abs().max(ynew[i].abs());
+        let r = k_last[i] / sc;
+        err += r * r;
+    }
+    err
 }
 
 /// Solve `(I/(γh) − J)·k = rhs` for one stage: the dynamic block by the LU at its size
@@ -1010,5 +1066,68 @@ mod tests {
         let (t, calls) = narrowed(2.0, 3.0, |t| t - 2.0);
         assert_eq!(t, 2f64.next_up());
         assert!(calls <= 6, "{calls} evaluations from a root on the end");
+    }
+
+    /// The stage sums, the step's end with its error sum and the dense output, run to a
+    /// length known at compile time (`with_states!`), give for every state count 1 ..= 32 the
+    /// bits of the plain loops over the run-time count they replace, and leave the entries
+    /// past the count as they were.
+    #[test]
+    fn every_state_count_gives_the_plain_loops_bits() {
+        let mut r = crate::solver::linalg::tests::numbers(7);
+        for n in 1..=MAX_STATES {
+            let mut k = [[0.0; MAX_STATES]; MAX_STAGES];
+            for row in k.iter_mut() {
+                row.iter_mut().for_each(|v| *v = r());
+            }
+            let coef: Vec<f64> = (0..5).map(|_| r()).collect();
+            let base: [f64; MAX_STATES] = std::array::from_fn(|_| r());
+            // the stage sums
+            let mut fixed = base;
+            with_states!(n, accumulate(&mut fixed, coef.iter().copied().zip(&k)));
+            let mut plain = base;
+            for (c, kj) in coef.iter().zip(&k) {
+                for i in 0..n {
+                    plain[i] += c * kj[i];
+                }
+            }
+            assert_eq!(fixed.map(f64::to_bits), plain.map(f64::to_bits), "n = {n}");
+            // the step's end and its error sum
+            let scale: [f64; MAX_STATES] = std::array::from_fn(|_| r().abs() + 0.1);
+            let (mut y1_fixed, mut y1_plain) = (fixed, fixed);
+            let e_fixed = with_states!(n, step_end(&mut y1_fixed, &k[3], &base, &scale, 1e-6));
+            let mut e_plain = 0.0;
+            for i in 0..n {
+                y1_plain[i] += k[3][i];
+                let sc = 1e-6 * scale[i] + 1e-6 * base[i].abs().max(y1_plain[i].abs());
+                let q = k[3][i] / sc;
+                e_plain += q * q;
+            }
+            assert_eq!(e_fixed.to_bits(), e_plain.to_bits(), "n = {n}");
+            assert_eq!(y1_fixed.map(f64::to_bits), y1_plain.map(f64::to_bits));
+            // the dense output
+            let step = Step {
+                t0: 1.0,
+                h: 0.25,
+                n,
+                y0: base,
+                y1: y1_fixed,
+                d1: k[0],
+                d2: k[1],
+                d3: k[2],
+            };
+            let mut out = [9.0; MAX_STATES];
+            step.interpolate(1.1, &mut out);
+            let (th, th1) = ((1.1 - 1.0) / 0.25, 1.0 - (1.1 - 1.0) / 0.25);
+            for i in 0..MAX_STATES {
+                let want = if i < n {
+                    let d = k[0][i] + th * (k[1][i] + th * k[2][i]);
+                    th1 * base[i] + th * (y1_fixed[i] + th1 * d)
+                } else {
+                    9.0
+                };
+                assert_eq!(out[i].to_bits(), want.to_bits(), "n = {n}, state {i}");
+            }
+        }
     }
 }
