@@ -160,7 +160,7 @@ impl TireLaw {
     /// Friction coefficient `Fx/Fz` of a load-independent law at slip `κ`.
     #[inline]
     pub fn friction<S: Real>(&self, kappa: S, road: &crate::road::RoadCondition) -> S {
-        road.mf.friction_coefficient(kappa) * road.friction_scale
+        road.friction(kappa)
     }
 
     /// Force `Fx` at slip `κ` and normal load `Fz`, and `∂Fx/∂Fz`; zero for a wheel off

@@ -70,6 +70,14 @@ pub struct RoadCondition {
 }
 
 impl RoadCondition {
+    /// Friction coefficient of this road at slip `κ`: the surface's `μ(κ)` times the
+    /// friction scale λμ (`docs/model.md` §3, §8; what a load-independent tire law reads, and
+    /// a segment's peak friction at its peak slip).
+    #[inline]
+    pub fn friction<S: crate::real::Real>(&self, kappa: S) -> S {
+        self.mf.friction_coefficient(kappa) * self.friction_scale
+    }
+
     /// The study's condition for a surface: its coefficients, λμ = 1.
     pub fn of(surface: &Surface) -> Self {
         Self {

@@ -129,13 +129,13 @@ impl Route {
                     "segment {i}: grade = {grade} rad: expected a grade within ±45°"
                 )));
             }
-            let (peak_slip, peak_mu) = road.mf.peak();
+            let (peak_slip, _) = road.mf.peak();
             segments.push(Segment {
                 start_m: start,
                 grade: Grade::from(grade),
                 road,
                 peak_slip,
-                peak_friction: peak_mu * road.friction_scale,
+                peak_friction: road.friction(peak_slip),
                 curvature_per_m: 1.0 / radius,
                 speed_limit_m_s: limit,
             });

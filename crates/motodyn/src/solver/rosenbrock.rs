@@ -396,7 +396,6 @@ pub struct Failure {
     pub stats: SolverStats,
 }
 
-#[inline]
 /// `f` and the event functions `g` at `(t, y)` in one evaluation, and the exact Jacobian with
 /// them when `with_jacobian` and the system has one ([`OdeSystem::jacobian_events`]; `true`:
 /// the next step's Jacobian is ready), counted in `stats`. The solver's evaluation at an
@@ -422,6 +421,7 @@ fn f_and_events<S: OdeSystem>(
     ready
 }
 
+#[inline]
 fn all_finite(v: &[f64]) -> bool {
     // without a branch per element (the vectors are short and almost always finite)
     v.iter().fold(true, |all, x| all & x.is_finite())
@@ -921,7 +921,7 @@ fn locate_event<S: OdeSystem>(
 /// kept four ulps inside the bracket (so that a crossing reached to rounding from one side
 /// closes from the other in one step), and a bisection after three steps that did not halve
 /// the bracket (a `g` far from linear, or one that jumps: at most four evaluations per
-/// halving, 61 against bisection's 52 on a jump). On the paper-ICEM run's events, 7–11
+/// halving; 61 against bisection's 52 on a jump, measured). On the paper-ICEM run's events, 7–11
 /// evaluations where bisection took 46–55 (docs/performance.md, "The event's last bit").
 fn narrow(
     mut lo: f64,
@@ -1037,16 +1037,27 @@ mod tests {
     /// (the event time) and `≤ 0` at the float below: for a line through an exactly
     /// representable root (the answer is the float above it), a smooth curve (whose root
     /// is known only through `g`), a jump (where the secant is no use) and a root on the
-    /// bracket's lower end itself. Bisection takes ⌈log2(width/ulp)⌉ ≈ 52 evaluations here;
-    /// the line and the curve take 4 and 9, the jump 61 (a bisection after every three
-    /// steps that did not halve the bracket bounds it by four per halving).
+    /// bracket's lower end itself. The evaluation budgets are derived from the method, not
+    /// read off a run (`d` = 4·ε·max(|lo|, |hi|), the inset; ulp(x) = ε·2^⌊log2 x⌋):
+    /// - a line: the first secant point is the root exactly (10 + 0.5·0.375/0.5); then
+    ///   g(lo) = 0 puts the next point at lo + d, above the root, and the bracket of d =
+    ///   9.3e-15 ≈ 5.25 ulp(10.375) takes ⌈log2 5.25⌉ = 3 bisections: 1 + 1 + 3 = 5;
+    /// - a root on the lower end: lo + d first (d = 2.7e-15 = 6 ulp(2)), then ⌈log2 6⌉ = 3
+    ///   bisections: 4;
+    /// - a jump: three steps that did not halve the bracket are followed by a bisection, so
+    ///   each halving costs at most four evaluations, and bisection needs
+    ///   ⌈log2(width/ulp)⌉ halvings: at most 4 × that;
+    /// - e^t − 3 from [0.5, 1.5]: Anderson–Björck converges with order about 1.7, so from a
+    ///   relative error of 1/2 to one of ε (0.5^(1.7^k) ≤ 2^-52: 1.7^k ≥ 52, k = 8), one step
+    ///   across from the inset, and at most 3 bisections of the inset bracket: 12; bisection
+    ///   would take 52.
     #[test]
     fn an_event_is_narrowed_to_the_last_bit() {
         let bisection = |lo: f64, hi: f64| ((hi - lo) / (f64::EPSILON * hi)).log2().ceil() as usize;
         // a line: root 10.375 (exact in binary)
         let (t, calls) = narrowed(10.0, 10.5, |t| t - 10.375);
         assert_eq!(t, 10.375f64.next_up());
-        assert!(calls <= 6, "{calls} evaluations for a line");
+        assert!(calls <= 5, "{calls} evaluations for a line");
         // a smooth curve: e^t = 3 near t = 1.0986
         let g = |t: f64| t.exp() - 3.0;
         let (t, calls) = narrowed(0.5, 1.5, g);
@@ -1054,18 +1065,18 @@ mod tests {
         assert!((t - 3f64.ln()).abs() <= 4.0 * f64::EPSILON);
         assert!(calls <= 12, "{calls} evaluations for e^t - 3");
         assert!(bisection(0.5, 1.5) >= 50);
-        // a jump at 0.3 (g = -1 up to it, +1 after): what bisection does, at most twice over
+        // a jump at 0.3 (g = -1 up to it, +1 after)
         let jump = |t: f64| if t > 0.3 { 1.0 } else { -1.0 };
         let (t, calls) = narrowed(0.0, 1.0, jump);
         assert_eq!(t, 0.3f64.next_up());
         assert!(
-            calls <= 3 * bisection(0.0, 1.0) / 2,
+            calls <= 4 * bisection(0.0, 1.0),
             "{calls} evaluations for a jump"
         );
         // g = 0 on the lower end: the float above it
         let (t, calls) = narrowed(2.0, 3.0, |t| t - 2.0);
         assert_eq!(t, 2f64.next_up());
-        assert!(calls <= 6, "{calls} evaluations from a root on the end");
+        assert!(calls <= 4, "{calls} evaluations from a root on the end");
     }
 
     /// The stage sums, the step's end with its error sum and the dense output, run to a

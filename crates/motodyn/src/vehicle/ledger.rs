@@ -163,8 +163,6 @@ pub struct Ledger {
     state: [Option<usize>; Entry::ALL.len()],
     /// The state of the first entry (the others follow it in ledger order).
     first: usize,
-    /// The slot of each entry present, in ledger order.
-    slots: [usize; Entry::ALL.len()],
 }
 
 impl Ledger {
@@ -175,13 +173,11 @@ impl Ledger {
             len: 0,
             state: [None; Entry::ALL.len()],
             first,
-            slots: [0; Entry::ALL.len()],
         };
         for e in Entry::ALL {
             if present.contains(&e) {
                 l.entries[l.len] = e;
                 l.state[e.slot()] = Some(first + l.len);
-                l.slots[l.len] = e.slot();
                 l.len += 1;
             }
         }
@@ -215,11 +211,8 @@ impl Ledger {
     #[inline]
     pub fn energies(&self, y: &[f64]) -> [f64; Entry::ALL.len()] {
         let mut energy = [0.0; Entry::ALL.len()];
-        for (&slot, &v) in self.slots[..self.len]
-            .iter()
-            .zip(&y[self.first..self.first + self.len])
-        {
-            energy[slot] = v;
+        for (e, &v) in self.entries().iter().zip(&y[self.first..]) {
+            energy[e.slot()] = v;
         }
         energy
     }

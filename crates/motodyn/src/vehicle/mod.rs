@@ -1560,7 +1560,8 @@ impl Vehicle {
         let mut dd = [Dual::<N>::default(); MAX_STATES];
         let obs = self.evaluate_with_events(t, &yd[..n], mode, Some(&mut dd[..n]), g);
         // all N columns (a loop of known length): those past the dynamic states hold the
-        // zeros of derivatives no state was seeded on, and the solver reads only the first nd
+        // unseeded lanes (zeros, or NaN where a value is infinite), which nothing reads — the
+        // solver uses the first nd only
         for i in 0..n {
             f[i] = dd[i].re;
             for (col, du) in jac.iter_mut().zip(&dd[i].du) {
